@@ -1,0 +1,425 @@
+"""Seeded random worlds of circles and rotated rectangles, each with a proved free path.
+
+A world is drawn from one ``numpy.random.Generator``: obstacle kinds, sizes, aspect ratios,
+angles and centres (uniform over the bounds, so obstacles may overlap each other and be cut
+by the border). The start and goal sit a fixed ``margin`` in from the lower-left and the
+upper-right corner; obstacles that come within ``clearance`` of either are moved. A world is
+returned only once a free path from start to goal is *proved* by
+:func:`free_path_proved`; otherwise the next seed stream is drawn, up to ``max_attempts``.
+
+Sizes follow from the requested coverage: with ``n`` obstacles placed independently and
+uniformly, the expected covered fraction of the area ``A`` is ``1 - exp(-T / A)`` for a
+total obstacle area ``T`` (the Boolean model, ignoring the border), so the drawn linear
+sizes ``sqrt(area)`` are scaled to give ``T = -ln(1 - coverage) * A`` exactly.
+
+Examples
+--------
+>>> world = random_world((130, 90), 10, seed=1)
+>>> len(world.obstacles), world.start, world.goal
+(10, (5.0, 5.0), (125.0, 85.0))
+>>> free_path_proved(world)
+True
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from pgpp_geo.errors import ParameterError
+from pgpp_geo.geometry import Circle, Obstacle, Rectangle
+from pgpp_geo.raster import Raster
+from pgpp_geo.world import World
+from pgpp_geo.worldfile import save_world
+
+__all__ = [
+    "DEFAULT_COVERAGE",
+    "PROOF_CELL_LIMIT",
+    "SCALE_WORLDS",
+    "WorldGenerationError",
+    "free_path_proved",
+    "proof_cell_size",
+    "random_world",
+    "scale_world",
+    "write_random_world",
+]
+
+# Expected fraction of the bounds covered by the random obstacles (their union).
+DEFAULT_COVERAGE = 0.15
+
+# Ratio of the largest to the smallest linear size sqrt(area) drawn (uniform in between).
+DEFAULT_SIZE_SPREAD = 3.0
+
+# Largest side ratio of a rectangle; ratios are drawn log-uniform in [1, this].
+DEFAULT_MAX_ASPECT = 3.0
+
+# Start and goal sit this fraction of the shorter side in from their corners (rounded to a
+# whole unit when >= 1, so on the paper's unit grid they are cell centres).
+DEFAULT_MARGIN_FRACTION = 0.05
+
+# Default clearance of start and goal from every random obstacle, as a fraction of margin.
+DEFAULT_CLEARANCE_FRACTION = 0.5
+
+# Most cells of the conservative raster the path proof builds (int8 + bool + int32 labels:
+# about 24 MB at 4e6 cells, and 0.3 s with 2000 obstacles).
+PROOF_CELL_LIMIT = 4_000_000
+
+# Tile side of the proof raster: larger tiles mean fewer Python steps per tile.
+_PROOF_TILE = 64
+
+# Seed streams tried before giving up on a path.
+DEFAULT_MAX_ATTEMPTS = 20
+
+# Rounds of moving the obstacles that crowd the start or goal, per attempt.
+_KEEP_OUT_ROUNDS = 200
+
+_KINDS = ("circle", "rectangle")
+
+# name -> (bounds, n_obstacles): the world family of the scale benchmark (issue 8).
+SCALE_WORLDS: dict[str, tuple[tuple[float, float, float, float], int]] = {
+    "random-130x90-n10": ((0, 0, 130, 90), 10),
+    "random-130x90-n1000": ((0, 0, 130, 90), 1000),
+    "random-1000-n10": ((0, 0, 1000, 1000), 10),
+    "random-1000-n100": ((0, 0, 1000, 1000), 100),
+    "random-1000-n1000": ((0, 0, 1000, 1000), 1000),
+    "random-10000-n100": ((0, 0, 10000, 10000), 100),
+    "random-10000-n2000": ((0, 0, 10000, 10000), 2000),
+}
+
+
+class WorldGenerationError(ParameterError):
+    """No world with a proved free path came from the parameters within the attempts."""
+
+
+def _bounds4(bounds: Sequence[float]) -> tuple[float, float, float, float]:
+    b = tuple(float(v) for v in bounds)
+    if len(b) == 2:
+        b = (0.0, 0.0, *b)
+    if len(b) != 4 or not all(math.isfinite(v) for v in b) or not (b[0] < b[2] and b[1] < b[3]):
+        raise ParameterError(
+            f"bounds: must be (width, height) > 0 or (xmin, ymin, xmax, ymax) with "
+            f"xmin < xmax and ymin < ymax, got {bounds!r}"
+        )
+    return b  # type: ignore[return-value]
+
+
+def _positive(name: str, value: object, low: float = 0.0, strict: bool = True) -> float:
+    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+    if ok:
+        v = float(value)  # type: ignore[arg-type]
+        ok = math.isfinite(v) and (v > low if strict else v >= low)
+    if not ok:
+        relation = ">" if strict else ">="
+        raise ParameterError(f"{name}: must be a finite number {relation} {low}, got {value!r}")
+    return v
+
+
+def _count(name: str, value: object, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+        raise ParameterError(f"{name}: must be an int >= {low}, got {value!r}")
+    return int(value)
+
+
+def proof_cell_size(bounds: Sequence[float], max_cells: int = PROOF_CELL_LIMIT) -> float:
+    """Finest cell size whose raster of ``bounds`` has at most ``max_cells`` cells.
+
+    The raster has ``(W / s + 1) (H / s + 1)`` cells for a cell size ``s`` (cells centred on
+    the closed bounds), so ``s`` is the positive root of ``(N - 1) s^2 - (W + H) s - W H``.
+
+    Parameters
+    ----------
+    bounds : (4,) float or (2,) float
+        ``(xmin, ymin, xmax, ymax)`` or ``(width, height)``.
+    max_cells : int
+        >= 4.
+
+    Returns
+    -------
+    float
+    """
+    xmin, ymin, xmax, ymax = _bounds4(bounds)
+    n = _count("max_cells", max_cells, 4)
+    w, h = xmax - xmin, ymax - ymin
+    s = ((w + h) + math.sqrt((w + h) ** 2 + 4 * (n - 1) * w * h)) / (2 * (n - 1))
+    return s * (1 + 1e-9)  # float slack: never one row more than asked
+
+
+def free_path_proved(
+    world: World, *, cell_size: float | None = None, max_cells: int = PROOF_CELL_LIMIT
+) -> bool:
+    """Whether a collision-free path from start to goal is proved on a conservative raster.
+
+    A cell of :class:`~pgpp_geo.raster.Raster` in ``"conservative"`` mode is free only when
+    its closed square touches no obstacle. The straight move between the centres of two
+    8-neighbours lies in the union of their closed squares, and the start (goal) lies in
+    the closed square of its nearest cell, so an 8-connected chain of free cells from the
+    start's cell to the goal's cell is a true free path. The test is one-sided: False means
+    none was found at this resolution (gaps narrower than about two cells are closed), not
+    that none exists.
+
+    Parameters
+    ----------
+    world : World
+    cell_size : float, optional
+        Side of the raster cells; default :func:`proof_cell_size` of the bounds.
+    max_cells : int
+        Cap on the cells used for the default cell size (the raster, its labels and the
+        copies cost about 6 bytes a cell).
+
+    Returns
+    -------
+    bool
+    """
+    from scipy import ndimage
+
+    size = proof_cell_size(world.bounds, max_cells) if cell_size is None else cell_size
+    raster = Raster(world, size, "conservative", tile_size=_PROOF_TILE)
+    ends = raster.cell_of(np.array([world.start, world.goal]))
+    if not raster.in_grid(ends).all() or raster.blocked(ends).any():
+        return False
+    labels, _ = ndimage.label(~raster.dense(), structure=np.ones((3, 3), dtype=bool))
+    a, b = labels[ends[0, 0], ends[0, 1]], labels[ends[1, 0], ends[1, 1]]
+    return bool(a != 0 and a == b)
+
+
+def _gaps(
+    point: np.ndarray,
+    centers: np.ndarray,
+    is_circle: np.ndarray,
+    radii: np.ndarray,
+    half: np.ndarray,
+    angles: np.ndarray,
+) -> np.ndarray:
+    """Distance from ``point`` (2,) to each obstacle (0 inside): (n,) float.
+
+    ``centers`` (n, 2); ``radii`` (n,) for circles; ``half`` (n, 2) half extents and
+    ``angles`` (n,) degrees for rectangles.
+    """
+    d = point - centers
+    circle_gap = np.maximum(np.hypot(d[:, 0], d[:, 1]) - radii, 0.0)
+    t = np.radians(angles)
+    c, s = np.cos(t), np.sin(t)
+    local_x = np.abs(c * d[:, 0] + s * d[:, 1]) - half[:, 0]
+    local_y = np.abs(-s * d[:, 0] + c * d[:, 1]) - half[:, 1]
+    rect_gap = np.hypot(np.maximum(local_x, 0.0), np.maximum(local_y, 0.0))
+    return np.where(is_circle, circle_gap, rect_gap)
+
+
+def _draw(
+    rng: np.random.Generator,
+    bounds: tuple[float, float, float, float],
+    n: int,
+    kinds: tuple[str, ...],
+    total_area: float,
+    size_spread: float,
+    max_aspect: float,
+    ends: np.ndarray,
+    clearance: float,
+) -> list[Obstacle] | None:
+    """One draw of ``n`` obstacles clear of ``ends`` (2, 2); None if they cannot be moved off."""
+    if n == 0:
+        return []
+    xmin, ymin, xmax, ymax = bounds
+    is_circle = np.array(kinds)[rng.integers(len(kinds), size=n)] == "circle"
+    linear = rng.uniform(1.0, size_spread, n)
+    linear *= math.sqrt(total_area / float(np.sum(linear * linear)))  # sqrt(area) each
+    aspect = np.exp(rng.uniform(0.0, math.log(max_aspect), n))
+    angles = rng.uniform(0.0, 180.0, n)
+    radii = linear / math.sqrt(math.pi)
+    half = 0.5 * np.column_stack([linear * np.sqrt(aspect), linear / np.sqrt(aspect)])
+    low, high = np.array([xmin, ymin]), np.array([xmax, ymax])
+    centers = rng.uniform(low, high, (n, 2))
+    for _ in range(_KEEP_OUT_ROUNDS):
+        crowd = np.zeros(n, dtype=bool)
+        for p in ends:
+            crowd |= _gaps(p, centers, is_circle, radii, half, angles) < clearance
+        if not crowd.any():
+            break
+        centers[crowd] = rng.uniform(low, high, (int(crowd.sum()), 2))
+    else:
+        return None
+    obstacles: list[Obstacle] = []
+    for k in range(n):
+        center = (float(centers[k, 0]), float(centers[k, 1]))
+        if is_circle[k]:
+            obstacles.append(Circle(center, float(radii[k]), id=f"c{k}"))
+        else:
+            size = (float(2 * half[k, 0]), float(2 * half[k, 1]))
+            obstacles.append(Rectangle(center, size, float(angles[k]), id=f"r{k}"))
+    return obstacles
+
+
+def random_world(
+    bounds: Sequence[float],
+    n_obstacles: int,
+    seed: int,
+    *,
+    coverage: float = DEFAULT_COVERAGE,
+    kinds: Sequence[str] = _KINDS,
+    size_spread: float = DEFAULT_SIZE_SPREAD,
+    max_aspect: float = DEFAULT_MAX_ASPECT,
+    margin: float | None = None,
+    clearance: float | None = None,
+    fixed_obstacles: Sequence[Obstacle] = (),
+    proof_cells: int = PROOF_CELL_LIMIT,
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS,
+    name: str | None = None,
+) -> World:
+    """A seeded random world with a proved free path from start to goal.
+
+    Parameters
+    ----------
+    bounds : (4,) float or (2,) float
+        ``(xmin, ymin, xmax, ymax)``, or ``(width, height)`` from the origin.
+    n_obstacles : int
+        Random obstacles, >= 0; ids ``c<k>`` (circles) and ``r<k>`` (rectangles), ``k`` the
+        index among them.
+    seed : int
+        >= 0. Attempt ``a`` draws from ``SeedSequence(seed).spawn(max_attempts)[a]``: the
+        same arguments give the same world.
+    coverage : float
+        Expected covered fraction of the bounds, in [0, 1); sets the total obstacle area
+        (module notes). Obstacles cut by the border and overlaps make the realised union a
+        little smaller than ``T`` alone, not smaller than ``coverage`` on average.
+    kinds : sequence of {"circle", "rectangle"}
+        Each obstacle's kind is drawn uniformly from these.
+    size_spread : float
+        >= 1: linear sizes ``sqrt(area)`` are uniform in ``[m, size_spread * m]``, ``m``
+        set by the coverage. Sizes are not given directly: with ``coverage`` and
+        ``n_obstacles`` fixed, the mean area is fixed.
+    max_aspect : float
+        >= 1: rectangle side ratios, log-uniform in ``[1, max_aspect]``; angles uniform in
+        [0, 180) degrees.
+    margin : float, optional
+        Start at ``(xmin + margin, ymin + margin)``, goal at ``(xmax - margin, ymax -
+        margin)``; default 5 % of the shorter side, rounded to a whole unit when >= 1.
+    clearance : float, optional
+        Least distance from start and goal to every random obstacle (crowding ones are
+        moved); default ``margin / 2``.
+    fixed_obstacles : sequence of Circle or Rectangle
+        Obstacles placed as given, before the random ones (walls, a ring); their ids must
+        not clash with ``c<k>`` / ``r<k>``. Not counted in the coverage, not moved.
+    proof_cells : int
+        Cell cap of the path proof (:func:`free_path_proved`).
+    max_attempts : int
+        Seed streams tried, >= 1.
+    name : str, optional
+        Default ``random-<W>x<H>-n<n>-s<seed>``, with ``-a<attempt>`` after a redraw.
+
+    Returns
+    -------
+    World
+
+    Raises
+    ------
+    ParameterError
+        For a value outside the ranges above, or start/goal not free of the fixed
+        obstacles.
+    WorldGenerationError
+        When no attempt gave a proved path (or could keep the obstacles off the ends).
+
+    Examples
+    --------
+    >>> w = random_world((0, 0, 1000, 1000), 100, seed=3, coverage=0.2)
+    >>> w.name, w.start, w.goal, w.obstacles[0].id
+    ('random-1000x1000-n100-s3', (50.0, 50.0), (950.0, 950.0), 'r0')
+    """
+    b = _bounds4(bounds)
+    n = _count("n_obstacles", n_obstacles, 0)
+    seed = _count("seed", seed, 0)
+    coverage = _positive("coverage", coverage, 0.0, strict=False)
+    if coverage >= 1:
+        raise ParameterError(f"coverage: must be in [0, 1), got {coverage!r}")
+    kinds = tuple(kinds)
+    if not kinds or any(k not in _KINDS for k in kinds):
+        raise ParameterError(f"kinds: must be a non-empty subset of {_KINDS}, got {kinds!r}")
+    size_spread = _positive("size_spread", size_spread, 1.0, strict=False)
+    max_aspect = _positive("max_aspect", max_aspect, 1.0, strict=False)
+    width, height = b[2] - b[0], b[3] - b[1]
+    if margin is None:
+        margin = DEFAULT_MARGIN_FRACTION * min(width, height)
+        margin = float(math.floor(margin + 0.5)) if margin >= 1 else margin
+    margin = _positive("margin", margin, 0.0, strict=False)
+    if 2 * margin >= min(width, height):
+        raise ParameterError(
+            f"margin: must be < half the shorter side {min(width, height) / 2:g}, got {margin!r}"
+        )
+    clearance = margin * DEFAULT_CLEARANCE_FRACTION if clearance is None else clearance
+    clearance = _positive("clearance", clearance, 0.0, strict=False)
+    proof_cells = _count("proof_cells", proof_cells, 4)
+    max_attempts = _count("max_attempts", max_attempts, 1)
+    fixed = tuple(fixed_obstacles)
+    start = (b[0] + margin, b[1] + margin)
+    goal = (b[2] - margin, b[3] - margin)
+    ends = np.array([start, goal])
+    probe = World(b, start, goal, fixed)
+    free = probe.points_free(ends)
+    for label, point, ok in (("start", start, free[0]), ("goal", goal, free[1])):
+        if not ok:
+            raise ParameterError(
+                f"fixed_obstacles: the {label} {point} lies in {probe.obstacles_containing(point)}"
+            )
+    total_area = -math.log1p(-coverage) * width * height
+    base = name if name is not None else f"random-{width:g}x{height:g}-n{n}-s{seed}"
+    streams = np.random.SeedSequence(seed).spawn(max_attempts)
+    crowded = 0
+    for attempt, stream in enumerate(streams):
+        rng = np.random.default_rng(stream)
+        drawn = _draw(rng, b, n, kinds, total_area, size_spread, max_aspect, ends, clearance)
+        if drawn is None:
+            crowded += 1
+            continue
+        label = base if attempt == 0 or name is not None else f"{base}-a{attempt}"
+        world = World(b, start, goal, fixed + tuple(drawn), name=label)
+        if free_path_proved(world, max_cells=proof_cells):
+            return world
+    cell = proof_cell_size(b, proof_cells)
+    raise WorldGenerationError(
+        f"random_world: no free path proved from start {start} to goal {goal} in "
+        f"{max_attempts} attempt(s) (seed {seed}, n_obstacles {n}, coverage {coverage:g}, "
+        f"{len(fixed)} fixed obstacle(s), proof cell size {cell:.4g}; {crowded} attempt(s) "
+        f"could not keep obstacles {clearance:g} clear of the start and goal): lower the "
+        "coverage, raise max_attempts or proof_cells, or open the fixed obstacles"
+    )
+
+
+def scale_world(name: str, seed: int = 0, **options: object) -> World:
+    """A world of the scale family :data:`SCALE_WORLDS` by name.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SCALE_WORLDS`, e.g. ``"random-10000-n2000"``.
+    seed : int
+    **options
+        Keyword arguments of :func:`random_world`.
+
+    Returns
+    -------
+    World
+    """
+    try:
+        bounds, n = SCALE_WORLDS[name]
+    except KeyError:
+        raise ParameterError(
+            f"scale world: unknown name {name!r}; known: {', '.join(SCALE_WORLDS)}"
+        ) from None
+    return random_world(bounds, n, seed, **options)  # type: ignore[arg-type]
+
+
+def write_random_world(
+    path: str | Path, bounds: Sequence[float], n_obstacles: int, seed: int, **options: object
+) -> World:
+    """Generate :func:`random_world` and save it to ``path`` (TOML, or JSON for ``.json``).
+
+    Returns
+    -------
+    World
+        The world written; :func:`pgpp_geo.worldfile.load_world` reads back an equal one.
+    """
+    world = random_world(bounds, n_obstacles, seed, **options)  # type: ignore[arg-type]
+    save_world(world, path)
+    return world
