@@ -29,7 +29,18 @@ import numpy as np
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.world import World
 
-__all__ = ["DENSE_CELL_LIMIT", "DENSE_RESULT_LIMIT", "Raster"]
+__all__ = [
+    "AUTO_CELLS_ACROSS",
+    "AUTO_GAP_CELLS",
+    "AUTO_GAP_QUANTILE",
+    "AUTO_MAX_CELLS",
+    "DENSE_CELL_LIMIT",
+    "DENSE_RESULT_LIMIT",
+    "Raster",
+    "auto_cell_size",
+    "obstacle_gaps",
+    "raster_for",
+]
 
 # Grids with at most this many cells (after padding to whole tiles) keep one int8 array of
 # -1 unknown / 0 free / 1 blocked, so lookups are pure fancy indexing; 4e6 cells is 4 MB.
@@ -47,6 +58,21 @@ _COUNT_SLACK = 1e-9
 _OBSTACLE_CHUNK = 64
 
 _MODES = ("center", "conservative")
+
+# cell_size="auto" (auto_cell_size): at least this many cells along the longer side (100 to
+# 250 with nice sizes), the scale of the paper's 130 x 90 grid, so that R = 10 cells sees a
+# similar share of the world.
+AUTO_CELLS_ACROSS = 100
+# ... but fine enough that a typical narrow gap between obstacles (this quantile of the
+# nearest-neighbour gaps) spans this many cells, so the conservative raster leaves it open.
+AUTO_GAP_QUANTILE = 0.1
+AUTO_GAP_CELLS = 3.0
+# ... and never finer than a grid of this many cells over the bounds (bounded memory).
+AUTO_MAX_CELLS = 4_000_000
+
+# "Nice" cell sizes: 1, 2 and 5 times a power of ten, so a world's grid lines fall on
+# round coordinates.
+_NICE = (1.0, 2.0, 5.0)
 
 
 def _as_cells(cells: np.ndarray, name: str = "cells") -> np.ndarray:
@@ -384,3 +410,78 @@ class Raster:
             tile |= hit.any(axis=0)
         self._tiles_computed += 1
         return tile
+
+
+def _nice(x: float, up: bool) -> float:
+    """The nearest of 1, 2, 5 x 10^k above (``up``) or below ``x`` > 0."""
+    exponent = math.floor(math.log10(x))
+    candidates = [m * 10.0**e for e in (exponent - 1, exponent, exponent + 1) for m in _NICE]
+    if up:
+        return min(c for c in candidates if c >= x * (1 - 1e-12))
+    return max(c for c in candidates if c <= x * (1 + 1e-12))
+
+
+def obstacle_gaps(world: World) -> np.ndarray:
+    """Positive gaps between each obstacle and its nearest neighbour or the nearest bound.
+
+    Overlapping or touching obstacles (gap 0) form one barrier and are left out; circles are
+    measured on their polygons (a few 1e-4 of the radius off), which is ample for choosing
+    a grid.
+
+    Returns
+    -------
+    (k,) float
+    """
+    shapes = world.shapes
+    if not shapes:
+        return np.empty(0)
+    gaps = []
+    if len(shapes) > 1:
+        _, dist = world.tree.query_nearest(shapes, exclusive=True, return_distance=True)
+        gaps.append(dist)
+    xmin, ymin, xmax, ymax = world.bounds
+    b = np.array([o.bounds for o in world.obstacles], dtype=float)
+    walls = np.stack([b[:, 0] - xmin, b[:, 1] - ymin, xmax - b[:, 2], ymax - b[:, 3]], axis=1)
+    gaps.append(walls.min(axis=1))
+    g = np.concatenate(gaps)
+    return g[g > 0]
+
+
+def auto_cell_size(world: World) -> float:
+    """The grid resolution ``cell_size="auto"`` picks for ``world`` (docs/algorithm.md).
+
+    The coarsest nice size (1, 2, 5 x 10^k) that puts at least :data:`AUTO_CELLS_ACROSS`
+    cells along the longer side and :data:`AUTO_GAP_CELLS` cells across the
+    :data:`AUTO_GAP_QUANTILE` quantile of the gaps between obstacles (and between
+    obstacles and the bounds), but never a grid of more than :data:`AUTO_MAX_CELLS` cells.
+    The paper's 130 x 90 maps get 1, the paper's own grid.
+
+    Examples
+    --------
+    >>> from pgpp_geo import Circle, World
+    >>> auto_cell_size(World((0, 0, 130, 90), (7, 7), (110, 71), (Circle((40, 40), 15),)))
+    1.0
+    >>> auto_cell_size(World((0, 0, 10000, 10000), (1, 1), (9000, 9000)))
+    100.0
+    """
+    xmin, ymin, xmax, ymax = world.bounds
+    size = _nice(max(xmax - xmin, ymax - ymin) / AUTO_CELLS_ACROSS, up=False)
+    gaps = obstacle_gaps(world)
+    if len(gaps):
+        size = min(size, _nice(float(np.quantile(gaps, AUTO_GAP_QUANTILE)) / AUTO_GAP_CELLS, False))
+    finest = _nice(math.sqrt((xmax - xmin) * (ymax - ymin) / AUTO_MAX_CELLS), up=True)
+    return max(size, finest)
+
+
+def raster_for(world: World, cell_size: float, mode: str = "conservative") -> Raster:
+    """The raster of ``world`` at this resolution, built once and cached on the world.
+
+    Tiles once rasterised serve every later plan on the same world (as
+    :func:`pgpp_geo.collision.checker_for` keeps one fcl tree per world).
+    """
+    cache = world.__dict__.setdefault("_rasters", {})
+    key = (float(cell_size), mode)
+    raster = cache.get(key)
+    if raster is None:
+        raster = cache[key] = Raster(world, cell_size, mode)
+    return raster

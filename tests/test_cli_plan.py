@@ -101,7 +101,7 @@ def test_walled_in_goal_ends_with_a_status(tmp_path: Path, capsys: pytest.Captur
         (["--param", "branch_probability=2"], "branch_probability: must be in [0, 1], got 2.0"),
         (["--param", "no_such=1"], "param 'no_such': unknown"),
         (["--param", "novalue"], "expected NAME=VALUE"),
-        (["--param", "shadow_model=sharp"], "shadow_model: must be polygon or grid"),
+        (["--param", "shadow_model=sharp"], "shadow_model: must be exact, polygon or grid"),
         (["--param", "max_iterations=ten"], "cannot read 'ten' as int"),
         (["--planner", "astar", "--param", "nosuch=1"], "astar: unknown option(s) ['nosuch']"),
         (["--planner", "de", "--param", "mutation=abc"], "mutation: must be a number"),

@@ -145,19 +145,22 @@ def test_growth_vector_other_weights():
 
 
 @pytest.mark.parametrize(
-    ("bud", "vector", "cell_size", "end"),
+    ("bud", "vector", "end"),
     [
-        ((3, 4), (2.4, -1.6), 1.0, (5, 2)),  # floor(5.4 + 0.5) = 5, floor(2.4 + 0.5) = 2
-        ((0, 0), (2.5, 0.5), 1.0, (3, 1)),  # floor(3.0) = 3, floor(1.0) = 1
-        ((0, 0), (-2.5, -0.5), 1.0, (-2, 0)),  # floor(-2.0) = -2, floor(0.0) = 0
-        ((0, 0), (-2.6, -0.6), 1.0, (-3, -1)),  # floor(-2.1) = -3, floor(-0.1) = -1
-        ((10, -5), (-0.4, 0.49), 1.0, (10, -5)),  # floor(10.1) = 10, floor(-4.01) = -5
-        ((0, 0), (1.2, -0.7), 0.5, (2, -1)),  # 2.4 -> floor(2.9) = 2; -1.4 -> floor(-0.9) = -1
+        ((3, 4), (2.4, -1.6), (5, 2)),  # floor(5.4 + 0.5) = 5, floor(2.4 + 0.5) = 2
+        ((0, 0), (2.5, 0.5), (3, 1)),  # floor(3.0) = 3, floor(1.0) = 1
+        ((0, 0), (-2.5, -0.5), (-2, 0)),  # floor(-2.0) = -2, floor(0.0) = 0
+        ((0, 0), (-2.6, -0.6), (-3, -1)),  # floor(-2.1) = -3, floor(-0.1) = -1
+        ((10, -5), (-0.4, 0.49), (10, -5)),  # floor(10.1) = 10, floor(-4.01) = -5
+        ((0, 0), (2.4, -1.4), (2, -1)),  # floor(2.9) = 2; floor(-0.9) = -1
     ],
 )
-def test_growth_end_cell_eq16(bud, vector, cell_size, end):
-    got = growth_end_cell(np.array(bud), np.array(vector), cell_size)
+def test_growth_end_cell_eq16(bud, vector, end):
+    # G_New counts cells (the growth vector follows the grid, docs/algorithm.md).
+    got = growth_end_cell(np.array(bud), np.array(vector))
     assert tuple(int(v) for v in got) == end
+    many = growth_end_cell(np.array([bud, bud]), np.array([vector, vector]))
+    assert many.tolist() == [list(end), list(end)]
 
 
 def test_division_budget():

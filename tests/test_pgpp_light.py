@@ -23,6 +23,7 @@ from pgpp_geo.pgpp.light import (
     to_polar,
 )
 from pgpp_geo.pgpp.params import PGPPParams
+from pgpp_geo.pgpp.planner import resolve_cell_size
 from pgpp_geo.raster import Raster
 from pgpp_geo.world import World
 
@@ -309,8 +310,8 @@ GOAL = (30.0, 20.0)
 
 
 def field_for(world, **params):
-    p = PGPPParams(**params)
-    model = LightModel(world, Raster(world, p.cell_size, p.raster_mode), p)
+    p = PGPPParams(**{"cell_size": "unit", **params})  # the paper's grid: cells on integers
+    model = LightModel(world, Raster(world, resolve_cell_size(world, p), p.raster_mode), p)
     return model.field(np.array(BUD), NO_PLANT, np.random.default_rng(0))
 
 

@@ -98,9 +98,10 @@ def test_free_world_is_nearly_straight():
 
 
 def test_start_next_to_goal():
-    # The seed cell is already within one diagonal step of the light: zero iterations.
+    # On the unit grid the seed cell is already within one diagonal step of the light:
+    # zero iterations.
     world = World((0, 0, 20, 20), (5, 5), (6, 6))
-    result = plan_pgpp(world, seed=0)
+    result = plan_pgpp(world, seed=0, cell_size="unit")
     assert result.status is PlanStatus.SOLVED
     assert result.iterations == 0
     np.testing.assert_array_equal(result.path, [[5, 5], [6, 6]])

@@ -113,12 +113,13 @@ def growth_vector(
     )
 
 
-def growth_end_cell(bud_cell: np.ndarray, vector: np.ndarray, cell_size: float) -> np.ndarray:
+def growth_end_cell(bud_cell: np.ndarray, vector: np.ndarray) -> np.ndarray:
     """Eq. 16: the growth end cell, floor(x_B + rho_G cos(theta_G + alpha) + 0.5) per axis.
 
-    ``vector`` (2,) is G_New in world units; cells count in cell-size steps. Returns (2,) int.
+    ``bud_cell`` (2,) or (n, 2) int and ``vector`` G_New of the same shape, in cells;
+    returns the end cells, int64 of that shape.
     """
-    return np.floor(np.asarray(bud_cell) + np.asarray(vector) / cell_size + 0.5).astype(int)
+    return np.floor(np.asarray(bud_cell) + np.asarray(vector) + 0.5).astype(np.int64)
 
 
 def division_budget(start: np.ndarray, end: np.ndarray) -> int:

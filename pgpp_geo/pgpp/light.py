@@ -12,6 +12,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 if TYPE_CHECKING:
+    from pgpp_geo.geometry import Obstacle
     from pgpp_geo.pgpp.params import PGPPParams
     from pgpp_geo.raster import Raster
     from pgpp_geo.world import World
@@ -20,15 +21,20 @@ __all__ = [
     "SECTORS",
     "LightField",
     "LightModel",
+    "best_sector",
     "cell_keys",
+    "disk_offsets",
     "grid_shadow_cells",
     "in_sorted",
     "initial_intensity",
     "polar_axis_angle",
     "reference_half_disk",
+    "sector_area",
     "sector_mid_angles",
     "sector_sums",
+    "segments_meet",
     "shadow_polygon",
+    "shadow_segments",
     "to_polar",
 ]
 
@@ -262,15 +268,16 @@ class LightModel:
         self.params = params
         self.target = np.asarray(world.goal, dtype=float)
         self.origin = np.asarray(world.bounds[:2], dtype=float)
-        s = params.cell_size
-        k = math.ceil(params.reference_radius / s)
-        di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
-        offsets = np.column_stack([di.ravel(), dj.ravel()])
-        rho = np.hypot(offsets[:, 0], offsets[:, 1]) * s
-        keep = (rho > 0) & (rho < params.reference_radius)  # Eq. 9: 0 < rho < R
-        self.window = k
-        self.offsets = offsets[keep]  # (m, 2) int, cells of the full disk around a bud
-        self.offset_index = (offsets[keep] + k).T  # rows/cols into a blocked_window
+        self.cell_size = raster.cell_size
+        # R counts cells (docs/algorithm.md, "Units and the grid"); shadows need it in world units.
+        self.radius = params.reference_radius * self.cell_size
+        self.offsets = disk_offsets(params.reference_radius)  # (m, 2) int
+        k = self.window = int(np.abs(self.offsets).max(initial=0))
+        self.offset_index = (self.offsets + k).T  # rows/cols into a blocked_window
+        if params.shadow_model == "exact":
+            self._obstacle_bounds = np.array(
+                [o.bounds for o in world.obstacles], dtype=float
+            ).reshape(-1, 4)
 
     def field(
         self,
@@ -293,7 +300,7 @@ class LightModel:
         bud = self.raster.cell_centers(bud_cell.reshape(1, 2))[0]
         alpha = polar_axis_angle(bud, self.target)
         cells = bud_cell + self.offsets
-        centres = self.origin + cells * p.cell_size
+        centres = self.origin + cells * self.cell_size
         theta = to_polar(centres, bud, alpha)[1]
         in_range = np.abs(theta) <= math.pi / 2 + BOUNDARY_EPS  # Eq. 5 half disk
         k = self.window
@@ -305,7 +312,9 @@ class LightModel:
         cells_b, centres_b, theta_b = cells[blank], centres[blank], theta[blank]
         light = initial_intensity(centres_b, bud, self.target, p.light_coefficient)
         shadows: list = []
-        if p.shadow_model == "polygon":
+        if p.shadow_model == "exact":
+            shaded = self._exact_shadows(bud, centres_b)
+        elif p.shadow_model == "polygon":
             shaded, shadows = self._polygon_shadows(bud, alpha, centres_b)
         else:
             obstacle_cells = cells[in_range & blocked & self.raster.in_grid(cells)]
@@ -316,14 +325,39 @@ class LightModel:
             # Equal sectors hold 11 to 15 cell centres by their angle to the grid: weigh
             # each sector's sum by its area over its cell count (docs/algorithm.md, Eq. 10).
             counts = sector_sums(theta[in_range], np.ones(int(in_range.sum())))
-            area = p.reference_radius**2 * SECTOR_WIDTH / 2 / p.cell_size**2
+            area = sector_area(p.reference_radius)
             sums = sums * np.divide(area, counts, out=np.zeros(SECTORS), where=counts > 0)
-        return LightField(alpha, cells_b, light, shaded, sums, _best_sector(sums, rng), shadows)
+        return LightField(alpha, cells_b, light, shaded, sums, best_sector(sums, rng), shadows)
+
+    def shadows(self, bud: np.ndarray, alpha: float) -> list:
+        """Shadow polygons (shapely) in the range of a bud at ``bud`` (2,), for drawing."""
+        return self._polygon_shadows(bud, alpha, np.empty((0, 2)))[1]
+
+    def _exact_shadows(self, bud: np.ndarray, centres: np.ndarray) -> np.ndarray:
+        """Which of ``centres`` (n, 2) lie in the shadow of an obstacle's part in range.
+
+        The pure-numpy reference of the compiled kernel (kernel.light_fields).
+        """
+        r = self.radius
+        b = self._obstacle_bounds
+        near = np.flatnonzero(
+            (b[:, 0] <= bud[0] + r)
+            & (b[:, 2] >= bud[0] - r)
+            & (b[:, 1] <= bud[1] + r)
+            & (b[:, 3] >= bud[1] - r)
+        )
+        shaded = np.zeros(len(centres), dtype=bool)
+        if not len(near) or not len(centres):
+            return shaded
+        steps = shadow_segments(centres, bud, self.target, r)
+        for k in near:
+            shaded |= segments_meet(self.world.obstacles[k], centres, steps)
+        return shaded
 
     def _polygon_shadows(
         self, bud: np.ndarray, alpha: float, centres: np.ndarray
     ) -> tuple[np.ndarray, list]:
-        radius = self.params.reference_radius
+        radius = self.radius
         half_disk = reference_half_disk(bud, alpha, radius)
         reach = float(np.hypot(*(bud - self.target))) + 2 * radius  # past the whole range
         shadows = []
@@ -340,7 +374,7 @@ class LightModel:
     def _grid_shadows(
         self, bud: np.ndarray, obstacle_cells: np.ndarray, cells: np.ndarray
     ) -> np.ndarray:
-        s = self.params.cell_size
+        s = self.cell_size
         shaded_set = grid_shadow_cells(
             (bud - self.origin) / s, (self.target - self.origin) / s, obstacle_cells
         )
@@ -350,7 +384,95 @@ class LightModel:
         return in_sorted(cell_keys(cells), shaded_keys)
 
 
-def _best_sector(sums: np.ndarray, rng: np.random.Generator) -> int:
+def disk_offsets(radius: float) -> np.ndarray:
+    """Cell offsets of the full disk 0 < rho < R around a bud (Eq. 9), (m, 2) int.
+
+    ``radius`` is R in cells; the order (row-major over the square) fixes the order of
+    the sums.
+    """
+    k = math.ceil(radius)
+    di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+    offsets = np.column_stack([di.ravel(), dj.ravel()])
+    rho = np.hypot(offsets[:, 0], offsets[:, 1])
+    return offsets[(rho > 0) & (rho < radius)]
+
+
+def sector_area(radius: float) -> float:
+    """Area of one 15-degree sector of the reference disk, in cells (R in cells)."""
+    return radius**2 * SECTOR_WIDTH / 2
+
+
+def shadow_segments(
+    centres: np.ndarray, bud: np.ndarray, target: np.ndarray, radius: float
+) -> np.ndarray:
+    """From each cell centre towards the light, up to where the ray leaves the bud's disk.
+
+    A cell in the half disk lies in the shadow of an obstacle's part inside the range iff
+    this segment meets the obstacle (the shadow ``hull(C, C') - C`` of a convex part C is
+    the set of points whose segment to the light crosses C).
+
+    Parameters
+    ----------
+    centres : (n, 2) float
+        Points inside the disk of radius ``radius`` around ``bud``.
+    bud, target : (2,) float
+    radius : float
+        R in world units.
+
+    Returns
+    -------
+    (n, 2) float
+        Step vectors ``d``: the segment is ``centre + t d``, t in [0, 1]; it ends at the
+        light when the light is inside the disk.
+    """
+    e = target - centres
+    f = centres - bud
+    qa = (e * e).sum(axis=1)
+    qb = 2.0 * (f * e).sum(axis=1)
+    qc = (f * f).sum(axis=1) - radius * radius
+    root = -qb + np.sqrt(np.maximum(qb * qb - 4.0 * qa * qc, 0.0))
+    # A centre on the light itself (qa = 0) has a segment of length zero: no shadow.
+    t = np.divide(root, 2.0 * qa, out=np.zeros(len(qa)), where=qa > 0)
+    return np.minimum(t, 1.0)[:, None] * e
+
+
+def segments_meet(obstacle: Obstacle, starts: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Whether each closed segment ``starts + t steps`` meets the closed ``obstacle``.
+
+    Parameters
+    ----------
+    obstacle : Circle or Rectangle
+    starts, steps : (n, 2) float
+
+    Returns
+    -------
+    (n,) bool
+    """
+    if obstacle.kind == "circle":
+        c = np.asarray(obstacle.center)
+        dd = (steps * steps).sum(axis=1)
+        t = np.divide(((c - starts) * steps).sum(axis=1), dd, out=np.zeros(len(dd)), where=dd > 0)
+        off = starts + np.clip(t, 0.0, 1.0)[:, None] * steps - c
+        return (off * off).sum(axis=1) <= obstacle.radius**2
+    axes = obstacle.axes
+    p = (starts - np.asarray(obstacle.center)) @ axes.T
+    q = steps @ axes.T
+    half = np.asarray(obstacle.size) / 2
+    t0 = np.zeros(len(starts))
+    t1 = np.ones(len(starts))
+    ok = np.ones(len(starts), dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for k in range(2):
+            flat = q[:, k] == 0.0
+            ok &= ~(flat & (np.abs(p[:, k]) > half[k]))
+            ta = (-half[k] - p[:, k]) / q[:, k]
+            tb = (half[k] - p[:, k]) / q[:, k]
+            t0 = np.where(flat, t0, np.maximum(t0, np.minimum(ta, tb)))
+            t1 = np.where(flat, t1, np.minimum(t1, np.maximum(ta, tb)))
+    return ok & (t0 <= t1)
+
+
+def best_sector(sums: np.ndarray, rng: np.random.Generator) -> int:
     """The brightest sector; ties go to the one nearest the polar axis, then at random."""
     top = np.flatnonzero(sums >= sums.max() - 1e-12)
     if len(top) == 1:

@@ -9,19 +9,25 @@ from typing import Any, Literal
 
 from pgpp_geo.errors import ParameterError
 
-__all__ = ["PGPPParams"]
+__all__ = ["CELL_SIZE_NAMES", "PGPPParams"]
+
+# Named resolutions: chosen from the world, or the paper's grid of one world unit.
+CELL_SIZE_NAMES = ("auto", "unit")
 
 
 @dataclass(frozen=True)
 class PGPPParams:
     """Parameters of PGPP. Defaults are the paper's Table 1 unless marked as a choice.
 
-    Every length is in world units; with the default cell size of 1 they are the
-    paper's grid units. See ``docs/algorithm.md`` for the reason behind each choice.
+    Table 1's lengths (R, and the growth vectors of Eqs. 12-16) count grid cells, as in
+    the paper, so they follow the resolution: ``cell_size`` (world units per cell) is
+    ``"auto"`` (chosen from the world, :func:`pgpp_geo.raster.auto_cell_size`), ``"unit"``
+    (one world unit, the paper's grid) or a number. ``goal_tolerance`` is in world units.
+    See ``docs/algorithm.md`` for the reason behind each choice.
     """
 
     # --- Table 1 ---
-    reference_radius: float = 10.0  # R: radius of the bud's reference half disk (Eq. 5)
+    reference_radius: float = 10.0  # R: radius of the bud's reference half disk, cells (Eq. 5)
     light_coefficient: float = 0.05  # K_L1: light intensity coefficient (Eq. 6)
     shadow_coefficient: float = 0.3  # K_L2: fraction of light a shadow removes (Eq. 8)
     branch_age_threshold: int = 8  # Age_Bran-off: branch age at which a bud may branch (Eq. 11)
@@ -39,8 +45,12 @@ class PGPPParams:
     max_growth_rate: float | None = None  # G_rmax (Eq. 14); None: K_G1*BAP + K_G2, continuous
     branch_top_sectors: int = 5  # a new bud takes one of its parent's this many brightest sectors
     normalize_gravity: bool = True  # G_R as a unit vector; False: Eq. 15's raw start->goal vector
-    shadow_model: Literal["polygon", "grid"] = "polygon"  # exact shapely shadows, or Eq. 7 cells
-    cell_size: float = 1.0  # grid cell edge; the paper's grid is 1
+    # exact: analytic shadows of the true shapes (compiled); polygon: the same from shapely
+    # polygons (circles as 256-gons, the reference); grid: Eq. 7's shadow lines over cells
+    shadow_model: Literal["exact", "polygon", "grid"] = "exact"
+    # grid cell edge in world units: "auto" from the world's extent and gaps, "unit" = 1
+    # (the paper's grid), or a number > 0
+    cell_size: float | Literal["auto", "unit"] = "auto"
     raster_mode: Literal["conservative", "center"] = "conservative"  # which cells are obstacles
     goal_tolerance: float | None = None  # a cell this close with a free segment reaches the light
     # None: one diagonal step, cell_size * sqrt(2)
@@ -52,7 +62,7 @@ class PGPPParams:
     stuck_rule: Literal["die", "slide"] = "die"  # Fig. 5c: a blocked bud dies, or slides on
 
     def __post_init__(self) -> None:
-        positive = ("reference_radius", "light_coefficient", "cell_size", "best_auxin")
+        positive = ("reference_radius", "light_coefficient", "best_auxin")
         for name in positive:
             self._check(name, getattr(self, name) > 0, "must be > 0")
         nonneg = (
@@ -77,8 +87,18 @@ class PGPPParams:
         if self.goal_tolerance is not None:
             self._check("goal_tolerance", self.goal_tolerance > 0, "must be > 0")
         self._check(
-            "shadow_model", self.shadow_model in ("polygon", "grid"), "must be polygon or grid"
+            "shadow_model",
+            self.shadow_model in ("exact", "polygon", "grid"),
+            "must be exact, polygon or grid",
         )
+        if isinstance(self.cell_size, str):
+            self._check("cell_size", self.cell_size in CELL_SIZE_NAMES, "must be auto, unit or > 0")
+        else:
+            self._check(
+                "cell_size",
+                not isinstance(self.cell_size, bool) and self.cell_size > 0,
+                "must be auto, unit or > 0",
+            )
         self._check(
             "sector_weighting",
             self.sector_weighting in ("area", "count"),
@@ -110,12 +130,11 @@ class PGPPParams:
             return self.max_growth_rate
         return self.rate_rise_slope * self.best_auxin + self.rate_rise_intercept
 
-    @property
-    def reach_tolerance(self) -> float:
-        """Distance from a cell centre to the goal that counts as reaching the light."""
+    def reach_tolerance(self, cell_size: float) -> float:
+        """Distance (world units) from a cell centre to the goal that reaches the light."""
         if self.goal_tolerance is not None:
             return self.goal_tolerance
-        return self.cell_size * math.sqrt(2.0) + 1e-9
+        return cell_size * math.sqrt(2.0) + 1e-9
 
     @classmethod
     def from_strings(cls, pairs: dict[str, str], base: PGPPParams | None = None) -> PGPPParams:
@@ -153,6 +172,8 @@ def _parse_value(name: str, text: str, current: Any, field: dataclasses.Field) -
             return int(text)
         if annotation.startswith("Literal"):
             return text
+        if "Literal" in annotation and text in CELL_SIZE_NAMES:
+            return text  # a named resolution; __post_init__ checks the name
         return float(text)
     except ValueError:
         raise ParameterError(

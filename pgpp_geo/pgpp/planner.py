@@ -12,27 +12,25 @@ import numpy as np
 
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.pgpp.growth import (
-    DIVISION_DEAD,
-    DIVISION_REACHED,
-    auxin_concentration,
-    divide,
-    gravity_vector,
-    growth_end_cell,
-    growth_rate,
-    growth_vector,
-    should_branch,
+from pgpp_geo.pgpp import kernel
+from pgpp_geo.pgpp.growth import gravity_vector
+from pgpp_geo.pgpp.kernel import LightKernel, fparams_for
+from pgpp_geo.pgpp.light import (
+    SECTOR_WIDTH,
+    LightModel,
+    cell_keys,
+    disk_offsets,
+    sector_mid_angles,
 )
-from pgpp_geo.pgpp.light import SECTOR_WIDTH, LightField, LightModel, sector_mid_angles
 from pgpp_geo.pgpp.params import PGPPParams
-from pgpp_geo.pgpp.plant import Bud, Plant
-from pgpp_geo.raster import Raster
+from pgpp_geo.pgpp.plant import Plant
+from pgpp_geo.raster import auto_cell_size, raster_for
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, seeded_rng, validated_result
 from pgpp_geo.smoothing import shortcut_path
 from pgpp_geo.world import World
 
-__all__ = ["plan_pgpp"]
+__all__ = ["plan_pgpp", "resolve_cell_size"]
 
 NAME = "pgpp"
 
@@ -81,8 +79,22 @@ def plan_pgpp(
     return _Growth(world, params, seeded_rng(seed), seed, recorder).run()
 
 
+def resolve_cell_size(world: World, params: PGPPParams) -> float:
+    """The grid's cell size in world units: ``params.cell_size`` with its names resolved."""
+    if params.cell_size == "auto":
+        return auto_cell_size(world)
+    if params.cell_size == "unit":
+        return 1.0
+    return float(params.cell_size)
+
+
 class _Growth:
-    """One plan's state: the plant, its light model and the counters."""
+    """One plan's state: the plant, the light and the counters.
+
+    Steps 2 and 5 run in the compiled kernels (:mod:`pgpp_geo.pgpp.kernel`) for all live
+    buds at once; the generator is drawn from here, in the order the paper's steps use
+    it, so a seed gives the same plan whichever light model is used.
+    """
 
     def __init__(
         self,
@@ -99,12 +111,21 @@ class _Growth:
         self.recorder = recorder
         self.goal = np.asarray(world.goal, dtype=float)
         self.start = np.asarray(world.start, dtype=float)
+        self.origin = np.asarray(world.bounds[:2], dtype=float)
         self.checker = checker_for(world)
-        self.raster = Raster(world, params.cell_size, params.raster_mode)
-        self._blocked: dict[tuple[int, int], bool] = {}
+        self.cell_size = resolve_cell_size(world, params)
+        self.raster = raster_for(world, self.cell_size, params.raster_mode)
+        self.tolerance = params.reach_tolerance(self.cell_size)
+        self.offsets = disk_offsets(params.reference_radius)
+        self.reach = int(np.abs(self.offsets).max(initial=0))
         self.plant: Plant | None = None  # until the seed germinates
         self.iterations = 0
         self.branches = 0
+        # The reference light model (per bud, numpy and shapely) for the polygon and grid
+        # shadows, and for drawing shadow outlines in a recording.
+        self.light: LightModel | None = None
+        if params.shadow_model != "exact" or recorder is not None:
+            self.light = LightModel(world, self.raster, params)
 
     # -- step 1 --------------------------------------------------------------------------
 
@@ -118,8 +139,11 @@ class _Growth:
         if status is None and seed_cell is None:
             status = PlanStatus.NO_LIVE_BUDS  # no free cell in sight of the start: no seed
         if seed_cell is not None:
-            self.plant = Plant(seed_cell)
-            self.light = LightModel(self.world, self.raster, self.params)
+            goal_cell = self.raster.cell_of(self.goal)
+            lo = np.minimum(seed_cell, goal_cell) - self.reach - 1
+            hi = np.maximum(seed_cell, goal_cell) + self.reach + 1
+            self.plant = Plant(seed_cell, self.raster, (*lo.tolist(), *hi.tolist()))
+            self.reach_cells = self._reach_cells()
             self.gravity = gravity_vector(self.start, self.goal, self.params.normalize_gravity)
             status, reached = self._grow()
             if reached is not None:
@@ -135,9 +159,12 @@ class _Growth:
             time_s=elapsed,
             seed=self.seed,
             cell_divisions=plant.divisions if plant is not None else 0,
-            buds=len(plant.buds) if plant is not None else 0,
+            buds=plant.n_buds if plant is not None else 0,
             branches=self.branches,
-            extra={"plant_cells": len(plant) if plant is not None else 0},
+            extra={
+                "plant_cells": len(plant) if plant is not None else 0,
+                "cell_size": self.cell_size,
+            },
             explored=self._branches() if plant is not None else (),
         )
         if self.recorder:
@@ -146,11 +173,7 @@ class _Growth:
 
     def _branches(self) -> tuple[np.ndarray, ...]:
         """Each bud's cells from its germination cell, as world polylines."""
-        return tuple(
-            self.raster.cell_centers(np.array(b.cells, dtype=int))
-            for b in self.plant.buds
-            if len(b.cells) > 1
-        )
+        return tuple(self.raster.cell_centers(cells) for cells in self.plant.branches())
 
     def _seed_cell(self) -> tuple[int, int] | None:
         """Where the seed germinates: the nearest free cell whose centre the start sees.
@@ -169,121 +192,93 @@ class _Growth:
                 return int(cells[k, 0]), int(cells[k, 1])
         return None
 
-    def _grow(self) -> tuple[PlanStatus | None, tuple[int, int] | None]:
-        if self._reaches(*self.plant.seed_cell):
-            return None, self.plant.seed_cell
-        for iteration in range(1, self.params.max_iterations + 1):
-            live = self.plant.live_buds()
-            if not live:
-                return PlanStatus.NO_LIVE_BUDS, None
-            self.iterations = iteration
-            reached = self._iteration(iteration, live)
-            if reached is not None:
-                return None, reached
-        if not self.plant.live_buds():
-            return PlanStatus.NO_LIVE_BUDS, None
-        return PlanStatus.ITERATION_LIMIT, None
+    def _reach_cells(self) -> np.ndarray:
+        """Cells whose centre reaches the light: within the tolerance, free segment, (r, 2)."""
+        k = math.ceil(self.tolerance / self.cell_size) + 1
+        base = self.raster.cell_of(self.goal)
+        di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+        cells = base + np.column_stack([di.ravel(), dj.ravel()])
+        keep = [
+            c
+            for c, centre in zip(cells, self.raster.cell_centers(cells), strict=True)
+            if math.dist(centre, self.goal) <= self.tolerance
+            and self.checker.segment_free(centre, self.goal)
+        ]
+        return np.array(keep, dtype=np.int64).reshape(-1, 2)
 
-    def _iteration(self, iteration: int, live: list[Bud]) -> tuple[int, int] | None:
-        p = self.params
-        events: list[str] = []
-        # Step 2: light in every live bud's reference range.
-        keys = self.plant.keys()
-        fields = {b.id: self.light.field(np.array(b.cell), keys, self.rng) for b in live}
-        # Step 3: random branching; a new bud takes one of its parent's brightest sectors.
-        growing: list[Bud] = []
-        for bud in live:
-            growing.append(bud)
-            if should_branch(bud.branch_age, p, self.rng):
-                top = fields[bud.id].brightest(p.branch_top_sectors)
-                child = self.plant.sprout(bud, int(self.rng.choice(top)))
-                fields[child.id] = fields[bud.id]
-                growing.append(child)
-                self.branches += 1
-                if self.recorder:
-                    events.append(f"bud {bud.id} branched: bud {child.id} at {bud.cell}")
-        # Step 4: growth vectors.
-        sectors = np.array(
+    def _reaches(self, cell: tuple[int, int]) -> bool:
+        return bool(((self.reach_cells == cell).all(axis=1)).any())
+
+    def _grow(self) -> tuple[PlanStatus | None, int | None]:
+        if self._reaches(self.plant.seed_cell):
+            return None, 0
+        plant, p = self.plant, self.params
+        light = LightKernel(self.world, self.raster, p)
+        fparams = fparams_for(p, self.world, self.cell_size, self.gravity, self.tolerance)
+        iparams = np.array(
             [
-                b.inherited_sector if b.inherited_sector is not None else fields[b.id].best
-                for b in growing
-            ]
+                p.branch_age_threshold, p.branch_top_sectors, p.raster_mode != "conservative",
+                p.stuck_rule == "slide", self.reach, *self.raster.shape,
+            ],
+            dtype=np.int64,
+        )  # fmt: skip
+        scratch = _scratch(64)
+        need = np.zeros(7, dtype=np.int64)
+        # One iteration per call when each is recorded or lit by the reference model.
+        stepwise = self.recorder is not None or p.shadow_model != "exact"
+        given = None
+        while True:
+            left = p.max_iterations - int(plant.counts[kernel.C_ITERATIONS])
+            if left <= 0:
+                live = plant.bud_alive.any()
+                return (PlanStatus.ITERATION_LIMIT if live else PlanStatus.NO_LIVE_BUDS), None
+            if p.shadow_model != "exact" and given is None:
+                given = self._reference_light()
+            if given is not None:
+                n = len(given[0])
+                scratch[3][:n], scratch[4][:n], scratch[5][:n] = given
+            code, row = kernel.grow(
+                plant.kernel_state(self.reach_cells), light.light_inputs(plant), fparams,
+                iparams, self.rng, 1 if stepwise else left, given is not None, scratch, need,
+            )  # fmt: skip
+            self.iterations = int(plant.counts[kernel.C_ITERATIONS])
+            self.branches = int(plant.counts[kernel.C_BRANCHES])
+            if code == kernel.ROOM:
+                plant.ensure_window(*need[:4].tolist())
+                plant.reserve(int(need[4]), int(need[5]))
+                if need[6] > len(scratch[1]):
+                    scratch = _scratch(int(need[6]))
+                continue
+            given = None
+            if self.recorder and code != kernel.NO_LIVE_BUDS:
+                self._record(scratch, row if code == kernel.REACHED_LIGHT else -1)
+            if code == kernel.REACHED_LIGHT:
+                return None, row
+            if code == kernel.NO_LIVE_BUDS:
+                return PlanStatus.NO_LIVE_BUDS, None
+
+    def _reference_light(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Step 2 by the per-bud reference model (polygon or grid shadows) for the live buds.
+
+        Returns sums (n, 12), alpha (n,) and best (n,) (the order of the kernel's scratch),
+        ties already broken by the generator.
+        """
+        keys = np.sort(cell_keys(self.plant.cells))
+        cells = self.plant.bud_cell[self.plant.live_buds()]
+        fields = [self.light.field(c, keys, self.rng) for c in cells]
+        return (
+            np.array([f.sums for f in fields]).reshape(-1, 12),
+            np.array([f.alpha for f in fields]),
+            np.array([f.best for f in fields], dtype=np.int64),
         )
-        li_max = np.array([fields[b.id].sums[s] for b, s in zip(growing, sectors, strict=True)])
-        ages = np.array([b.branch_age for b in growing], dtype=float)
-        auxin = auxin_concentration(li_max, ages, ages.max(), p)
-        rate = growth_rate(auxin, p)
-        directions = np.array(
-            [fields[b.id].sector_direction(s) for b, s in zip(growing, sectors, strict=True)]
-        )
-        last = np.array([b.last_vector for b in growing])
-        vectors = growth_vector(directions, rate, self.gravity, last, p)
-        if self.recorder:
-            self._record_before_growth(
-                iteration, growing, fields, sectors, directions, rate, last, vectors
-            )
-        # Step 5: cell division, buds in order of germination.
-        reached = None
-        for bud, vector in zip(growing, vectors, strict=True):
-            bud.inherited_sector = None
-            bud.last_vector = vector
-            end = growth_end_cell(np.array(bud.cell), vector, p.cell_size)
-            cells, outcome = divide(
-                bud.cell,
-                (int(end[0]), int(end[1])),
-                vector,
-                self._free,
-                self._diagonal_ok,
-                self._reaches,
-                slide=p.stuck_rule == "slide",
-            )
-            self.plant.grow(bud, cells)
-            if outcome == DIVISION_DEAD:
-                bud.alive = False
-                if self.recorder:
-                    events.append(f"bud {bud.id} died at {bud.cell}: no free direction")
-            elif outcome == DIVISION_REACHED:
-                reached = bud.cell
-                if self.recorder:
-                    events.append(f"bud {bud.id} reached the light at {bud.cell}")
-                break
-        if self.recorder:
-            self._record_after_growth(auxin, rate, events)
-        return reached
-
-    # -- growth tests ----------------------------------------------------------------------
-
-    def _obstacle(self, i: int, j: int) -> bool:
-        cell = (i, j)
-        hit = self._blocked.get(cell)
-        if hit is None:
-            hit = bool(self.raster.blocked(np.array([cell]))[0])
-            self._blocked[cell] = hit
-        return hit
-
-    def _free(self, i: int, j: int) -> bool:
-        return (i, j) not in self.plant and not self._obstacle(i, j)
-
-    def _diagonal_ok(self, i: int, j: int, di: int, dj: int) -> bool:
-        # On the conservative raster a diagonal between two free cells stays inside their
-        # squares; on the centre raster it could clip an obstacle corner.
-        if self.params.raster_mode == "conservative":
-            return True
-        return not (self._obstacle(i + di, j) or self._obstacle(i, j + dj))
-
-    def _reaches(self, i: int, j: int) -> bool:
-        centre = self.raster.cell_centers(np.array([[i, j]]))[0]
-        if math.dist(centre, self.goal) > self.params.reach_tolerance:
-            return False
-        return self.checker.segment_free(centre, self.goal)
 
     # -- step 6 --------------------------------------------------------------------------
 
-    def _path_to(self, cell: tuple[int, int]) -> np.ndarray:
-        lineage = self.plant.lineage(cell)
-        points = self.raster.cell_centers(np.array(lineage, dtype=int))
+    def _path_to(self, row: int) -> np.ndarray:
+        lineage = self.plant.lineage(row)
+        points = self.raster.cell_centers(self.plant.cells[lineage])
         if self.params.path_output == "growth_points":
-            points = self._chords(points, [c in self.plant.growth_points for c in lineage])
+            points = self._chords(points, self.plant.knot[lineage].copy())
         if not np.array_equal(points[0], self.start):
             points = np.vstack([self.start, points])
         if not np.array_equal(points[-1], self.goal):
@@ -292,7 +287,7 @@ class _Growth:
             points = shortcut_path(self.world, points)
         return points
 
-    def _chords(self, points: np.ndarray, knots: list[bool]) -> np.ndarray:
+    def _chords(self, points: np.ndarray, knots: np.ndarray) -> np.ndarray:
         """Straight segments between growth points, where the exact check finds them free.
 
         A piece whose chord is not free (a bud slid round an obstacle, Fig. 5b) keeps
@@ -310,89 +305,122 @@ class _Growth:
 
     # -- recording (only called when a recorder is enabled) -----------------------------
 
-    def _centres(self, buds: list[Bud]) -> np.ndarray:
-        return self.raster.cell_centers(np.array([b.cell for b in buds], dtype=int))
+    def _centres(self, cells: np.ndarray) -> np.ndarray:
+        return self.raster.cell_centers(np.asarray(cells, dtype=np.int64).reshape(-1, 2))
+
+    def _record(self, scratch: tuple, reached: int) -> None:
+        """Record the iteration the kernel just ran, from its ``scratch`` outputs."""
+        plant = self.plant
+        n_live = int(plant.counts[kernel.C_LIVE])
+        g = int(plant.counts[kernel.C_GROWING])
+        live, growing, rows, sums, alpha, _, sectors, auxin, rate, vectors = scratch[:10]
+        outcome, _, from_cells, last = scratch[10:]
+        growing, rows, sectors = growing[:g], rows[:g], sectors[:g]
+        self._record_before_growth(
+            self.iterations, growing, from_cells[:g], rows, alpha, sums, sectors, rate[:g],
+            last[:g], vectors[:g],
+        )  # fmt: skip
+        sprouted = ~np.isin(growing, live[:n_live])
+        events = [
+            f"bud {plant.bud_parent[b]} branched: bud {b} at {tuple(from_cells[k].tolist())}"
+            for k, b in enumerate(growing)
+            if sprouted[k]
+        ]
+        events += [
+            f"bud {b} died at {tuple(plant.bud_cell[b].tolist())}: no free direction"
+            for k, b in enumerate(growing)
+            if outcome[k] == kernel.DEAD
+        ]
+        if reached >= 0:
+            b = growing[-1]
+            events.append(f"bud {b} reached the light at {tuple(plant.bud_cell[b].tolist())}")
+        self._record_after_growth(auxin[:g], rate[:g], events)
 
     def _record_before_growth(
         self,
         iteration: int,
-        buds: list[Bud],
-        fields: dict[int, LightField],
+        buds: np.ndarray,
+        cells: np.ndarray,
+        rows: np.ndarray,
+        alpha: np.ndarray,
+        all_sums: np.ndarray,
         sectors: np.ndarray,
-        directions: np.ndarray,
         rate: np.ndarray,
         last: np.ndarray,
         vectors: np.ndarray,
     ) -> None:
         rec = self.recorder
         rec.set_iteration(iteration)
-        origins = self._centres(buds)
-        radius = self.params.reference_radius
+        origins = self._centres(cells)
+        radius = self.params.reference_radius * self.cell_size
         wedges, best = [], []
-        sums = np.array([fields[b.id].sums for b in buds])  # (n, 12); inf where the light is
+        sums = all_sums[rows]  # (n, 12); inf where the light is
         finite = sums[np.isfinite(sums)]
         peak = float(finite.max()) if finite.size and finite.max() > 0 else 1.0
-        alpha = (40 + 100 * np.clip(np.nan_to_num(sums / peak, posinf=1.0), 0, 1)).ravel()
+        opacity = (40 + 100 * np.clip(np.nan_to_num(sums / peak, posinf=1.0), 0, 1)).ravel()
         mids = sector_mid_angles()
-        for bud, origin, chosen in zip(buds, origins, sectors, strict=True):
-            field = fields[bud.id]
+        for origin, row, chosen in zip(origins, rows, sectors, strict=True):
             for k in range(12):
-                wedges.append(_wedge(origin, field.alpha + mids[k], radius))
+                wedges.append(_wedge(origin, alpha[row] + mids[k], radius))
             best.append(wedges[-12 + chosen])
-        colours = np.column_stack([np.tile([255, 200, 0], (len(alpha), 1)), alpha])
+        colours = np.column_stack([np.tile([255, 200, 0], (len(opacity), 1)), opacity])
         rec.lines("light/sectors", wedges, colors=colours.astype(np.uint8))
         labels = [
-            f"bud {b.id}: sector {k + 1}, Li {fields[b.id].sums[k]:.3g}"
-            for b, k in zip(buds, sectors, strict=True)
+            f"bud {b}: sector {k + 1}, Li {s[k]:.3g}"
+            for b, k, s in zip(buds, sectors, sums, strict=True)
         ]
         rec.lines("light/best", best, colors=(255, 230, 0, 255), labels=labels)
         shadows = [
             np.asarray(ring.coords)
-            for b in buds
-            for shadow in fields[b.id].shadows
+            for origin, row in zip(origins, rows, strict=True)
+            for shadow in self.light.shadows(origin, alpha[row])
             for geom in getattr(shadow, "geoms", [shadow])
             for ring in [geom.exterior]
         ]
         rec.lines("light/shadows", shadows, colors=(60, 60, 90, 255))
+        angles = alpha[rows] + mids[sectors]
+        directions = np.column_stack([np.cos(angles), np.sin(angles)])
         n = len(buds)
+        s = self.cell_size  # vectors count cells; the world is drawn in world units
         rec.arrows(
             "plant/vectors/light",
             origins,
-            directions * rate[:, None] * 2,
+            directions * rate[:, None] * 2 * s,
             colors=(255, 200, 0, 255),
         )
         rec.arrows(
             "plant/vectors/gravity",
             origins,
-            np.tile(self.gravity, (n, 1)),
+            np.tile(self.gravity * s, (n, 1)),
             colors=(120, 80, 40, 255),
         )
-        rec.arrows("plant/vectors/last", origins, last, colors=(150, 150, 150, 255))
-        rec.arrows("plant/vectors/new", origins, vectors, colors=(0, 160, 255, 255))
+        rec.arrows("plant/vectors/last", origins, last * s, colors=(150, 150, 150, 255))
+        rec.arrows("plant/vectors/new", origins, vectors * s, colors=(0, 160, 255, 255))
 
     def _record_after_growth(self, auxin: np.ndarray, rate: np.ndarray, events: list[str]) -> None:
         rec = self.recorder
-        buds = self.plant.buds
-        live = [b for b in buds if b.alive]
-        dead = [b for b in buds if not b.alive]
-        palette = _palette(np.array([b.id for b in live], dtype=int))
+        alive = self.plant.bud_alive
+        live = np.flatnonzero(alive)
+        dead = np.flatnonzero(~alive)
+        bud_cell = self.plant.bud_cell
         rec.points(
             "plant/buds",
-            self._centres(live) if live else np.empty((0, 2)),
-            colors=palette,
-            radii=0.6,
-            labels=[str(b.id) for b in live],
+            self._centres(bud_cell[live]),
+            colors=_palette(live),
+            radii=0.6 * self.cell_size,
+            labels=[str(b) for b in live],
         )
         rec.points(
             "plant/dead",
-            self._centres(dead) if dead else np.empty((0, 2)),
+            self._centres(bud_cell[dead]),
             colors=(90, 90, 90, 255),
-            radii=0.4,
+            radii=0.4 * self.cell_size,
         )
         rec.lines("plant/branches", list(self._branches()), colors=(40, 170, 60, 255))
         for message in events:
             rec.text(message)
-        distances = np.hypot(*(self._centres(live) - self.goal).T) if live else np.array([math.nan])
+        centres = self._centres(bud_cell[live])
+        distances = np.hypot(*(centres - self.goal).T) if len(live) else np.array([math.nan])
         rec.scalars(
             {
                 "buds": float(len(live)),
@@ -402,6 +430,25 @@ class _Growth:
                 "cells": float(len(self.plant)),
             }
         )
+
+
+def _scratch(capacity: int) -> tuple:
+    """Work and output arrays of :func:`pgpp_geo.pgpp.kernel.grow` for ``capacity`` buds."""
+    ints = [np.zeros(capacity, dtype=np.int64) for _ in range(3)]
+    return (
+        *ints,
+        np.zeros((capacity, 12)),  # sums
+        np.zeros(capacity),  # alpha
+        np.zeros(capacity, dtype=np.int64),  # best
+        np.zeros(capacity, dtype=np.int64),  # sector
+        np.zeros(capacity),  # auxin
+        np.zeros(capacity),  # rate
+        np.zeros((capacity, 2)),  # vectors
+        np.zeros(capacity, dtype=np.int64),  # outcome
+        np.zeros(capacity, dtype=np.int64),  # new cells
+        np.zeros((capacity, 2), dtype=np.int64),  # cell each grew from
+        np.zeros((capacity, 2)),  # G_Last before the growth
+    )
 
 
 def _wedge(origin: np.ndarray, mid: float, radius: float, points: int = 4) -> np.ndarray:

@@ -1,113 +1,250 @@
-"""The plant: its cells with their parents, and its buds."""
+"""The plant: its cells with their parents, its buds, and the grid window it grows in (arrays).
+
+Cells and buds are rows of arrays, not objects, so the compiled kernels
+(:mod:`pgpp_geo.pgpp.kernel`) read and extend them in place. The plant also keeps a local
+window of the grid around itself: ``occupied`` (1 = obstacle or off the grid) copied from the
+raster, and ``index`` (the plant cell on each grid cell, -1 if none). The window grows as the
+plant does, so memory follows the plant's extent, not the world's.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from pgpp_geo.pgpp.light import cell_keys
+from pgpp_geo.pgpp import kernel
+from pgpp_geo.raster import Raster
 
-__all__ = ["Bud", "Plant"]
+__all__ = ["Plant"]
 
 Cell = tuple[int, int]
 
+# Initial capacity of the cell and bud arrays; they double when full.
+_INITIAL_CELLS = 1024
+_INITIAL_BUDS = 64
+# Extra cells on every side when the window grows, besides doubling.
+_WINDOW_MARGIN = 32
 
-@dataclass
-class Bud:
-    """One growing tip.
 
-    Attributes
-    ----------
-    id : int
-        Order of germination: buds grow in this order ("the branch that appears first
-        will grow first").
-    cell : (int, int)
-        The cell the bud is on.
-    branch_age : int
-        Divisions since the bud's branch last germinated (Sect. 3.2); Eq. 11 and the
-        Age of Eq. 13.
-    parent : int or None
-        The bud it branched from.
-    last_vector : (2,) float
-        Its growth vector of the last iteration (G_Last, Eq. 12); zero when new.
-    inherited_sector : int or None
-        For a bud that has just germinated: the sector of its parent's light it takes
-        (Sect. 3.2), used instead of its own light in its first iteration.
-    cells : list of (int, int)
-        The cells the bud has grown, from its germination cell, for drawing branches.
-    """
-
-    id: int
-    cell: Cell
-    branch_age: int = 1
-    parent: int | None = None
-    alive: bool = True
-    last_vector: np.ndarray = field(default_factory=lambda: np.zeros(2))
-    inherited_sector: int | None = None
-    cells: list[Cell] = field(default_factory=list)
+def _grown(array: np.ndarray, size: int) -> np.ndarray:
+    """``array`` with room for at least ``size`` rows (doubling), contents kept."""
+    if len(array) >= size:
+        return array
+    out = np.empty((max(size, 2 * len(array)), *array.shape[1:]), dtype=array.dtype)
+    out[: len(array)] = array
+    return out
 
 
 class Plant:
-    """Cells of the plant and their parents; a cell of the plant blocks every other branch.
+    """Cells of the plant and their parents, and its buds; a plant cell blocks every branch.
+
+    The compiled :func:`pgpp_geo.pgpp.kernel.grow` grows it in place through
+    :meth:`kernel_state`.
 
     Parameters
     ----------
     seed_cell : (int, int)
         Where the first bud germinates.
+    raster : Raster
+        The growth grid the window is copied from.
+    box : (4,) int
+        ``(i0, j0, i1, j1)``: the window to start with (inclusive), e.g. around the start
+        and the goal; it grows when the plant needs more.
+
+    Attributes
+    ----------
+    cells : (n, 2) int64
+        Every plant cell, in the order it grew; row 0 is the seed.
+    parent : (n,) int64
+        Row of each cell's parent (-1 for the seed).
+    grower : (n,) int64
+        Bud that grew each cell (0 for the seed).
+    knot : (n,) bool
+        Growth points: the seed and every cell where a bud ended an iteration's growth.
+    bud_cell : (b, 2) int64
+        The cell each bud is on.
+    bud_age : (b,) int64
+        Divisions since the bud's branch last germinated (Sect. 3.2): Eq. 11 and the Age
+        of Eq. 13.
+    bud_alive : (b,) bool
+    bud_parent : (b,) int64
+        The bud each branched from (-1 for the first).
+    bud_origin : (b,) int64
+        Row of the cell each bud germinated on.
+    bud_last : (b, 2) float
+        Each bud's growth vector of the last iteration (G_Last, Eq. 12), in cells.
+    bud_inherited : (b,) int64
+        For a bud that has just germinated, the sector of its parent's light it takes
+        (Sect. 3.2), else -1.
     """
 
-    def __init__(self, seed_cell: Cell) -> None:
-        self.seed_cell = seed_cell
-        self.parent: dict[Cell, Cell | None] = {seed_cell: None}
-        # Growth points: the seed and every cell where a bud ended an iteration's growth.
-        self.growth_points: set[Cell] = {seed_cell}
-        self.buds: list[Bud] = [Bud(0, seed_cell, cells=[seed_cell])]
-        self.divisions = 0
+    def __init__(self, seed_cell: Cell, raster: Raster, box: tuple[int, int, int, int]) -> None:
+        self.raster = raster
+        # Running totals the kernel updates in place (kernel.C_*): plant cells, buds,
+        # iterations, branches, and the live and growing buds of the last iteration.
+        self.counts = np.zeros(6, dtype=np.int64)
+        self.counts[kernel.C_PLANT] = 1
+        self.counts[kernel.C_BUDS] = 1
+        self._cells = np.zeros((_INITIAL_CELLS, 2), dtype=np.int64)
+        self._parent = np.full(_INITIAL_CELLS, -1, dtype=np.int64)
+        self._grower = np.zeros(_INITIAL_CELLS, dtype=np.int64)
+        self._knot = np.zeros(_INITIAL_CELLS, dtype=bool)
+        self._cells[0] = seed_cell
+        self._knot[0] = True
+        self._bud_cell = np.zeros((_INITIAL_BUDS, 2), dtype=np.int64)
+        self._bud_cell[0] = seed_cell
+        self._bud_age = np.ones(_INITIAL_BUDS, dtype=np.int64)
+        self._bud_alive = np.ones(_INITIAL_BUDS, dtype=bool)
+        self._bud_parent = np.full(_INITIAL_BUDS, -1, dtype=np.int64)
+        self._bud_origin = np.zeros(_INITIAL_BUDS, dtype=np.int64)
+        self._bud_last = np.zeros((_INITIAL_BUDS, 2))
+        self._bud_inherited = np.full(_INITIAL_BUDS, -1, dtype=np.int64)
+        self.window0 = np.zeros(2, dtype=np.int64)
+        self.occupied = np.zeros((0, 0), dtype=np.int8)
+        self.index = np.zeros((0, 0), dtype=np.int64)
+        self.ensure_window(*box)
+        self.index[seed_cell[0] - self.window0[0], seed_cell[1] - self.window0[1]] = 0
 
-    def __contains__(self, cell: Cell) -> bool:
-        return cell in self.parent
+    @property
+    def size(self) -> int:
+        """Number of plant cells."""
+        return int(self.counts[kernel.C_PLANT])
+
+    @property
+    def n_buds(self) -> int:
+        return int(self.counts[kernel.C_BUDS])
+
+    # -- views of the used rows ------------------------------------------------------------
+
+    @property
+    def cells(self) -> np.ndarray:
+        return self._cells[: self.size]
+
+    @property
+    def parent(self) -> np.ndarray:
+        return self._parent[: self.size]
+
+    @property
+    def grower(self) -> np.ndarray:
+        return self._grower[: self.size]
+
+    @property
+    def knot(self) -> np.ndarray:
+        return self._knot[: self.size]
+
+    @property
+    def bud_cell(self) -> np.ndarray:
+        return self._bud_cell[: self.n_buds]
+
+    @property
+    def bud_age(self) -> np.ndarray:
+        return self._bud_age[: self.n_buds]
+
+    @property
+    def bud_alive(self) -> np.ndarray:
+        return self._bud_alive[: self.n_buds]
+
+    @property
+    def bud_parent(self) -> np.ndarray:
+        return self._bud_parent[: self.n_buds]
+
+    @property
+    def bud_last(self) -> np.ndarray:
+        return self._bud_last[: self.n_buds]
+
+    @property
+    def bud_inherited(self) -> np.ndarray:
+        return self._bud_inherited[: self.n_buds]
+
+    @property
+    def seed_cell(self) -> Cell:
+        return int(self._cells[0, 0]), int(self._cells[0, 1])
+
+    @property
+    def divisions(self) -> int:
+        """Cell divisions so far (every cell but the seed)."""
+        return self.size - 1
 
     def __len__(self) -> int:
-        return len(self.parent)
+        return self.size
 
-    def keys(self) -> np.ndarray:
-        """Sorted keys of every plant cell for vectorised membership, (p,) int64."""
-        return np.sort(cell_keys(np.array(list(self.parent), dtype=np.int64)))
+    def live_buds(self) -> np.ndarray:
+        """Indices of the live buds in order of germination, (k,) int64."""
+        return np.flatnonzero(self.bud_alive)
 
-    def live_buds(self) -> list[Bud]:
-        return [b for b in self.buds if b.alive]
+    # -- growth ----------------------------------------------------------------------------
 
-    def sprout(self, parent: Bud, sector: int) -> Bud:
-        """A new bud on ``parent``'s cell; both branch ages restart at one (Sect. 3.2)."""
-        bud = Bud(
-            len(self.buds),
-            parent.cell,
-            parent=parent.id,
-            inherited_sector=sector,
-            cells=[parent.cell],
-        )
-        parent.branch_age = 1
-        self.buds.append(bud)
-        return bud
+    def reserve(self, buds: int, cells: int) -> None:
+        """Room for ``buds`` buds and ``cells`` cells in all (doubling the arrays)."""
+        for name in ("_cells", "_parent", "_grower", "_knot"):
+            setattr(self, name, _grown(getattr(self, name), cells))
+        for name in (
+            "_bud_cell", "_bud_age", "_bud_alive", "_bud_parent", "_bud_origin", "_bud_last",
+            "_bud_inherited",
+        ):  # fmt: skip
+            setattr(self, name, _grown(getattr(self, name), buds))
 
-    def grow(self, bud: Bud, cells: list[Cell]) -> None:
-        """Record ``bud``'s new cells, each the child of the one before."""
-        previous = bud.cell
-        for cell in cells:
-            self.parent[cell] = previous
-            previous = cell
-        if cells:
-            self.growth_points.add(cells[-1])
-            bud.cell = cells[-1]
-            bud.cells.extend(cells)
-            bud.branch_age += len(cells)
-            self.divisions += len(cells)
+    def kernel_state(self, reach_cells: np.ndarray) -> tuple:
+        """The ``state`` tuple of :func:`pgpp_geo.pgpp.kernel.grow` (its arrays, not copies)."""
+        return (
+            self._bud_cell, self._bud_age, self._bud_alive, self._bud_parent, self._bud_origin,
+            self._bud_last, self._bud_inherited, self._cells, self._parent, self._grower,
+            self._knot, self.occupied, self.index, self.window0, self.counts, reach_cells,
+        )  # fmt: skip
 
-    def lineage(self, cell: Cell) -> list[Cell]:
-        """Cells from the seed to ``cell`` through the parents (step 6), in order."""
-        out = [cell]
-        while (parent := self.parent[out[-1]]) is not None:
-            out.append(parent)
-        out.reverse()
+    def ensure_window(self, i0: int, j0: int, i1: int, j1: int) -> None:
+        """Make the window cover cells ``i0..i1`` x ``j0..j1`` (inclusive), growing it if not.
+
+        A grown window takes the union with the old one, doubles and adds a margin, so the
+        copies cost amortised time proportional to the final window.
+        """
+        w0, shape = self.window0, self.occupied.shape
+        if (
+            shape[0]
+            and i0 >= w0[0]
+            and j0 >= w0[1]
+            and i1 < w0[0] + shape[0]
+            and j1 < w0[1] + shape[1]
+        ):
+            return
+        if shape[0]:
+            pad_i, pad_j = shape[0] // 2 + _WINDOW_MARGIN, shape[1] // 2 + _WINDOW_MARGIN
+            i0, j0 = min(i0, w0[0]) - pad_i, min(j0, w0[1]) - pad_j
+            i1, j1 = max(i1, w0[0] + shape[0] - 1) + pad_i, max(j1, w0[1] + shape[1] - 1) + pad_j
+        else:
+            i0, j0, i1, j1 = i0 - 1, j0 - 1, i1 + 1, j1 + 1
+        # Nothing to gain beyond the grid and one blocked ring around it.
+        nx, ny = self.raster.shape
+        i0, j0 = max(i0, -1), max(j0, -1)
+        i1, j1 = min(i1, nx), min(j1, ny)
+        occupied = self.raster.blocked_window(int(i0), int(j0), int(i1), int(j1)).view(np.int8)
+        index = np.full(occupied.shape, -1, dtype=np.int64)
+        if shape[0]:
+            a, b = w0[0] - i0, w0[1] - j0
+            index[a : a + shape[0], b : b + shape[1]] = self.index
+        self.window0 = np.array([i0, j0], dtype=np.int64)
+        self.occupied = occupied
+        self.index = index
+
+    # -- reading back ----------------------------------------------------------------------
+
+    def lineage(self, row: int) -> np.ndarray:
+        """Cells from the seed to cell ``row`` through the parents (step 6), (k,) int64 rows."""
+        out = [row]
+        parent = self._parent
+        while (row := int(parent[row])) >= 0:
+            out.append(row)
+        return np.array(out[::-1], dtype=np.int64)
+
+    def branches(self) -> list[np.ndarray]:
+        """Each bud's cells from its germination cell, (k, 2) int64, for buds that grew."""
+        grower = self.grower
+        order = np.argsort(grower, kind="stable")
+        splits = np.searchsorted(grower[order], np.arange(self.n_buds + 1))
+        out = []
+        for b in range(self.n_buds):
+            rows = order[splits[b] : splits[b + 1]]
+            if b == 0:
+                rows = rows[rows > 0]  # the seed row is bud 0's origin, listed below
+            if len(rows):
+                out.append(self.cells[np.concatenate([[self._bud_origin[b]], rows])])
         return out

@@ -1,0 +1,780 @@
+"""Compiled PGPP (numba): steps 2-5 of every iteration, all buds at once, in one call.
+
+:func:`grow` runs whole iterations: the light of every live bud (Eqs. 3-10, exact analytic
+shadows of the true circles and rectangles), branching (Eq. 11), growth vectors (Eqs. 12-15)
+and cell division (Eq. 16, Fig. 5). It is compiled once per machine (``cache=True`` keeps
+the machine code beside this file). Its references, which the tests hold it to, are the
+readable per-bud code: :meth:`pgpp_geo.pgpp.light.LightModel.field` with
+``shadow_model="exact"`` (identical sector sums), :func:`pgpp_geo.pgpp.growth.divide`, and
+the growth-vector functions of :mod:`pgpp_geo.pgpp.growth`. The plan's generator is drawn
+here in the order those steps draw it, so a seed gives the same plan with any light model.
+
+The kernels read a local window of the grid (:class:`pgpp_geo.pgpp.plant.Plant` owns it):
+``occupied[a, b]`` (int8, 1 = obstacle or off the grid) and ``index[a, b]`` (int64, the
+plant cell there, -1 if none) describe cell ``window0 + (a, b)``. :func:`grow` checks at
+the start of every iteration that the window and the arrays hold it, and returns ROOM
+(with what it needs) otherwise, before it has drawn or changed anything.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+
+from pgpp_geo.geometry import Circle, Rectangle
+
+if TYPE_CHECKING:
+    from pgpp_geo.pgpp.params import PGPPParams
+    from pgpp_geo.pgpp.plant import Plant
+    from pgpp_geo.raster import Raster
+    from pgpp_geo.world import World
+
+__all__ = [
+    "BUDGET",
+    "DEAD",
+    "DONE",
+    "NO_LIVE_BUDS",
+    "REACHED",
+    "REACHED_LIGHT",
+    "ROOM",
+    "KernelObstacles",
+    "LightKernel",
+    "fparams_for",
+    "grow",
+    "kernel_obstacles",
+    "light_fields",
+]
+
+SECTORS = 12
+SECTOR_WIDTH = math.pi / SECTORS
+BOUNDARY_EPS = 1e-9  # as light.BOUNDARY_EPS: a cell this close to a sector edge counts half
+TIE_EPS = 1e-12  # as light.best_sector: sums this close count as a tie
+
+# Outcomes of one bud's division (growth.DIVISION_*).
+DONE = 0
+DEAD = 1
+REACHED = 2
+
+# What grow() returns.
+BUDGET = 0  # the iterations asked for ran
+REACHED_LIGHT = 1  # a new cell reached the light
+NO_LIVE_BUDS = 2  # no live bud is left
+ROOM = 3  # the window or the arrays must grow first (nothing of the iteration was done)
+
+# Indices into fparams (floats) ...
+F_CELL, F_RADIUS, F_LIGHT, F_SHADOW, F_AREA, F_BUCKET, F_BRANCH = range(7)
+F_KA1, F_KA2, F_BAP, F_KG1, F_KG2, F_KG3, F_RATE_TOP, F_RATE_MAX = range(7, 15)
+F_KN1, F_KN2, F_KN3, F_GRAVITY_X, F_GRAVITY_Y = range(15, 20)
+F_ORIGIN_X, F_ORIGIN_Y, F_GOAL_X, F_GOAL_Y, F_TOLERANCE = range(20, 25)
+F_COUNT = 25
+# ... iparams (ints) ...
+I_AGE, I_TOP, I_DIAGONAL, I_SLIDE, I_REACH, I_NX, I_NY = range(7)
+I_COUNT = 7
+# ... and counts, the running totals grow() updates.
+C_PLANT, C_BUDS, C_ITERATIONS, C_BRANCHES, C_LIVE, C_GROWING = range(6)
+
+# The eight neighbour steps in growth._MOVES order (stable tie order when sliding).
+_MOVES = np.array([(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b], dtype=np.int64)
+
+
+@njit(cache=True, inline="always")
+def _sector(theta: float) -> tuple[int, int, float]:
+    """Eq. 9: (sector index, the second sector or -1, weight) of a cell at polar angle theta.
+
+    A cell on a shared edge counts half in each neighbour (light.sector_sums).
+    """
+    u = (math.pi / 2 - theta) / SECTOR_WIDTH
+    edge = math.floor(u + 0.5)
+    if abs(u - edge) < BOUNDARY_EPS and 0 < edge < SECTORS:
+        index = min(max(int(edge), 0), SECTORS - 1)
+        return index, min(max(index - 1, 0), SECTORS - 1), 0.5
+    return min(max(math.floor(u), 0), SECTORS - 1), -1, 1.0
+
+
+@njit(cache=True, inline="always")
+def _segment_hits_circle(px, py, dx, dy, cx, cy, r) -> bool:
+    """The closed segment p + t d, t in [0, 1], meets the closed disk (c, r)."""
+    dd = dx * dx + dy * dy
+    t = ((cx - px) * dx + (cy - py) * dy) / dd if dd > 0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    ex = px + t * dx - cx
+    ey = py + t * dy - cy
+    return ex * ex + ey * ey <= r * r
+
+
+@njit(cache=True, inline="always")
+def _segment_hits_rectangle(px, py, dx, dy, center, axes, half) -> bool:
+    """The closed segment p + t d meets the closed rotated rectangle (slabs, Liang-Barsky)."""
+    t0, t1 = 0.0, 1.0
+    for k in range(2):
+        p = axes[k, 0] * (px - center[0]) + axes[k, 1] * (py - center[1])
+        q = axes[k, 0] * dx + axes[k, 1] * dy
+        if q == 0.0:
+            if abs(p) > half[k]:
+                return False
+            continue
+        ta = (-half[k] - p) / q
+        tb = (half[k] - p) / q
+        t0 = max(t0, min(ta, tb))
+        t1 = min(t1, max(ta, tb))
+        if t0 > t1:
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _bud_light(
+    bi, bj, occupied, plant, window0, light, fparams, stamp, candidates, stamp_value, sums
+):
+    """Eqs. 3-10 for the bud on cell (bi, bj): fills ``sums`` (12,); returns (alpha, best).
+
+    ``best`` is -1 when two sectors equally near the axis tie exactly (the caller breaks
+    the tie with the generator, as light.best_sector does).
+    """
+    origin, target, offsets, circles, rect_center, rect_axes, rect_half, bounds = light[:8]
+    bucket_origin, bucket_shape, bucket_start, bucket_items = light[8:]
+    cell_size, radius = fparams[F_CELL], fparams[F_RADIUS]
+    n_circles = len(circles)
+    bx = origin[0] + bi * cell_size
+    by = origin[1] + bj * cell_size
+    alpha = math.atan2(target[1] - by, target[0] - bx)
+    bud_d2 = (target[0] - bx) ** 2 + (target[1] - by) ** 2
+    # Obstacles whose box meets the bud's disk, from the buckets the disk's box touches.
+    n_cand = 0
+    size = fparams[F_BUCKET]
+    q0 = max(math.floor((bx - radius - bucket_origin[0]) / size), 0)
+    q1 = min(math.floor((bx + radius - bucket_origin[0]) / size), bucket_shape[0] - 1)
+    r0 = max(math.floor((by - radius - bucket_origin[1]) / size), 0)
+    r1 = min(math.floor((by + radius - bucket_origin[1]) / size), bucket_shape[1] - 1)
+    for q in range(q0, q1 + 1):
+        for r in range(r0, r1 + 1):
+            bucket = q * bucket_shape[1] + r
+            for e in range(bucket_start[bucket], bucket_start[bucket + 1]):
+                k = bucket_items[e]
+                if stamp[k] == stamp_value:
+                    continue
+                stamp[k] = stamp_value
+                if (
+                    bounds[k, 0] <= bx + radius
+                    and bounds[k, 2] >= bx - radius
+                    and bounds[k, 1] <= by + radius
+                    and bounds[k, 3] >= by - radius
+                ):
+                    candidates[n_cand] = k
+                    n_cand += 1
+    main = np.zeros(SECTORS)
+    extra = np.zeros(SECTORS)
+    counted = np.zeros(SECTORS)
+    half_pi = math.pi / 2
+    for m in range(len(offsets)):
+        ci = bi + offsets[m, 0]
+        cj = bj + offsets[m, 1]
+        cx = origin[0] + ci * cell_size
+        cy = origin[1] + cj * cell_size
+        theta = math.atan2(cy - by, cx - bx) - alpha
+        if theta <= -math.pi:
+            theta += 2 * math.pi
+        elif theta > math.pi:
+            theta -= 2 * math.pi
+        if abs(theta) > half_pi + BOUNDARY_EPS:
+            continue  # Eq. 5: outside the half disk
+        index, second, weight = _sector(theta)
+        counted[index] += weight
+        if second >= 0:
+            counted[second] += weight
+        a = ci - window0[0]
+        c = cj - window0[1]
+        if a < 0 or c < 0 or a >= occupied.shape[0] or c >= occupied.shape[1]:
+            continue  # beyond the window's ring around the grid: off the grid, no light
+        if occupied[a, c] != 0 or plant[a, c] >= 0:
+            continue  # only blank grids get light (Eq. 6)
+        value = fparams[F_LIGHT] * bud_d2 / ((cx - target[0]) ** 2 + (cy - target[1]) ** 2)
+        ex, ey = target[0] - cx, target[1] - cy
+        qa = ex * ex + ey * ey
+        if n_cand and qa > 0:
+            # The segment from the cell towards the light, up to where it leaves the disk
+            # (or reaches the light inside it): the cell is shaded iff the segment meets an
+            # obstacle there, i.e. it lies in the shadow of the obstacle's part in range.
+            fx, fy = cx - bx, cy - by
+            qb = 2.0 * (fx * ex + fy * ey)
+            qc = fx * fx + fy * fy - radius * radius
+            t = min((-qb + math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))) / (2.0 * qa), 1.0)
+            dx, dy = t * ex, t * ey
+            for w in range(n_cand):
+                k = candidates[w]
+                if k < n_circles:
+                    hit = _segment_hits_circle(
+                        cx, cy, dx, dy, circles[k, 0], circles[k, 1], circles[k, 2]
+                    )
+                else:
+                    j = k - n_circles
+                    hit = _segment_hits_rectangle(
+                        cx, cy, dx, dy, rect_center[j], rect_axes[j], rect_half[j]
+                    )
+                if hit:
+                    value = value * fparams[F_SHADOW]  # Eq. 8, once per cell
+                    break
+        if second >= 0:
+            main[index] += 0.5 * value
+            extra[second] += 0.5 * value
+        else:
+            main[index] += value
+    area = fparams[F_AREA]
+    best_value = -math.inf
+    for s in range(SECTORS):
+        value = main[s] + extra[s]
+        if area > 0:
+            value = value * (area / counted[s]) if counted[s] > 0 else value * 0.0
+        sums[s] = value
+        best_value = max(best_value, value)
+    # Brightest sector; ties go to the one nearest the polar axis (light.best_sector).
+    best = -1
+    nearest = math.inf
+    ties = 0
+    for s in range(SECTORS):
+        if sums[s] >= best_value - TIE_EPS:
+            off_axis = abs(math.pi / 2 - (s + 0.5) * SECTOR_WIDTH)
+            if off_axis < nearest - TIE_EPS:
+                nearest, best, ties = off_axis, s, 1
+            elif off_axis <= nearest + TIE_EPS:
+                ties += 1
+    return alpha, best if ties == 1 else -1
+
+
+@njit(cache=True)
+def _tie_break(sums, rng):
+    """light.best_sector for an exact tie: one of the tied sectors nearest the axis."""
+    best_value = sums.max()
+    top = np.flatnonzero(sums >= best_value - TIE_EPS)
+    nearest = np.abs(math.pi / 2 - (top + 0.5) * SECTOR_WIDTH)
+    top = top[nearest <= nearest.min() + TIE_EPS]
+    return top[rng.integers(0, len(top))]  # as rng.choice(top)
+
+
+@njit(cache=True, error_model="numpy")
+def light_fields(cells, occupied, plant, window0, light, fparams, sums_out, alpha_out, best_out):
+    """Step 2 for the buds on ``cells`` (n, 2) int64: Eqs. 3-10, exact shadows.
+
+    Parameters
+    ----------
+    cells : (n, 2) int64
+    occupied, plant, window0
+        The local window (module notes); it covers the buds' ranges.
+    light : tuple
+        :meth:`LightKernel.light_inputs`.
+    fparams : (F_COUNT,) float
+    sums_out : (n, 12) float
+        Eq. 10 sector sums (area-weighted or raw), the paper's sector 1 first.
+    alpha_out : (n,) float
+        Polar axis angles (Eq. 3).
+    best_out : (n,) int64
+        Brightest sector, -1 for an exact tie the caller breaks.
+    """
+    n_obstacles = len(light[7])
+    stamp = np.full(n_obstacles, -1, dtype=np.int64)
+    candidates = np.empty(n_obstacles, dtype=np.int64)
+    for b in range(len(cells)):
+        alpha_out[b], best_out[b] = _bud_light(
+            cells[b, 0], cells[b, 1], occupied, plant, window0, light, fparams, stamp,
+            candidates, b, sums_out[b],
+        )  # fmt: skip
+
+
+@njit(cache=True)
+def _add_forward_moves(candidates, px, py):
+    """Append to ``candidates[:3]`` the other steps leading forwards, most forward first.
+
+    As growth._forward_moves: a positive cosine to (px, py), ties in _MOVES order.
+    """
+    n = 3
+    cosines = np.empty(len(candidates))
+    for m in range(8):
+        a, b = _MOVES[m, 0], _MOVES[m, 1]
+        taken = False
+        for c in range(3):
+            if candidates[c, 0] == a and candidates[c, 1] == b:
+                taken = True
+        cosine = (a * px + b * py) / math.hypot(a, b)
+        if taken or not cosine > 0:
+            continue
+        k = n  # insertion that keeps equal cosines in _MOVES order
+        while k > 3 and cosines[k - 1] < cosine:
+            candidates[k, 0], candidates[k, 1] = candidates[k - 1, 0], candidates[k - 1, 1]
+            cosines[k] = cosines[k - 1]
+            k -= 1
+        candidates[k, 0], candidates[k, 1] = a, b
+        cosines[k] = cosine
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def _divide(bud, end_i, end_j, px, py, state, fparams, iparams, candidates):
+    """Fig. 5 for one bud from its cell to the end cell (growth.divide); returns (outcome, cells).
+
+    New cells join the plant at once, so they block the rest of this growth too.
+    """
+    bud_cell, bud_age = state[0], state[1]
+    cells, parent, grower, knot, occupied, index, window0, counts, reach_cells = state[7:]
+    i, j = bud_cell[bud, 0], bud_cell[bud, 1]
+    budget = abs(end_i - i) + abs(end_j - j)
+    side_x = 1 if px >= 0 else -1
+    side_y = 1 if py >= 0 else -1
+    previous = index[i - window0[0], j - window0[1]]
+    n_plant = counts[C_PLANT]
+    grown = 0
+    outcome = DONE
+    while grown < budget and (i != end_i or j != end_j):
+        dx, dy = end_i - i, end_j - j
+        sx = (dx > 0) - (dx < 0)
+        sy = (dy > 0) - (dy < 0)
+        if abs(dx) > abs(dy):
+            oy = sy if sy != 0 else side_y
+            candidates[0, 0], candidates[0, 1] = sx, 0
+            candidates[1, 0], candidates[1, 1] = 0, oy
+            candidates[2, 0], candidates[2, 1] = 0, -oy
+        elif abs(dy) > abs(dx):
+            ox = sx if sx != 0 else side_x
+            candidates[0, 0], candidates[0, 1] = 0, sy
+            candidates[1, 0], candidates[1, 1] = ox, 0
+            candidates[2, 0], candidates[2, 1] = -ox, 0
+        else:
+            candidates[0, 0], candidates[0, 1] = sx, sy
+            if abs(py) > abs(px):
+                candidates[1, 0], candidates[1, 1] = 0, sy
+                candidates[2, 0], candidates[2, 1] = sx, 0
+            else:
+                candidates[1, 0], candidates[1, 1] = sx, 0
+                candidates[2, 0], candidates[2, 1] = 0, sy
+        n_cand = _add_forward_moves(candidates, px, py) if iparams[I_SLIDE] else 3
+        chosen = -1
+        for c in range(n_cand):
+            di, dj = candidates[c, 0], candidates[c, 1]
+            a, b = i + di - window0[0], j + dj - window0[1]
+            if occupied[a, b] != 0 or index[a, b] >= 0:
+                continue  # an obstacle or a plant cell (the plant's or this growth's)
+            if (
+                iparams[I_DIAGONAL]
+                and di != 0
+                and dj != 0
+                and (occupied[a, j - window0[1]] != 0 or occupied[i - window0[0], b] != 0)
+            ):
+                continue  # centre raster: a diagonal must not cut an obstacle's corner
+            chosen = c
+            break
+        if chosen < 0:
+            outcome = DEAD
+            break
+        i += candidates[chosen, 0]
+        j += candidates[chosen, 1]
+        index[i - window0[0], j - window0[1]] = n_plant
+        cells[n_plant, 0], cells[n_plant, 1] = i, j
+        parent[n_plant] = previous
+        grower[n_plant] = bud
+        knot[n_plant] = False
+        previous = n_plant
+        n_plant += 1
+        grown += 1
+        x = fparams[F_ORIGIN_X] + i * fparams[F_CELL] - fparams[F_GOAL_X]
+        y = fparams[F_ORIGIN_Y] + j * fparams[F_CELL] - fparams[F_GOAL_Y]
+        if math.sqrt(x * x + y * y) <= fparams[F_TOLERANCE]:
+            for r in range(len(reach_cells)):
+                if reach_cells[r, 0] == i and reach_cells[r, 1] == j:
+                    outcome = REACHED
+            if outcome == REACHED:
+                break
+    if grown:
+        knot[previous] = True
+        bud_cell[bud, 0], bud_cell[bud, 1] = i, j
+        bud_age[bud] += grown
+    counts[C_PLANT] = n_plant
+    return outcome, grown
+
+
+@njit(cache=True)
+def _room(state, fparams, iparams, scratch, need, n_live):
+    """Whether the window and the arrays hold a whole iteration of the ``n_live`` buds.
+
+    When not, ``need`` gets the window box (i0, j0, i1, j1) and the bud, cell and scratch
+    capacities the iteration needs, and nothing of it has been done yet.
+    """
+    bud_cell, bud_last = state[0], state[5]
+    cells, occupied, window0, counts = state[7], state[11], state[13], state[14]
+    live = scratch[0]
+    # A growth moves at most |dx| + |dy| <= sqrt(2) |G_New| + 1 cells, and |G_New| is at most
+    # K_n1 G_max + K_n2 |G_R| + K_n3 |G_Last| (Eqs. 12, 14, 16).
+    last = 0.0
+    for r in range(n_live):
+        b = live[r]
+        last = max(last, math.hypot(bud_last[b, 0], bud_last[b, 1]))
+    bound = (
+        fparams[F_KN1] * fparams[F_RATE_MAX]
+        + fparams[F_KN2] * math.hypot(fparams[F_GRAVITY_X], fparams[F_GRAVITY_Y])
+        + fparams[F_KN3] * last
+    )
+    margin = max(iparams[I_REACH], math.ceil(math.sqrt(2.0) * bound) + 2)
+    i0 = j0 = np.iinfo(np.int64).max
+    i1 = j1 = np.iinfo(np.int64).min
+    for r in range(n_live):
+        b = live[r]
+        i0, i1 = min(i0, bud_cell[b, 0] - margin), max(i1, bud_cell[b, 0] + margin)
+        j0, j1 = min(j0, bud_cell[b, 1] - margin), max(j1, bud_cell[b, 1] + margin)
+    # Off the grid everything is blocked: the window needs no more than one ring of it.
+    i0, j0 = max(i0, -1), max(j0, -1)
+    i1, j1 = min(i1, iparams[I_NX]), min(j1, iparams[I_NY])
+    n_buds, n_plant = counts[C_BUDS], counts[C_PLANT]
+    need[0], need[1], need[2], need[3] = i0, j0, i1, j1
+    need[4] = n_buds + n_live
+    need[5] = n_plant + 2 * n_live * 2 * margin
+    need[6] = 2 * n_live
+    return (
+        i0 >= window0[0]
+        and j0 >= window0[1]
+        and i1 < window0[0] + occupied.shape[0]
+        and j1 < window0[1] + occupied.shape[1]
+        and need[4] <= len(bud_last)
+        and need[5] <= len(cells)
+        and need[6] <= len(scratch[1])
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
+    """Steps 2-5 of PGPP for up to ``iterations`` iterations (paper Fig. 2).
+
+    Parameters
+    ----------
+    state : tuple
+        :meth:`pgpp_geo.pgpp.plant.Plant.kernel_state`: the buds' and cells' arrays, the
+        window and ``counts`` (plant cells, buds, iterations, branches, live and growing
+        buds of the last iteration), all updated in place.
+    light : tuple
+        :meth:`LightKernel.light_inputs`.
+    fparams : (F_COUNT,) float
+    iparams : (I_COUNT,) int64
+    rng : numpy.random.Generator
+        The plan's generator: branching (Eq. 11), the inherited sector and exact ties draw
+        from it in the order the reference planner does.
+    iterations : int
+        Most iterations to run in this call.
+    given : bool
+        Step 2's light was computed by the caller (a reference light model) for the live
+        buds: ``scratch`` rows 3-5 (sums, alpha, best) hold it; then ``iterations`` is 1.
+    scratch : tuple
+        Work and output arrays of the last iteration: live buds, growing buds (in order),
+        the row of each growing bud's light, sums (rows of the live buds), alpha, best,
+        sector, auxin, rate, growth vector, outcome, new cells, the cell each grew from and
+        its G_Last before the growth.
+    need : (7,) int64
+        Filled when the call returns ROOM (see :func:`_room`).
+
+    Returns
+    -------
+    code : int
+        REACHED_LIGHT, NO_LIVE_BUDS, ROOM (the caller makes room and calls again) or
+        BUDGET (``iterations`` ran).
+    row : int
+        With REACHED_LIGHT, the plant cell that reached the light.
+    """
+    bud_cell, bud_age, bud_alive, bud_parent, bud_origin, bud_last, bud_inherited = state[:7]
+    occupied, index, window0, counts = state[11], state[12], state[13], state[14]
+    live, growing, rows, sums, alpha, best = scratch[:6]
+    sector, auxin, rate, vectors, outcome, grown, from_cells, previous = scratch[6:]
+    n_obstacles = len(light[7])
+    stamp = np.full(n_obstacles, -1, dtype=np.int64)
+    obstacle_list = np.empty(n_obstacles, dtype=np.int64)
+    candidates = np.empty((11, 2), dtype=np.int64)
+    mids = math.pi / 2 - (np.arange(SECTORS) + 0.5) * SECTOR_WIDTH
+    top_count = iparams[I_TOP]
+    for _ in range(iterations):
+        n_live = 0
+        for b in range(counts[C_BUDS]):
+            if bud_alive[b]:
+                live[n_live] = b
+                n_live += 1
+        counts[C_LIVE] = n_live
+        if n_live == 0:
+            return NO_LIVE_BUDS, -1
+        if not _room(state, fparams, iparams, scratch, need, n_live):
+            return ROOM, -1
+        counts[C_ITERATIONS] += 1
+        # Step 2: light in every live bud's reference range.
+        if not given:
+            for r in range(n_live):
+                b = live[r]
+                stamp_value = counts[C_ITERATIONS] * len(live) + r
+                alpha[r], best[r] = _bud_light(
+                    bud_cell[b, 0], bud_cell[b, 1], occupied, index, window0, light, fparams,
+                    stamp, obstacle_list, stamp_value, sums[r],
+                )  # fmt: skip
+                if best[r] < 0:
+                    best[r] = _tie_break(sums[r], rng)
+        # Step 3: random branching (Eq. 11); a new bud takes one of its parent's brightest
+        # sectors and grows right after it.
+        g = 0
+        for r in range(n_live):
+            b = live[r]
+            growing[g], rows[g] = b, r
+            g += 1
+            if bud_age[b] >= iparams[I_AGE] and rng.random() < fparams[F_BRANCH]:
+                chosen = rng.integers(0, top_count)  # as rng.choice(top)
+                child = counts[C_BUDS]
+                counts[C_BUDS] += 1
+                counts[C_BRANCHES] += 1
+                bud_cell[child, 0], bud_cell[child, 1] = bud_cell[b, 0], bud_cell[b, 1]
+                bud_age[child] = 1
+                bud_alive[child] = True
+                bud_parent[child] = b
+                bud_origin[child] = index[bud_cell[b, 0] - window0[0], bud_cell[b, 1] - window0[1]]
+                bud_last[child, 0] = bud_last[child, 1] = 0.0
+                bud_inherited[child] = _nth_brightest(sums[r], chosen)
+                bud_age[b] = 1
+                growing[g], rows[g] = child, r
+                g += 1
+        counts[C_GROWING] = g
+        # Step 4: growth vectors (Eqs. 12-15), in cells.
+        age_max = 0.0
+        for k in range(g):
+            age_max = max(age_max, float(bud_age[growing[k]]))
+        for k in range(g):
+            b = growing[k]
+            s = bud_inherited[b] if bud_inherited[b] >= 0 else best[rows[k]]
+            sector[k] = s
+            li_max = sums[rows[k], s]
+            light_part = fparams[F_KA1] * li_max
+            # Eq. 13: the light part is capped at the BAP (a NaN stays, as np.minimum keeps it).
+            if not light_part < fparams[F_BAP] and light_part == light_part:
+                light_part = fparams[F_BAP]
+            a = light_part + fparams[F_KA2] * (age_max - float(bud_age[b]))
+            auxin[k] = a
+            if a <= fparams[F_BAP]:
+                speed = fparams[F_KG1] * a + fparams[F_KG2]
+            else:
+                speed = fparams[F_KG3] * a + (fparams[F_RATE_TOP] - fparams[F_KG3] * fparams[F_BAP])
+            speed = max(speed, 0.0) if speed == speed else speed  # Eq. 14; rest below zero
+            rate[k] = speed
+            previous[k, 0], previous[k, 1] = bud_last[b, 0], bud_last[b, 1]
+            angle = alpha[rows[k]] + mids[s]
+            vectors[k, 0] = (
+                fparams[F_KN1] * (math.cos(angle) * speed)
+                + fparams[F_KN2] * fparams[F_GRAVITY_X]
+                + fparams[F_KN3] * bud_last[b, 0]
+            )
+            vectors[k, 1] = (
+                fparams[F_KN1] * (math.sin(angle) * speed)
+                + fparams[F_KN2] * fparams[F_GRAVITY_Y]
+                + fparams[F_KN3] * bud_last[b, 1]
+            )
+        # Step 5: cell division (Eq. 16, Fig. 5), buds in order of germination.
+        for k in range(g):
+            b = growing[k]
+            bud_inherited[b] = -1
+            from_cells[k, 0], from_cells[k, 1] = bud_cell[b, 0], bud_cell[b, 1]
+            vx, vy = vectors[k, 0], vectors[k, 1]
+            if not (math.isfinite(vx) and math.isfinite(vy)):
+                vx = vy = 0.0  # a growth vector that is not a number (0 x inf): the bud rests
+            bud_last[b, 0], bud_last[b, 1] = vectors[k, 0], vectors[k, 1]
+            end_i = math.floor((float(bud_cell[b, 0]) + vx) + 0.5)  # Eq. 16, as numpy
+            end_j = math.floor((float(bud_cell[b, 1]) + vy) + 0.5)
+            outcome[k], grown[k] = _divide(
+                b, end_i, end_j, vx, vy, state, fparams, iparams, candidates
+            )
+            if outcome[k] == DEAD:
+                bud_alive[b] = False
+            elif outcome[k] == REACHED:
+                counts[C_GROWING] = k + 1
+                return REACHED_LIGHT, counts[C_PLANT] - 1
+    return BUDGET, -1
+
+
+@njit(cache=True)
+def _nth_brightest(sums, n):
+    """The ``n``-th brightest sector, ties in sector order (np.argsort(-sums, "stable")[n])."""
+    taken = np.zeros(SECTORS, dtype=np.bool_)
+    pick = 0
+    for _ in range(n + 1):
+        pick = -1
+        for s in range(SECTORS):
+            if not taken[s] and (pick < 0 or -sums[s] < -sums[pick]):
+                pick = s
+        taken[pick] = True
+    return pick
+
+
+@dataclass(frozen=True)
+class KernelObstacles:
+    """A world's obstacles as the arrays :func:`light_fields` reads: circles, then rectangles.
+
+    Attributes
+    ----------
+    circles : (c, 3) float
+        Centre x, centre y and radius.
+    rect_center : (r, 2) float
+    rect_axes : (r, 2, 2) float
+        Rows: the rectangle's own x and y axes.
+    rect_half : (r, 2) float
+        Half extents.
+    bounds : (c + r, 4) float
+        Bounding boxes, circles first.
+    """
+
+    circles: np.ndarray
+    rect_center: np.ndarray
+    rect_axes: np.ndarray
+    rect_half: np.ndarray
+    bounds: np.ndarray
+
+    def buckets(
+        self, raster: Raster, box: tuple[int, int, int, int], size: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """A uniform grid of buckets of side ``size`` over the cells ``box`` = (i0, j0, i1, j1).
+
+        Returns
+        -------
+        origin : (2,) float
+            World corner of bucket (0, 0).
+        shape : (2,) int64
+        start : (q + 1,) int64
+        items : (e,) int64
+            Bucket ``k`` holds ``items[start[k]:start[k + 1]]``: every obstacle whose box
+            meets it (CSR).
+        """
+        lo = raster.cell_centers(np.array(box[:2])) - raster.cell_size
+        hi = raster.cell_centers(np.array(box[2:])) + raster.cell_size
+        shape = np.maximum(np.ceil((hi - lo) / size).astype(np.int64), 1)
+        b = self.bounds
+        sel = np.flatnonzero(
+            (b[:, 0] <= hi[0]) & (b[:, 2] >= lo[0]) & (b[:, 1] <= hi[1]) & (b[:, 3] >= lo[1])
+        )
+        q0 = np.clip(np.floor((b[sel, 0] - lo[0]) / size), 0, shape[0] - 1).astype(np.int64)
+        q1 = np.clip(np.floor((b[sel, 2] - lo[0]) / size), 0, shape[0] - 1).astype(np.int64)
+        r0 = np.clip(np.floor((b[sel, 1] - lo[1]) / size), 0, shape[1] - 1).astype(np.int64)
+        r1 = np.clip(np.floor((b[sel, 3] - lo[1]) / size), 0, shape[1] - 1).astype(np.int64)
+        width = r1 - r0 + 1
+        count = (q1 - q0 + 1) * width
+        local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        q = np.repeat(q0, count) + local // np.repeat(width, count)
+        r = np.repeat(r0, count) + local % np.repeat(width, count)
+        bucket = q * shape[1] + r
+        order = np.argsort(bucket, kind="stable")
+        start = np.searchsorted(bucket[order], np.arange(shape[0] * shape[1] + 1))
+        return lo, shape, start.astype(np.int64), np.repeat(sel, count)[order]
+
+
+def kernel_obstacles(world: World) -> KernelObstacles:
+    """The kernel arrays of ``world``'s obstacles, built once and cached on the world."""
+    cached = world.__dict__.get("_kernel_obstacles")
+    if cached is None:
+        circles = [o for o in world.obstacles if isinstance(o, Circle)]
+        rects = [o for o in world.obstacles if isinstance(o, Rectangle)]
+        cached = KernelObstacles(
+            circles=np.array([(*o.center, o.radius) for o in circles], dtype=float).reshape(-1, 3),
+            rect_center=np.array([o.center for o in rects], dtype=float).reshape(-1, 2),
+            rect_axes=np.array([o.axes for o in rects], dtype=float).reshape(-1, 2, 2),
+            rect_half=np.array([o.size for o in rects], dtype=float).reshape(-1, 2) / 2,
+            bounds=np.array([o.bounds for o in circles + rects], dtype=float).reshape(-1, 4),
+        )
+        world.__dict__["_kernel_obstacles"] = cached
+    return cached
+
+
+def fparams_for(
+    params: PGPPParams, world: World, cell_size: float, gravity: np.ndarray, tolerance: float
+) -> np.ndarray:
+    """The float parameters :func:`grow` reads, (F_COUNT,) float."""
+    from pgpp_geo.pgpp.light import sector_area
+
+    f = np.zeros(F_COUNT)
+    f[F_CELL] = cell_size
+    f[F_RADIUS] = params.reference_radius * cell_size
+    f[F_LIGHT] = params.light_coefficient
+    f[F_SHADOW] = 1.0 - params.shadow_coefficient
+    f[F_AREA] = sector_area(params.reference_radius) if params.sector_weighting == "area" else 0
+    f[F_BUCKET] = 2 * f[F_RADIUS]
+    f[F_BRANCH] = params.branch_probability
+    f[F_KA1] = params.auxin_light_coefficient
+    f[F_KA2] = params.auxin_transport_coefficient
+    f[F_BAP] = params.best_auxin
+    f[F_KG1] = params.rate_rise_slope
+    f[F_KG2] = params.rate_rise_intercept
+    f[F_KG3] = params.rate_fall_slope
+    f[F_RATE_TOP] = params.growth_rate_max
+    f[F_RATE_MAX] = max(params.rate_rise_slope * params.best_auxin + params.rate_rise_intercept,
+                        params.growth_rate_max)  # fmt: skip
+    f[F_KN1] = params.light_weight
+    f[F_KN2] = params.gravity_weight
+    f[F_KN3] = params.last_weight
+    f[F_GRAVITY_X], f[F_GRAVITY_Y] = gravity
+    f[F_ORIGIN_X], f[F_ORIGIN_Y] = world.bounds[:2]
+    f[F_GOAL_X], f[F_GOAL_Y] = world.goal
+    f[F_TOLERANCE] = tolerance
+    return f
+
+
+class LightKernel:
+    """The light inputs of one plan for the compiled kernels, bucketed over the plant's window.
+
+    Parameters
+    ----------
+    world : World
+    raster : Raster
+        The growth grid.
+    params : PGPPParams
+        R and the sector weighting are read from it.
+    """
+
+    def __init__(self, world: World, raster: Raster, params: PGPPParams) -> None:
+        from pgpp_geo.pgpp.light import disk_offsets
+
+        self.raster = raster
+        self.obstacles = kernel_obstacles(world)
+        self.origin = np.asarray(world.bounds[:2], dtype=float)
+        self.target = np.asarray(world.goal, dtype=float)
+        self.offsets = disk_offsets(params.reference_radius)
+        self.fparams = fparams_for(params, world, raster.cell_size, np.zeros(2), 0.0)
+        self._box: tuple[int, ...] = ()
+        self._inputs: tuple = ()
+
+    def light_inputs(self, plant: Plant) -> tuple:
+        """The ``light`` tuple of :func:`grow` and :func:`light_fields` for ``plant``'s window.
+
+        The obstacles are bucketed anew only when the window has grown.
+        """
+        box = (*plant.window0.tolist(), *(plant.window0 + plant.occupied.shape).tolist())
+        if box != self._box:
+            o = self.obstacles
+            bucket_origin, shape, start, items = o.buckets(
+                self.raster, box, float(self.fparams[F_BUCKET])
+            )
+            self._inputs = (
+                self.origin, self.target, self.offsets, o.circles, o.rect_center, o.rect_axes,
+                o.rect_half, o.bounds, bucket_origin, shape, start, items,
+            )  # fmt: skip
+            self._box = box
+        return self._inputs
+
+    def fields(self, cells: np.ndarray, plant: Plant) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Step 2 for buds on ``cells`` (n, 2) int64 whose ranges ``plant``'s window covers.
+
+        Returns
+        -------
+        alpha : (n,) float
+            Polar axis angles (Eq. 3).
+        sums : (n, 12) float
+            Sector sums (Eq. 10, weighted as the parameters say).
+        best : (n,) int64
+            Brightest sector, -1 for an exact tie (light.best_sector breaks it).
+        """
+        n = len(cells)
+        sums = np.empty((n, SECTORS))
+        alpha = np.empty(n)
+        best = np.empty(n, dtype=np.int64)
+        light_fields(
+            np.ascontiguousarray(cells, dtype=np.int64), plant.occupied, plant.index,
+            plant.window0, self.light_inputs(plant), self.fparams, sums, alpha, best,
+        )  # fmt: skip
+        return alpha, sums, best
