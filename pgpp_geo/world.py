@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -12,9 +13,268 @@ from shapely import STRtree
 from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
-from pgpp_geo.geometry import Obstacle
+from pgpp_geo.geometry import Circle, Obstacle
 
-__all__ = ["World"]
+__all__ = ["BoxGrid", "World", "box_slack"]
+
+# BoxGrid sizing: aim at no more than this many cells per item (so an empty world, or one of
+# tiny obstacles, still gets a small grid) ...
+CELLS_PER_ITEM = 4
+# ... and double the cell size until the (cell, item) entries stay below this many per item
+# (a few huge items, e.g. walls across the world, would otherwise fill every cell).
+ENTRIES_PER_ITEM = 16
+
+
+def box_slack(*scales: float) -> float:
+    """Padding that covers rounding in a bounding box or distance at coordinates of ``scales``.
+
+    Corners, membership and closed-form distances are all within a few ulps (about 1e-16
+    relative) of the truth; 1e-9 relative is far above that and far below any geometry here.
+    """
+    return 1e-9 * (1.0 + max((abs(s) for s in scales), default=0.0))
+
+
+class BoxGrid:
+    """A uniform bucket grid over axis-aligned boxes: which boxes may hold a point or meet a box.
+
+    Exact as a filter: every box that holds a point (closed) is among that point's candidates,
+    and every box that meets a query box is among its candidates; candidates that do not are
+    possible (they share a cell). Points and boxes outside ``extent`` are clamped into the
+    border cells, where boxes outside it are registered too, so nothing is ever missed.
+
+    Parameters
+    ----------
+    boxes : (m, 4) float
+        ``(xmin, ymin, xmax, ymax)`` of each item; grow them first by whatever rounding slack
+        the caller's exact test needs (:func:`box_slack`).
+    extent : (4,) float
+        ``(xmin, ymin, xmax, ymax)`` the cells cover, with ``xmin < xmax``, ``ymin < ymax``.
+
+    Attributes
+    ----------
+    cell : float
+        Side of a square cell: the median item extent, raised until there are about
+        ``CELLS_PER_ITEM`` cells per item at most (the counts are rounded up to whole cells)
+        and ``ENTRIES_PER_ITEM`` (cell, item) entries per item.
+    nx, ny : int
+        Cells along x and y.
+    starts : (nx * ny + 1,) int
+        CSR offsets: the items of cell ``c = ix * ny + iy`` are ``items[starts[c]:starts[c+1]]``,
+        ascending.
+    items : (e,) int
+    """
+
+    def __init__(self, boxes: np.ndarray, extent: tuple[float, float, float, float]) -> None:
+        self.boxes = np.asarray(boxes, dtype=float).reshape(-1, 4)
+        x0, y0, x1, y1 = (float(v) for v in extent)
+        if not (x0 < x1 and y0 < y1):
+            raise GeometryError(f"extent: need xmin < xmax and ymin < ymax, got {extent!r}")
+        self.x0, self.y0 = x0, y0
+        width, height = x1 - x0, y1 - y0
+        m = len(self.boxes)
+        sizes = np.maximum(self.boxes[:, 2] - self.boxes[:, 0], self.boxes[:, 3] - self.boxes[:, 1])
+        cell = float(np.median(sizes)) if m else max(width, height)
+        cell = max(cell, math.sqrt(width * height / (CELLS_PER_ITEM * max(m, 1))))
+        while True:
+            self.cell = cell
+            self.nx = max(1, math.ceil(width / cell))
+            self.ny = max(1, math.ceil(height / cell))
+            ix0, iy0 = self._cells(self.boxes[:, 0], self.boxes[:, 1])
+            ix1, iy1 = self._cells(self.boxes[:, 2], self.boxes[:, 3])
+            spans = (ix1 - ix0 + 1) * (iy1 - iy0 + 1)
+            if spans.sum() <= ENTRIES_PER_ITEM * m + 64 or self.nx * self.ny == 1:
+                break
+            cell *= 2
+        cells, owners = _expand_ranges(ix0, ix1, iy0, iy1, self.ny)
+        order = np.lexsort((owners, cells))  # by cell, items ascending within a cell
+        self.items = owners[order]
+        self.starts = np.searchsorted(cells[order], np.arange(self.nx * self.ny + 1))
+
+    def _cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cell column and row of each coordinate, clamped into the grid, (n,) int each."""
+        # floor((x - x0) / cell) is monotone in x, so an ordered pair of coordinates maps to
+        # an ordered pair of cells: a point inside a box lands in one of the box's cells.
+        ix = np.floor((np.asarray(x, dtype=float) - self.x0) / self.cell)
+        iy = np.floor((np.asarray(y, dtype=float) - self.y0) / self.cell)
+        return (
+            np.clip(ix, 0, self.nx - 1).astype(np.int64),
+            np.clip(iy, 0, self.ny - 1).astype(np.int64),
+        )
+
+    def cell_of(self, x: float, y: float) -> int:
+        """The cell index ``ix * ny + iy`` of one point (scalar fast path of ``_cells``)."""
+        fx = (x - self.x0) / self.cell
+        fy = (y - self.y0) / self.cell
+        ix = 0 if fx < 0 else min(int(fx), self.nx - 1)
+        iy = 0 if fy < 0 else min(int(fy), self.ny - 1)
+        return ix * self.ny + iy
+
+    def cell_items(self) -> list[tuple[int, ...]]:
+        """The items of every cell as Python tuples, for scalar queries."""
+        items = self.items.tolist()
+        starts = self.starts.tolist()
+        return [tuple(items[s:e]) for s, e in itertools.pairwise(starts)]
+
+    def point_pairs(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Candidate (point, item) pairs.
+
+        Parameters
+        ----------
+        points : (n, 2) float
+
+        Returns
+        -------
+        point, item : (k,) int
+            Ordered by point, items ascending for each point.
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        ix, iy = self._cells(p[:, 0], p[:, 1])
+        return self._cell_pairs(ix * self.ny + iy)
+
+    def box_pairs(self, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Candidate (query box, item) pairs: every item whose box meets the query box.
+
+        Parameters
+        ----------
+        boxes : (n, 4) float
+            Query boxes ``(xmin, ymin, xmax, ymax)``.
+
+        Returns
+        -------
+        box, item : (k,) int
+            Ordered by query box; an item is listed once per query box, ascending.
+        """
+        q = np.asarray(boxes, dtype=float).reshape(-1, 4)
+        ix0, iy0 = self._cells(q[:, 0], q[:, 1])
+        ix1, iy1 = self._cells(q[:, 2], q[:, 3])
+        cells, owners = _expand_ranges(ix0, ix1, iy0, iy1, self.ny)
+        box, item = self._cell_pairs(cells, owners)
+        # An item spanning several of the query's cells is listed once per cell: once is enough.
+        b = self.boxes[item]
+        meets = (
+            (b[:, 0] <= q[box, 2])
+            & (b[:, 2] >= q[box, 0])
+            & (b[:, 1] <= q[box, 3])
+            & (b[:, 3] >= q[box, 1])
+        )
+        box, item = box[meets], item[meets]
+        key = np.unique(box * max(len(self.boxes), 1) + item)
+        return key // max(len(self.boxes), 1), key % max(len(self.boxes), 1)
+
+    def _cell_pairs(
+        self, cells: np.ndarray, owners: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(owner, item) for every item of every listed cell; owner defaults to the position."""
+        lo = self.starts[cells]
+        counts = self.starts[cells + 1] - lo
+        owner = np.repeat(np.arange(len(cells)) if owners is None else owners, counts)
+        # Position within each run: a global arange minus the run's first position.
+        first = np.repeat(np.cumsum(counts) - counts, counts)
+        item = self.items[np.repeat(lo, counts) + np.arange(counts.sum()) - first]
+        return owner, item
+
+
+def _expand_ranges(
+    ix0: np.ndarray, ix1: np.ndarray, iy0: np.ndarray, iy1: np.ndarray, ny: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every cell ``ix * ny + iy`` of each cell rectangle, with the rectangle's index.
+
+    ``ix0 .. ix1`` by ``iy0 .. iy1`` (inclusive), (n,) int each; returns (cells, owner), (k,).
+    """
+    w = ix1 - ix0 + 1
+    h = iy1 - iy0 + 1
+    counts = w * h
+    owner = np.repeat(np.arange(len(ix0)), counts)
+    k = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    hh = h[owner]
+    cells = (ix0[owner] + k // hh) * ny + iy0[owner] + k % hh
+    return cells, owner
+
+
+class _Membership:
+    """Exact point-in-obstacle tests through a :class:`BoxGrid` over the obstacles' boxes.
+
+    The per-candidate arithmetic is the same as :meth:`Circle.contains_points` and
+    :meth:`Rectangle.contains_points`, operation for operation, so the answers are those of
+    testing every obstacle; only obstacles whose box cannot hold the point are skipped.
+    """
+
+    def __init__(self, bounds: tuple[float, float, float, float], obstacles: tuple) -> None:
+        self.obstacles = obstacles
+        boxes = np.array([o.bounds for o in obstacles], dtype=float).reshape(-1, 4)
+        scale = box_slack(*bounds, *(boxes.ravel() if len(boxes) else ()))
+        # Corners and the membership tests round differently: pad each box.
+        self.grid = BoxGrid(boxes + np.array([-scale, -scale, scale, scale]), bounds)
+        self.cells = self.grid.cell_items()
+        self.box_list = [tuple(b) for b in self.grid.boxes.tolist()]
+        self.circle_flags = tuple(isinstance(o, Circle) for o in obstacles)
+        self.is_circle = np.array(self.circle_flags, dtype=bool).reshape(-1)
+        # Per obstacle: circles (cx, cy, r^2), rectangles (centre (2,), axes.T (2, 2), hx, hy).
+        self.params: list[tuple] = []
+        for o in obstacles:
+            if isinstance(o, Circle):
+                self.params.append((o.center[0], o.center[1], o.radius**2))
+            else:
+                half = (o.size[0] / 2, o.size[1] / 2)
+                self.params.append((np.asarray(o.center), o.axes.T, *half))
+        circles = np.flatnonzero(self.is_circle)
+        self.cx = np.zeros(len(obstacles))
+        self.cy = np.zeros(len(obstacles))
+        self.r2 = np.zeros(len(obstacles))
+        for k in circles:
+            self.cx[k], self.cy[k], self.r2[k] = self.params[k]
+
+    def inside(self, k: int, x: float, y: float) -> bool:
+        """Whether obstacle ``k`` holds the one point ``(x, y)``, as ``contains_points`` on a
+        (1, 2) array decides it."""
+        par = self.params[k]
+        x0, y0, x1, y1 = self.box_list[k]
+        if not (x0 <= x <= x1 and y0 <= y <= y1):
+            return False  # outside the padded box: cheaper than the exact test, same answer
+        if self.circle_flags[k]:
+            dx, dy = x - par[0], y - par[1]
+            return dx * dx + dy * dy <= par[2]
+        # numpy rounds a (1, 2) @ (2, 2) product differently from a taller one (a different
+        # BLAS kernel, another fused multiply-add order): do exactly what contains_points does.
+        local = (np.array([[x, y]]) - par[0]) @ par[1]
+        return bool(abs(local[0, 0]) <= par[2] and abs(local[0, 1]) <= par[3])
+
+    def candidates(self, x: float, y: float) -> tuple[int, ...]:
+        """Obstacles, ascending, whose box may hold ``(x, y)``."""
+        return self.cells[self.grid.cell_of(x, y)]
+
+    def containing(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point, obstacle) pairs with the point inside the obstacle, for n >= 2 points.
+
+        Parameters
+        ----------
+        points : (n, 2) float
+
+        Returns
+        -------
+        point, obstacle : (k,) int
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        pt, ob = self.grid.point_pairs(p)
+        hit = np.zeros(len(pt), dtype=bool)
+        circ = self.is_circle[ob]
+        cp, co = pt[circ], ob[circ]
+        hit[circ] = (p[cp, 0] - self.cx[co]) ** 2 + (p[cp, 1] - self.cy[co]) ** 2 <= self.r2[co]
+        rect_pairs = np.flatnonzero(~circ)
+        order = rect_pairs[np.argsort(ob[rect_pairs], kind="stable")]
+        if not len(order):
+            return pt[hit], ob[hit]
+        keys, first = np.unique(ob[order], return_index=True)
+        for k, chunk in zip(keys.tolist(), np.split(order, first[1:]), strict=True):
+            centre, axes_t, hx, hy = self.params[k]
+            sub = p[pt[chunk]] - centre
+            if len(sub) == 1:
+                # A batch of n >= 2 points went through the (n, 2) @ (2, 2) kernel: keep it.
+                sub = np.vstack([sub, sub])
+            local = sub @ axes_t
+            inside = (np.abs(local[:, 0]) <= hx) & (np.abs(local[:, 1]) <= hy)
+            hit[chunk] = inside[: len(chunk)]
+        return pt[hit], ob[hit]
 
 
 @dataclass(frozen=True)
@@ -94,17 +354,54 @@ class World:
         xmin, ymin, xmax, ymax = self.bounds
         return (p[:, 0] >= xmin) & (p[:, 0] <= xmax) & (p[:, 1] >= ymin) & (p[:, 1] <= ymax)
 
+    @cached_property
+    def _membership(self) -> _Membership:
+        # Built on first use; World is frozen, cached_property writes to __dict__.
+        return _Membership(self.bounds, self.obstacles)
+
+    def obstacles_at(self, point: tuple[float, float] | np.ndarray) -> list[int]:
+        """Indices, ascending, of the obstacles whose closed shape contains ``point`` (2,) float.
+
+        Exact; only the obstacles whose bounding box may hold the point are tested.
+        """
+        x, y = float(point[0]), float(point[1])
+        xmin, ymin, xmax, ymax = self.bounds
+        index = self._membership
+        if xmin <= x <= xmax and ymin <= y <= ymax:
+            candidates: tuple[int, ...] | range = index.candidates(x, y)
+        else:
+            # The grid clamps outside points into its border cells; correct, but a point far
+            # outside is rare enough (world-file checks) to just test every obstacle.
+            candidates = range(len(self.obstacles))
+        return [k for k in candidates if index.inside(k, x, y)]
+
     def obstacles_containing(self, point: tuple[float, float]) -> list[str]:
         """Ids of the obstacles whose closed shape contains ``point`` (exact)."""
-        p = np.asarray(point, dtype=float).reshape(1, 2)
-        return [
-            oid
-            for oid, o in zip(self.obstacle_ids, self.obstacles, strict=True)
-            if o.contains_points(p)[0]
-        ]
+        ids = self.obstacle_ids
+        return [ids[k] for k in self.obstacles_at(point)]
+
+    def point_free(self, point: tuple[float, float] | np.ndarray) -> bool:
+        """:meth:`points_free` for one point ``(x, y)``, without building arrays.
+
+        The answer is exactly that of ``points_free`` on a (1, 2) array.
+        """
+        x, y = float(point[0]), float(point[1])
+        xmin, ymin, xmax, ymax = self.bounds
+        if not (xmin <= x <= xmax and ymin <= y <= ymax):
+            return False
+        index = self._membership
+        for k in index.candidates(x, y):
+            if index.inside(k, x, y):
+                return False
+        return True
 
     def points_free(self, points: np.ndarray) -> np.ndarray:
         """Exact test: inside the bounds and in no obstacle.
+
+        Closed shapes: a point on an obstacle's boundary is not free. Only the obstacles whose
+        bounding box may hold a point are tested (a :class:`BoxGrid`), so the cost grows with
+        the obstacles near the points, not with all of them; the answers are those of testing
+        every obstacle with its ``contains_points``.
 
         Parameters
         ----------
@@ -115,7 +412,11 @@ class World:
         (n,) bool
         """
         p = np.asarray(points, dtype=float).reshape(-1, 2)
+        if len(p) == 1:
+            return np.array([self.point_free(p[0])])
         free = self.in_bounds(p)
-        for o in self.obstacles:
-            free &= ~o.contains_points(p)
+        inside = np.flatnonzero(free)
+        if inside.size and self.obstacles:
+            pt, _ = self._membership.containing(p[inside])
+            free[inside[pt]] = False
         return free
