@@ -31,10 +31,11 @@ from typing import Any
 
 import fcl
 import numpy as np
+import shapely
 
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
-from pgpp_geo.world import World
+from pgpp_geo.world import World, box_slack
 
 __all__ = [
     "CollisionChecker",
@@ -53,6 +54,10 @@ MAX_CONTACTS = 10_000
 
 # Order of the hit kinds within one segment in a report.
 _KIND_ORDER = {"collision": 0, "clearance": 1, "bounds": 2}
+
+# Largest (segments x obstacle sites) block of the exact distance arrays in one go; each pair
+# costs about 80 bytes of temporaries, so a block stays near 20 MB however long the path.
+GAP_BLOCK_PAIRS = 2**18
 
 
 @dataclass(frozen=True)
@@ -236,6 +241,21 @@ class CollisionChecker:
         self._rect_cx = (self._rect_ux * centres).sum(axis=1)
         self._rect_cy = (self._rect_uy * centres).sum(axis=1)
         self._rect_half = np.array([self._obstacles[k].size for k in rects]).reshape(-1, 2) / 2
+        # Where each obstacle lives in those arrays: its position among the circles or among
+        # the rectangles (rectangle j owns sites nc + 4 j .. nc + 4 j + 3).
+        self._is_circle = np.array([isinstance(o, Circle) for o in self._obstacles], dtype=bool)
+        self._kind_pos = np.zeros(len(self._obstacles), dtype=np.int64)
+        self._kind_pos[self._circle_idx] = np.arange(len(circles))
+        self._kind_pos[self._rect_idx] = np.arange(len(rects))
+        # Candidate obstacles of a segment come from an STRtree over the obstacles' bounding
+        # boxes, padded for rounding (see _candidates).
+        boxes = np.array([o.bounds for o in self._obstacles], dtype=float).reshape(-1, 4)
+        self._scale = max((abs(v) for v in (*world.bounds, *boxes.ravel().tolist())), default=0.0)
+        pad = box_slack(self._scale)
+        self._polygons: np.ndarray | None = None  # world.shapes as an array, on first use
+        self._box_tree = shapely.STRtree(
+            shapely.box(boxes[:, 0] - pad, boxes[:, 1] - pad, boxes[:, 2] + pad, boxes[:, 3] + pad)
+        )
 
     @staticmethod
     def _geometry(o: Obstacle) -> fcl.CollisionGeometry:
@@ -269,8 +289,12 @@ class CollisionChecker:
     # -- points ------------------------------------------------------------------------------
 
     def point_free(self, xy: np.ndarray | tuple[float, float]) -> bool:
-        """True when ``xy`` (2,) float is inside the closed bounds and in no obstacle."""
-        return bool(self.world.points_free(np.asarray(xy, dtype=float).reshape(1, 2))[0])
+        """True when ``xy`` (2,) float is inside the closed bounds and in no obstacle.
+
+        Exact (closed shapes), through the world's grid of obstacle boxes
+        (:meth:`World.point_free`): the cost grows with the obstacles near ``xy``.
+        """
+        return self.world.point_free(xy)
 
     # -- segments ----------------------------------------------------------------------------
 
@@ -314,37 +338,57 @@ class CollisionChecker:
                     hit.add(k)
         return sorted(hit)
 
-    def _gaps(self, starts: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Exact distance from each segment ``a + t d`` to each obstacle, and where.
+    def _gaps(
+        self, starts: np.ndarray, steps: np.ndarray, obstacles: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Exact distance from each segment ``a + t d`` to each of ``obstacles``, and where.
 
         Parameters
         ----------
         starts, steps : (n, 2) float
             Segment starts ``a`` and direction vectors ``d = b - a`` (zero for a point).
+        obstacles : (k,) int, optional
+            World indices, ascending; every obstacle when None.
 
         Returns
         -------
-        gaps : (n, m) float
-            Distance to each obstacle in world order. Exact for an obstacle the segment
-            does not meet (and for a point, always); may be > 0 for a rectangle the
-            segment crosses, so the caller takes the colliding ones from fcl.
-        ts : (n, m) float
+        gaps : (n, k) float
+            Distance to each listed obstacle. Exact for an obstacle the segment does not meet
+            (and for a point, always); may be > 0 for a rectangle the segment crosses, so the
+            caller takes the colliding ones from fcl.
+        ts : (n, k) float
             Parameter in [0, 1] of the segment point at that distance.
+
+        Notes
+        -----
+        Each (segment, obstacle) value is the same whichever other segments and obstacles
+        share the call, provided numpy keeps the same kernels: a matrix product with a single
+        row or column takes another BLAS path (another rounding), so :meth:`_gap_blocks` never
+        makes a block of one segment or one rectangle when the whole path or world has more.
         """
+        obs = np.arange(len(self._obstacles)) if obstacles is None else obstacles
+        on_circle = self._is_circle[obs]
+        circ_col, rect_col = np.flatnonzero(on_circle), np.flatnonzero(~on_circle)
+        circ = self._kind_pos[obs[circ_col]]
+        rect = self._kind_pos[obs[rect_col]]
+        nc = len(circ)
+        site_rows = np.concatenate(
+            [circ, len(self._circle_idx) + (4 * rect[:, None] + np.arange(4)).ravel()]
+        )
+        sites, site_radii = self._sites[site_rows], self._site_radii[site_rows]
         n = len(starts)
-        gaps = np.empty((n, len(self._obstacles)))
-        ts = np.empty((n, len(self._obstacles)))
+        gaps = np.empty((n, len(obs)))
+        ts = np.empty((n, len(obs)))
         dd = (steps * steps).sum(axis=1)[:, None]
         # Each site against each segment: the closest point's parameter, then the gap.
-        rel = self._sites[None] - starts[:, None]  # (n, s, 2)
+        rel = sites[None] - starts[:, None]  # (n, s, 2)
         proj = (rel @ steps[:, :, None])[..., 0]
         t = np.divide(proj, dd, out=np.zeros_like(proj), where=dd > 0).clip(0.0, 1.0)
         off = t[..., None] * steps[:, None] - rel
-        site_gap = np.hypot(off[..., 0], off[..., 1]) - self._site_radii  # (n, s)
-        nc = len(self._circle_idx)
-        gaps[:, self._circle_idx] = np.maximum(site_gap[:, :nc], 0.0)
-        ts[:, self._circle_idx] = t[:, :nc]
-        if len(self._rect_idx):
+        site_gap = np.hypot(off[..., 0], off[..., 1]) - site_radii  # (n, s)
+        gaps[:, circ_col] = np.maximum(site_gap[:, :nc], 0.0)
+        ts[:, circ_col] = t[:, :nc]
+        if len(rect):
             # Two disjoint convex polygons are nearest at a vertex of one of them: each
             # corner against the segment (the sites), the segment's ends against the box.
             corner_gap = site_gap[:, nc:].reshape(-1, 4)  # (n * r, 4)
@@ -352,19 +396,116 @@ class CollisionChecker:
             rows = np.arange(len(k))
             best_corner = corner_gap[rows, k].reshape(n, -1)
             corner_t = t[:, nc:].reshape(-1, 4)[rows, k].reshape(n, -1)
-            ax = starts @ self._rect_ux.T - self._rect_cx  # (n, r) local coordinates of a
-            ay = starts @ self._rect_uy.T - self._rect_cy
-            dx, dy = steps @ self._rect_ux.T, steps @ self._rect_uy.T
-            hx, hy = self._rect_half[:, 0], self._rect_half[:, 1]
+            ux, uy = self._rect_ux[rect], self._rect_uy[rect]
+            ax = starts @ ux.T - self._rect_cx[rect]  # (n, r) local coordinates of a
+            ay = starts @ uy.T - self._rect_cy[rect]
+            dx, dy = steps @ ux.T, steps @ uy.T
+            hx, hy = self._rect_half[rect, 0], self._rect_half[rect, 1]
             gap_a = np.hypot(np.maximum(np.abs(ax) - hx, 0.0), np.maximum(np.abs(ay) - hy, 0.0))
             gap_b = np.hypot(
                 np.maximum(np.abs(ax + dx) - hx, 0.0), np.maximum(np.abs(ay + dy) - hy, 0.0)
             )
             best_end = np.minimum(gap_a, gap_b)
             use_end = best_end <= best_corner
-            gaps[:, self._rect_idx] = np.where(use_end, best_end, best_corner)
-            ts[:, self._rect_idx] = np.where(use_end, (gap_b < gap_a).astype(float), corner_t)
+            gaps[:, rect_col] = np.where(use_end, best_end, best_corner)
+            ts[:, rect_col] = np.where(use_end, (gap_b < gap_a).astype(float), corner_t)
         return gaps, ts
+
+    def _candidates(
+        self,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        clearance: float,
+        colliding: list[list[int]],
+    ) -> list[np.ndarray]:
+        """The obstacles that can matter to each segment's hits and clearance.
+
+        Parameters
+        ----------
+        starts, ends : (n, 2) float
+        clearance : float
+        colliding : list of n lists of int
+            The obstacles each segment touches (fcl); always included.
+
+        Returns
+        -------
+        list of n (k_i,) int
+            World indices, ascending: every obstacle closer than ``max(clearance, U)``, where
+            ``U`` is the distance to the polygon of the obstacle with the nearest box (circles
+            are inscribed polygons, so ``U`` is at least the true nearest gap). Hence the
+            nearest obstacle, ties included, and every obstacle within the clearance are among
+            them, and :meth:`_gaps` over them gives the same minimum and the same clearance
+            hits as over every obstacle.
+        """
+        n = len(starts)
+        length = np.hypot(*(ends - starts).T)
+        slack = box_slack(self._scale, float(np.abs(starts).max()), float(np.abs(ends).max()))
+        # GEOS distances to a segment of subnormal or rounding-level length are wrong (seen:
+        # 1.5 or inf for a true 0.5): query from its start, reaching its length further.
+        tiny = length <= slack
+        geoms = shapely.linestrings(np.stack([starts, ends], axis=1))
+        geoms[tiny] = shapely.points(starts[tiny])
+        # Any obstacle's distance bounds the nearest one's: take the obstacle of the nearest
+        # box, and its polygon's distance (cheaper than a nearest search over polygons).
+        which, nearest_box = self._box_tree.query_nearest(geoms, all_matches=False)
+        upper = np.full(n, math.inf)
+        if self._polygons is None:
+            self._polygons = np.array(self.world.shapes, dtype=object)
+        upper[which] = shapely.distance(geoms[which], self._polygons[nearest_box])
+        reach = np.maximum(upper, clearance) + np.where(tiny, length, 0.0) + 4 * slack
+        seg, obs = self._box_tree.query(geoms, predicate="dwithin", distance=reach)
+        order = np.lexsort((obs, seg))
+        seg, obs = seg[order], obs[order]
+        cuts = np.searchsorted(seg, np.arange(n + 1))
+        out = []
+        for i in range(n):
+            mine = obs[cuts[i] : cuts[i + 1]]
+            if not mine.size:
+                # Not in practice (the nearest box's obstacle is within reach); every
+                # obstacle would be the safe answer if it ever were.
+                mine = np.arange(len(self._obstacles))
+            elif colliding[i]:
+                mine = np.array(sorted({*mine.tolist(), *colliding[i]}), dtype=np.int64)
+            out.append(mine)
+        return out
+
+    def _gap_blocks(
+        self, n: int, candidates: list[np.ndarray]
+    ) -> list[tuple[int, int, np.ndarray]]:
+        """Split segments ``0 .. n-1`` into consecutive blocks for :meth:`_gaps`.
+
+        Returns ``(first, stop, obstacles)`` per block: the union of its segments' candidates,
+        with at most about :data:`GAP_BLOCK_PAIRS` (segment, site) pairs. The blocks keep the
+        shapes of the all-at-once call's products (see :meth:`_gaps`): two segments or more
+        each when there are two or more, two rectangles or more when the world has two or
+        more, and never a single circle alone in a world of several obstacles.
+        """
+        sites = np.where(self._is_circle, 1, 4)
+        blocks: list[tuple[int, int, set[int]]] = []
+        first, union = 0, set()
+        for i in range(n):
+            grown = union | set(candidates[i].tolist())
+            cost = (i - first + 1) * int(sites[list(grown)].sum())
+            if union and i - first >= 2 and cost > GAP_BLOCK_PAIRS:
+                blocks.append((first, i, union))
+                first, grown = i, set(candidates[i].tolist())
+            union = grown
+        blocks.append((first, n, union))
+        if len(blocks) > 1 and blocks[-1][1] - blocks[-1][0] == 1:
+            (f0, _, u0), (_, s1, u1) = blocks[-2], blocks[-1]
+            blocks[-2:] = [(f0, s1, u0 | u1)]
+        return [(f, stop, self._padded(u)) for f, stop, u in blocks]
+
+    def _padded(self, obstacles: set[int]) -> np.ndarray:
+        """``obstacles`` as a sorted array, with one more added where a lone rectangle or a
+        lone circle would change numpy's kernel (see :meth:`_gaps`)."""
+        chosen = set(obstacles)
+        rects = [k for k in chosen if not self._is_circle[k]]
+        if len(rects) == 1 and len(self._rect_idx) >= 2:
+            chosen.add(int(next(k for k in self._rect_idx.tolist() if k not in chosen)))
+        if len(chosen) == 1 and len(self._obstacles) >= 2:
+            chosen.add(0 if 0 not in chosen else 1)
+        return np.array(sorted(chosen), dtype=np.int64)
 
     def segment_clearance(
         self, a: np.ndarray | tuple[float, float], b: np.ndarray | tuple[float, float]
@@ -391,7 +532,8 @@ class CollisionChecker:
             self._manager.collide(self._segment_object(a, b), data, _stop_at_first_hit)
             if data.result.is_collision:
                 return 0.0
-        return float(self._gaps(a[None], (b - a)[None])[0].min())
+        (near,) = self._candidates(a[None], b[None], 0.0, [[]])
+        return float(self._gaps(a[None], (b - a)[None], self._padded(set(near.tolist())))[0].min())
 
     # -- paths -------------------------------------------------------------------------------
 
@@ -401,26 +543,24 @@ class CollisionChecker:
         a: np.ndarray,
         b: np.ndarray,
         clearance: float,
+        colliding: list[int],
+        columns: np.ndarray,
         gaps: np.ndarray,
         ts: np.ndarray,
     ) -> tuple[list[SegmentHit], float]:
         """Hits of segment ``i`` (``a == b`` for a point) and its clearance.
 
-        ``gaps``, ``ts`` : (m,) float, its row of :meth:`_gaps`.
+        ``colliding``: the obstacles it touches, ascending. ``columns`` (k,) int: the world
+        indices of ``gaps``, ``ts`` (k,) float, its row of :meth:`_gaps` over its candidates
+        (:meth:`_candidates`, which include ``colliding``).
         """
         hits: list[SegmentHit] = []
         d = b - a
         if not self._geoms:
-            colliding, seg_clear = [], math.inf
+            seg_clear = math.inf
         else:
-            if a[0] == b[0] and a[1] == b[1]:
-                colliding = [
-                    k for k, o in enumerate(self._obstacles) if o.contains_points(a[None])[0]
-                ]
-            else:
-                colliding = self._colliding(self._segment_object(a, b))
             gaps = gaps.copy()
-            gaps[colliding] = 0.0
+            gaps[np.searchsorted(columns, colliding)] = 0.0
             seg_clear = float(gaps.min())
         if colliding:
             entries = []
@@ -432,14 +572,16 @@ class CollisionChecker:
                     # fcl counts a gap below eps / 2 as a contact (and rounding can put a
                     # touching segment a hair outside): first point within that gap.
                     entry = entry_of(a, d, o, self.eps / 2)
-                entries.append(ts[k] if entry is None else entry)
+                if entry is None:
+                    entry = ts[np.searchsorted(columns, k)]
+                entries.append(entry)
             ids = tuple(self._ids[k] for k in colliding)
             hits.append(SegmentHit(i, ids, _xy(a + min(entries) * d)))
         if clearance > 0 and seg_clear < clearance:
             near = np.flatnonzero((gaps > 0) & (gaps < clearance))
             if near.size:
                 k = near[np.argmin(gaps[near])]
-                ids = tuple(self._ids[j] for j in near)
+                ids = tuple(self._ids[j] for j in columns[near].tolist())
                 hits.append(SegmentHit(i, ids, _xy(a + ts[k] * d), "clearance", float(gaps[k])))
         if not (self._in_bounds(a) and self._in_bounds(b)):
             hits.append(SegmentHit(i, ("bounds",), _xy(self._bounds_exit(a, d)), "bounds"))
@@ -486,14 +628,35 @@ class CollisionChecker:
         if not (math.isfinite(clearance) and clearance >= 0):
             raise GeometryError(f"clearance: must be a finite number >= 0, got {clearance!r}")
         starts, ends = (p, p) if len(p) == 1 else (p[:-1], p[1:])
-        # Every segment against every obstacle at once; fcl then only decides contacts.
-        all_gaps, all_ts = self._gaps(starts, ends - starts)
+        n = len(starts)
         hits: list[SegmentHit] = []
         min_clear = math.inf
-        for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
-            seg_hits, seg_clear = self._segment_hits(i, a, b, clearance, all_gaps[i], all_ts[i])
-            hits.extend(seg_hits)
-            min_clear = min(min_clear, seg_clear)
+        if not self._geoms:
+            for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
+                seg_hits, _ = self._segment_hits(i, a, b, clearance, [], *[np.empty(0)] * 3)
+                hits.extend(seg_hits)
+        else:
+            # fcl decides the contacts; the exact distances are only needed to the obstacles
+            # near each segment (its candidates), computed in bounded blocks of segments.
+            colliding = [
+                self.world.obstacles_at(a)
+                if a[0] == b[0] and a[1] == b[1]
+                else self._colliding(self._segment_object(a, b))
+                for a, b in zip(starts, ends, strict=True)
+            ]
+            candidates = self._candidates(starts, ends, clearance, colliding)
+            for first, stop, obstacles in self._gap_blocks(n, candidates):
+                gaps, ts = self._gaps(
+                    starts[first:stop], ends[first:stop] - starts[first:stop], obstacles
+                )
+                for i in range(first, stop):
+                    cols = np.searchsorted(obstacles, candidates[i])
+                    seg_hits, seg_clear = self._segment_hits(
+                        i, starts[i], ends[i], clearance, colliding[i],
+                        candidates[i], gaps[i - first, cols], ts[i - first, cols],
+                    )  # fmt: skip
+                    hits.extend(seg_hits)
+                    min_clear = min(min_clear, seg_clear)
         hits.sort(key=lambda h: (h.segment, _KIND_ORDER[h.kind]))
         return PathValidation(
             valid=not hits and min_clear >= clearance,

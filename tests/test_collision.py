@@ -643,3 +643,97 @@ def test_subnormal_segment_is_a_point(b) -> None:
     v = CollisionChecker(world).validate(np.array([(0.0, 0.0), b]))
     assert v.valid
     assert v.min_clearance == pytest.approx(0.5, abs=1e-12)
+
+
+# -- the index: candidates and blocks against every obstacle at once --------------------------
+
+
+def brute_validate(checker: CollisionChecker, path, clearance: float = 0.0) -> PathValidation:
+    """``validate`` as it was before the index: every segment against every obstacle in one
+    (segments x obstacles) call of the exact distances, every obstacle's point test."""
+    p = np.asarray(path, dtype=float)
+    starts, ends = (p, p) if len(p) == 1 else (p[:-1], p[1:])
+    obstacles = checker.world.obstacles
+    columns = np.arange(len(obstacles))
+    gaps, ts = checker._gaps(starts, ends - starts)
+    hits, min_clear = [], math.inf
+    for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
+        if not obstacles:
+            colliding = []
+        elif a[0] == b[0] and a[1] == b[1]:
+            colliding = [k for k, o in enumerate(obstacles) if o.contains_points(a[None])[0]]
+        else:
+            colliding = checker._colliding(checker._segment_object(a, b))
+        seg_hits, seg_clear = checker._segment_hits(
+            i, a, b, clearance, colliding, columns, gaps[i], ts[i]
+        )
+        hits += seg_hits
+        min_clear = min(min_clear, seg_clear)
+    hits.sort(key=lambda h: (h.segment, ["collision", "clearance", "bounds"].index(h.kind)))
+    return PathValidation(
+        not hits and min_clear >= clearance, tuple(hits), min_clear, clearance, len(p) - 1
+    )
+
+
+def random_scene(rng: np.random.Generator, n: int, size: float = 10.0) -> World:
+    """``n`` small circles and rotated rectangles (some axis-aligned) over a square world."""
+    obstacles = []
+    for k in range(n):
+        centre = tuple(rng.uniform(0, size, 2))
+        if k % 2:
+            obstacles.append(Circle(centre, rng.uniform(0.02, 0.06) * size))
+        else:
+            angle = rng.choice([0.0, 90.0, 45.0, rng.uniform(-180, 180)])
+            obstacles.append(Rectangle(centre, tuple(rng.uniform(0.02, 0.1, 2) * size), angle))
+    return World((0, 0, size, size), (0, 0), (size, size), tuple(obstacles))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(0, 80),
+    steps=st.integers(1, 40),
+    clearance=st.sampled_from([0.0, 0.05, 0.3, 2.0]),
+    block=st.sampled_from([4, 64, 2**18]),
+)
+def test_indexed_validate_equals_every_obstacle_at_once(seed, n, steps, clearance, block):
+    """Same verdicts, hits, contacts and clearances, to the last bit: the candidates hold the
+    nearest obstacle and all within the clearance, and blocks of any size (here down to a
+    handful of pairs) round exactly as the single call over everything."""
+    rng = np.random.default_rng(seed)
+    world = random_scene(rng, n)
+    walk = np.cumsum(np.vstack([rng.uniform(0, 10, 2), rng.normal(0, 1.5, (steps, 2))]), 0)
+    walk[rng.random(len(walk)) < 0.1] = walk[0]  # some zero-length segments
+    if rng.random() < 0.3 and n:
+        o = world.obstacles[0]  # through a corner or a circle's pole exactly
+        walk[len(walk) // 2] = o.corners[0] if isinstance(o, Rectangle) else o.center
+    checker = CollisionChecker(world)
+    import pgpp_geo.collision as collision
+
+    saved = collision.GAP_BLOCK_PAIRS
+    collision.GAP_BLOCK_PAIRS = block
+    try:
+        got = checker.validate(walk, clearance)
+    finally:
+        collision.GAP_BLOCK_PAIRS = saved
+    assert got == brute_validate(checker, walk, clearance)
+    a, b = walk[0], walk[-1]
+    brute = math.inf if not n else float(checker._gaps(a[None], (b - a)[None])[0].min())
+    if n and checker.segment_free(a, a) and not checker._colliding(checker._segment_object(a, b)):
+        assert checker.segment_clearance(a, b) == brute
+
+
+def test_validate_memory_does_not_grow_with_the_obstacles():
+    """The exact distances are only computed to each segment's candidates, in blocks."""
+    import tracemalloc
+
+    rng = np.random.default_rng(3)
+    world = random_scene(rng, 2000, size=1000.0)
+    path = np.cumsum(np.vstack([[500.0, 500.0], rng.normal(0, 20, (300, 2))]), 0)
+    checker = CollisionChecker(world)
+    checker.validate(path[:3])  # lazily built trees and polygons are not the path's cost
+    tracemalloc.start()
+    checker.validate(path, clearance=5.0)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 50e6  # all at once it was 300 x 5000 sites x ~80 bytes, about 135 MB
