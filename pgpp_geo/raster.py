@@ -25,6 +25,7 @@ import operator
 from typing import Literal
 
 import numpy as np
+import shapely
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.world import World
@@ -32,12 +33,13 @@ from pgpp_geo.world import World
 __all__ = [
     "AUTO_CELLS_ACROSS",
     "AUTO_GAP_CELLS",
-    "AUTO_GAP_QUANTILE",
     "AUTO_MAX_CELLS",
+    "AUTO_REFINEMENTS",
     "DENSE_CELL_LIMIT",
     "DENSE_RESULT_LIMIT",
     "Raster",
     "auto_cell_size",
+    "connects",
     "obstacle_gaps",
     "raster_for",
 ]
@@ -63,12 +65,15 @@ _MODES = ("center", "conservative")
 # 250 with nice sizes), the scale of the paper's 130 x 90 grid, so that R = 10 cells sees a
 # similar share of the world.
 AUTO_CELLS_ACROSS = 100
-# ... but fine enough that a typical narrow gap between obstacles (this quantile of the
-# nearest-neighbour gaps) spans this many cells, so the conservative raster leaves it open.
-AUTO_GAP_QUANTILE = 0.1
+# ... but fine enough that the median gap between neighbouring obstacles spans this many
+# cells, so the conservative raster leaves typical gaps open and the buds room to turn (with
+# 2 cells, 8-obstacle clutter killed 1 plan in 8 that 3 cells solve; connectivity decides
+# the rest).
 AUTO_GAP_CELLS = 3.0
 # ... and never finer than a grid of this many cells over the bounds (bounded memory).
 AUTO_MAX_CELLS = 4_000_000
+# Nice steps tried below that size for a start-goal connection (1 -> 0.5 -> 0.2 -> 0.1).
+AUTO_REFINEMENTS = 3
 
 # "Nice" cell sizes: 1, 2 and 5 times a power of ten, so a world's grid lines fall on
 # round coordinates.
@@ -422,39 +427,40 @@ def _nice(x: float, up: bool) -> float:
 
 
 def obstacle_gaps(world: World) -> np.ndarray:
-    """Positive gaps between each obstacle and its nearest neighbour or the nearest bound.
+    """Each obstacle's gap to its nearest neighbour, for those not touching one.
 
-    Overlapping or touching obstacles (gap 0) form one barrier and are left out; circles are
-    measured on their polygons (a few 1e-4 of the radius off), which is ample for choosing
-    a grid.
+    Overlapping or touching obstacles (gap 0) form one barrier and are left out. Circles
+    are measured as 16-gons (gaps up to 2 % of the radius too wide), ample for choosing a
+    grid and fast for thousands of obstacles.
 
     Returns
     -------
     (k,) float
     """
-    shapes = world.shapes
-    if not shapes:
+    if len(world.obstacles) < 2:
         return np.empty(0)
-    gaps = []
-    if len(shapes) > 1:
-        _, dist = world.tree.query_nearest(shapes, exclusive=True, return_distance=True)
-        gaps.append(dist)
-    xmin, ymin, xmax, ymax = world.bounds
-    b = np.array([o.bounds for o in world.obstacles], dtype=float)
-    walls = np.stack([b[:, 0] - xmin, b[:, 1] - ymin, xmax - b[:, 2], ymax - b[:, 3]], axis=1)
-    gaps.append(walls.min(axis=1))
-    g = np.concatenate(gaps)
-    return g[g > 0]
+    shapes = [
+        shapely.Point(o.center).buffer(o.radius, quad_segs=4)
+        if o.kind == "circle"
+        else o.to_shapely()
+        for o in world.obstacles
+    ]
+    _, gaps = shapely.STRtree(shapes).query_nearest(shapes, exclusive=True, return_distance=True)
+    return gaps[gaps > 0]
 
 
 def auto_cell_size(world: World) -> float:
     """The grid resolution ``cell_size="auto"`` picks for ``world`` (docs/algorithm.md).
 
-    The coarsest nice size (1, 2, 5 x 10^k) that puts at least :data:`AUTO_CELLS_ACROSS`
-    cells along the longer side and :data:`AUTO_GAP_CELLS` cells across the
-    :data:`AUTO_GAP_QUANTILE` quantile of the gaps between obstacles (and between
-    obstacles and the bounds), but never a grid of more than :data:`AUTO_MAX_CELLS` cells.
-    The paper's 130 x 90 maps get 1, the paper's own grid.
+    Start from the coarsest nice size (1, 2, 5 x 10^k) that puts at least
+    :data:`AUTO_CELLS_ACROSS` cells along the longer side and :data:`AUTO_GAP_CELLS`
+    cells across the median gap between an obstacle and its nearest neighbour;
+    then refine, one nice step at a time and at most :data:`AUTO_REFINEMENTS` steps, until
+    the start's and the goal's cells are free and connected on the conservative raster
+    (:func:`connects`), but never below the size of a grid of :data:`AUTO_MAX_CELLS`
+    cells; with no connection within those steps, keep the first size. The paper's
+    130 x 90 maps get 1, the paper's own grid. Cached on the world; the rasters it makes
+    serve the plans after it.
 
     Examples
     --------
@@ -464,13 +470,40 @@ def auto_cell_size(world: World) -> float:
     >>> auto_cell_size(World((0, 0, 10000, 10000), (1, 1), (9000, 9000)))
     100.0
     """
+    cached = world.__dict__.get("_auto_cell_size")
+    if cached is not None:
+        return cached
     xmin, ymin, xmax, ymax = world.bounds
     size = _nice(max(xmax - xmin, ymax - ymin) / AUTO_CELLS_ACROSS, up=False)
     gaps = obstacle_gaps(world)
     if len(gaps):
-        size = min(size, _nice(float(np.quantile(gaps, AUTO_GAP_QUANTILE)) / AUTO_GAP_CELLS, False))
+        size = min(size, _nice(float(np.median(gaps)) / AUTO_GAP_CELLS, up=False))
     finest = _nice(math.sqrt((xmax - xmin) * (ymax - ymin) / AUTO_MAX_CELLS), up=True)
-    return max(size, finest)
+    first = size = max(size, finest)
+    for _ in range(AUTO_REFINEMENTS + 1):
+        if connects(raster_for(world, size), world.start, world.goal):
+            break
+        size = max(_nice(size * (1 - 1e-9), up=False), finest)
+    else:
+        size = first  # no connection close to it (a walled-in goal?): keep the first size
+    world.__dict__["_auto_cell_size"] = size
+    return size
+
+
+def connects(raster: Raster, a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Whether the cells of points ``a`` and ``b`` are free and 8-connected on ``raster``.
+
+    On a conservative raster that proves a free path from ``a`` to ``b`` (each lies in its
+    cell's closed square, and the move between two free 8-neighbours stays in their
+    squares); False means none at this resolution, not that none exists.
+    """
+    from scipy import ndimage
+
+    ends = raster.cell_of(np.array([a, b], dtype=float))
+    if not raster.in_grid(ends).all() or raster.blocked(ends).any():
+        return False
+    labels, _ = ndimage.label(~raster.dense(), structure=np.ones((3, 3), dtype=bool))
+    return bool(labels[ends[0, 0], ends[0, 1]] == labels[ends[1, 0], ends[1, 1]])
 
 
 def raster_for(world: World, cell_size: float, mode: str = "conservative") -> Raster:
