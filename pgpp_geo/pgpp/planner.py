@@ -34,6 +34,9 @@ __all__ = ["plan_pgpp", "resolve_cell_size"]
 
 NAME = "pgpp"
 
+# Cells beyond R around the seed and the goal in the plant's first window.
+_FIRST_WINDOW_PAD = 16
+
 
 def plan_pgpp(
     world: World,
@@ -116,8 +119,7 @@ class _Growth:
         self.cell_size = resolve_cell_size(world, params)
         self.raster = raster_for(world, self.cell_size, params.raster_mode)
         self.tolerance = params.reach_tolerance(self.cell_size)
-        self.offsets = disk_offsets(params.reference_radius)
-        self.reach = int(np.abs(self.offsets).max(initial=0))
+        self.reach = int(np.abs(disk_offsets(params.reference_radius)).max(initial=0))
         self.plant: Plant | None = None  # until the seed germinates
         self.iterations = 0
         self.branches = 0
@@ -140,8 +142,11 @@ class _Growth:
             status = PlanStatus.NO_LIVE_BUDS  # no free cell in sight of the start: no seed
         if seed_cell is not None:
             goal_cell = self.raster.cell_of(self.goal)
-            lo = np.minimum(seed_cell, goal_cell) - self.reach - 1
-            hi = np.maximum(seed_cell, goal_cell) + self.reach + 1
+            # Room for the first iterations' ranges and growths (a default growth moves at
+            # most about 11 cells), so the kernel rarely asks for a bigger window.
+            pad = self.reach + _FIRST_WINDOW_PAD
+            lo = np.minimum(seed_cell, goal_cell) - pad
+            hi = np.maximum(seed_cell, goal_cell) + pad
             self.plant = Plant(seed_cell, self.raster, (*lo.tolist(), *hi.tolist()))
             self.reach_cells = self._reach_cells()
             self.gravity = gravity_vector(self.start, self.goal, self.params.normalize_gravity)
@@ -193,7 +198,17 @@ class _Growth:
         return None
 
     def _reach_cells(self) -> np.ndarray:
-        """Cells whose centre reaches the light: within the tolerance, free segment, (r, 2)."""
+        """Cells whose centre reaches the light: within the tolerance, free segment, (r, 2).
+
+        A property of the world's goal and grid: cached on the world for later plans.
+        """
+        cache = self.world.__dict__.setdefault("_pgpp_reach_cells", {})
+        key = (self.cell_size, self.tolerance)
+        if key not in cache:
+            cache[key] = self._find_reach_cells()
+        return cache[key]
+
+    def _find_reach_cells(self) -> np.ndarray:
         k = math.ceil(self.tolerance / self.cell_size) + 1
         base = self.raster.cell_of(self.goal)
         di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
