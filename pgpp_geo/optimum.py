@@ -20,6 +20,16 @@ The polyline returned follows each arc by its circumscribed polygon (every piece
 the grown circle), so it never cuts into the grown circle; the pieces are chosen so that each
 arc's polyline is at most ``arc_tolerance`` longer than the arc.
 
+Scale: every obstacle is registered in a :class:`~pgpp_geo.world.BoxGrid` of its grown box.
+A candidate segment is tested against the obstacles whose boxes meet it, one grid cell's
+length of it at a time from its start, and is dropped at its first blocking obstacle: in a
+cluttered world most candidates are blocked within a few cells, so the cost follows the
+obstacles near each candidate instead of (candidates x obstacles). The candidates are made
+and tested in blocks, so memory follows the kept graph. Each pair's test is the same
+arithmetic as testing every obstacle at once, so the graph is the same. A world whose
+candidate count exceeds :data:`MAX_CANDIDATE_SEGMENTS` is refused before anything large is
+allocated (:class:`GraphTooLarge`).
+
 The planner ``plan_optimal`` records, when a recorder is enabled, one iteration: the graph
 nodes, the kept segment edges and the final path (the search itself is too small to animate).
 """
@@ -29,6 +39,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,20 +48,38 @@ from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle, Rectangle
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, validated_result
-from pgpp_geo.world import World
+from pgpp_geo.world import BoxGrid, World, box_slack
 
-__all__ = ["plan_optimal", "shortest_path"]
+__all__ = ["MAX_CANDIDATE_SEGMENTS", "GraphTooLarge", "candidate_segments", "plan_optimal",
+           "shortest_path"]  # fmt: skip
 
 # How far a path may touch into a grown shape, relative to the margin: absorbs the rounding of
 # tangent constructions (about 1e-14 of the world size) while staying far below the margin.
 _TOUCH_FRACTION = 1e-3
 # Angular tolerance (rad) for "a crossing lies strictly inside an arc".
 _ANGLE_TOL = 1e-12
+# Refuse a world with more candidate segments than this (start, goal and free corners
+# pairwise, point-circle tangents, circle-pair bitangents): beyond it the graph takes more
+# than about a minute here (memory stays far lower: the candidates are tested in blocks).
+# 1000 random circles and rectangles give 2.6 million (10 s, 220 MB peak RSS); 2000 small
+# circles 8 million (32-42 s, 280 MB).
+MAX_CANDIDATE_SEGMENTS = 10_000_000
+# Candidate segments made and tested together: bounds the block's arrays (~100 B each).
+_SEGMENT_BLOCK = 2**16
+# (segment, obstacle) pairs given one exact test together: bounds its temporaries (~400 B).
+_PAIR_BLOCK = 2**16
+
+
+class GraphTooLarge(ParameterError):
+    """The world's visibility graph would exceed :data:`MAX_CANDIDATE_SEGMENTS`."""
 
 
 @dataclass(frozen=True)
 class _Grown:
-    """Grown obstacles as arrays, and the tests against their open interiors."""
+    """Grown obstacles as arrays, and the tests against their open interiors.
+
+    Items of ``grid``: circles ``0 .. C-1``, then rectangles ``C .. C+R-1``.
+    """
 
     centers: np.ndarray  # (C, 2) circle centres
     radii: np.ndarray  # (C,) grown radii
@@ -59,13 +88,9 @@ class _Grown:
     rect_half: np.ndarray  # (R, 2) grown half extents
     bounds: tuple[float, float, float, float]
     tol: float
-
-    @property
-    def rect_corners(self) -> np.ndarray:
-        """(R, 4, 2) grown corners, counter-clockwise."""
-        signs = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
-        local = signs[None, :, :] * self.rect_half[:, None, :]  # (R, 4, 2)
-        return self.rect_centers[:, None, :] + np.einsum("rkj,rji->rki", local, self.rect_axes)
+    rect_corners: np.ndarray  # (R, 4, 2) grown corners, counter-clockwise
+    grid: BoxGrid  # over the grown boxes
+    slack: float  # rounding pad of the grid's boxes and of the pieces of a segment
 
     def in_bounds(self, p: np.ndarray) -> np.ndarray:
         xmin, ymin, xmax, ymax = self.bounds
@@ -78,61 +103,108 @@ class _Grown:
         )
 
     def points_blocked(self, p: np.ndarray) -> np.ndarray:
-        """(n,) bool: inside the open interior (less ``tol``) of a grown shape, or out of bounds."""
+        """(n,) bool: inside the open interior (less ``tol``) of a grown shape, or out of bounds.
+
+        ``p`` : (n, 2) float. Only the shapes whose boxes hold a point are tested.
+        """
         blocked = ~self.in_bounds(p)
-        if len(self.radii):
-            d = np.linalg.norm(p[:, None, :] - self.centers[None], axis=2)
-            blocked |= (d < self.radii[None] - self.tol).any(axis=1)
-        if len(self.rect_half):
-            rel = p[:, None, :] - self.rect_centers[None]  # (n, R, 2)
-            local = np.abs(np.einsum("nrj,rij->nri", rel, self.rect_axes))
-            blocked |= (local < self.rect_half[None] - self.tol).all(axis=2).any(axis=1)
+        pt, item = self.grid.point_pairs(p)
+        nc = len(self.radii)
+        on_circle = item < nc
+        cp, ck = pt[on_circle], item[on_circle]
+        d = np.linalg.norm(p[cp] - self.centers[ck], axis=1)
+        blocked[cp[d < self.radii[ck] - self.tol]] = True
+        rp, rk = pt[~on_circle], item[~on_circle] - nc
+        rel = p[rp] - self.rect_centers[rk]  # (k, 2)
+        axes = self.rect_axes[rk]  # (k, 2, 2)
+        local = np.abs(rel[:, None, 0] * axes[..., 0] + rel[:, None, 1] * axes[..., 1])
+        blocked[rp[(local < self.rect_half[rk] - self.tol).all(axis=1)]] = True
         return blocked
 
     def segments_blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """(n,) bool: segment ``a[k] b[k]`` enters some grown shape deeper than ``tol``."""
+        """(n,) bool: segment ``a[k] b[k]`` enters some grown shape deeper than ``tol``.
+
+        ``a, b`` : (n, 2) float. Each segment is walked in pieces of one grid cell from its
+        start; the shapes whose boxes meet a piece are tested (against the whole segment),
+        and a segment found blocked is not walked further.
+        """
         n = len(a)
         blocked = np.zeros(n, dtype=bool)
+        if not len(self.grid.boxes) or not n:
+            return blocked
         d = b - a
         length2 = np.einsum("ni,ni->n", d, d)
-        if len(self.radii):
-            rel = self.centers[None] - a[:, None, :]  # (n, C, 2)
-            safe = np.where(length2 > 0, length2, 1.0)
-            t = np.clip(np.einsum("nci,ni->nc", rel, d) / safe[:, None], 0.0, 1.0)
-            closest = a[:, None, :] + t[..., None] * d[:, None, :]
-            dist = np.linalg.norm(closest - self.centers[None], axis=2)
-            blocked |= (dist < self.radii[None] - self.tol).any(axis=1)
-        if len(self.rect_half):
+        length = np.sqrt(length2)
+        pieces = np.maximum(1, np.ceil(length / self.grid.cell)).astype(np.int64)
+        live = np.arange(n)
+        step = 0
+        while live.size:
+            t0 = step / pieces[live]
+            t1 = np.minimum((step + 1) / pieces[live], 1.0)
+            p0 = a[live] + t0[:, None] * d[live]
+            p1 = a[live] + t1[:, None] * d[live]
+            boxes = np.hstack([np.minimum(p0, p1) - self.slack, np.maximum(p0, p1) + self.slack])
+            which, item = self.grid.box_pairs(boxes)
+            seg = live[which]
+            for lo in range(0, len(seg), _PAIR_BLOCK):
+                sl = slice(lo, lo + _PAIR_BLOCK)
+                hit = self._pairs_blocked(seg[sl], item[sl], a, b, length2)
+                blocked[seg[sl][hit]] = True
+            step += 1
+            live = live[~blocked[live] & (pieces[live] > step)]
+        return blocked
+
+    def _pairs_blocked(
+        self, seg: np.ndarray, item: np.ndarray, a: np.ndarray, b: np.ndarray, length2: np.ndarray
+    ) -> np.ndarray:
+        """(k,) bool: segment ``seg[j]`` enters grid item ``item[j]`` deeper than ``tol``.
+
+        The arithmetic of each pair is that of testing every segment against every shape at
+        once (the same products and sums, in the same order), so the answers are too. The
+        two-term sums are written out: numpy's einsum computes them the same way (checked to
+        the bit), only slower on these short contractions.
+        """
+        out = np.zeros(len(seg), dtype=bool)
+        nc = len(self.radii)
+        on_circle = item < nc
+        if on_circle.any():
+            s, k = seg[on_circle], item[on_circle]
+            d = b[s] - a[s]
+            rel = self.centers[k] - a[s]
+            safe = np.where(length2[s] > 0, length2[s], 1.0)
+            t = np.clip((rel[:, 0] * d[:, 0] + rel[:, 1] * d[:, 1]) / safe, 0.0, 1.0)
+            closest = a[s] + t[:, None] * d
+            dist = np.linalg.norm(closest - self.centers[k], axis=1)
+            out[on_circle] = dist < self.radii[k] - self.tol
+        if not on_circle.all():
             # Separating axes: the rectangle's two axes, the segment's direction and normal.
             # A degenerate segment (a point) uses the world axes, which is still exact.
-            length = np.sqrt(length2)
+            s, r = seg[~on_circle], item[~on_circle] - nc
+            d = b[s] - a[s]
+            length = np.sqrt(length2[s])
             degenerate = length < 1e-15
             u = np.where(
                 degenerate[:, None], [1.0, 0.0], d / np.where(degenerate, 1.0, length)[:, None]
             )
             v = np.stack([-u[:, 1], u[:, 0]], axis=1)
-            R = len(self.rect_half)
             axes = np.concatenate(
-                [
-                    np.broadcast_to(self.rect_axes[None], (n, R, 2, 2)),
-                    np.broadcast_to(u[:, None, None, :], (n, R, 1, 2)),
-                    np.broadcast_to(v[:, None, None, :], (n, R, 1, 2)),
-                ],
-                axis=2,
-            )  # (n, R, 4, 2)
-            pa = np.einsum("nrki,ni->nrk", axes, a)
-            pb = np.einsum("nrki,ni->nrk", axes, b)
-            pc = np.einsum("nrki,ri->nrk", axes, self.rect_centers)
-            reach = (
-                np.abs(np.einsum("nrki,rji->nrkj", axes, self.rect_axes))
-                @ self.rect_half[..., None]
-            )  # (n, R, 4, 1)
-            reach = reach[..., 0]
+                [self.rect_axes[r], u[:, None, :], v[:, None, :]], axis=1
+            )  # (k, 4, 2)
+            ax, ay = axes[..., 0], axes[..., 1]  # (k, 4) each
+            pa = ax * a[s, None, 0] + ay * a[s, None, 1]
+            pb = ax * b[s, None, 0] + ay * b[s, None, 1]
+            c = self.rect_centers[r]
+            pc = ax * c[:, None, 0] + ay * c[:, None, 1]
+            own = self.rect_axes[r]  # (k, 2, 2)
+            cross = ax[..., None] * own[:, None, :, 0] + ay[..., None] * own[:, None, :, 1]
+            # A stacked (4, 2) @ (2, 1) product per pair, as in the all-at-once form: BLAS
+            # rounds it its own way.
+            reach = (np.abs(cross) @ self.rect_half[r][..., None])[..., 0]  # (k, 4)
             # Per axis: does the segment's interval meet the rectangle's shrunk by tol?
             lo = np.maximum(np.minimum(pa, pb), pc - reach + self.tol)
             hi = np.minimum(np.maximum(pa, pb), pc + reach - self.tol)
-            blocked |= (lo <= hi).all(axis=2).any(axis=1)
-        return blocked
+            out[~on_circle] = (lo <= hi).all(axis=1)
+        return out
 
     def circle_crossings(self, k: int) -> np.ndarray:
         """Angles (rad) where circle ``k`` crosses another shape's boundary or a bound line."""
@@ -184,14 +256,34 @@ class _Grown:
 def _grow(world: World, margin: float) -> _Grown:
     circles = [o for o in world.obstacles if isinstance(o, Circle)]
     rects = [o for o in world.obstacles if isinstance(o, Rectangle)]
+    centers = np.array([o.center for o in circles], dtype=float).reshape(-1, 2)
+    radii = np.array([o.radius + margin for o in circles], dtype=float)
+    rect_centers = np.array([o.center for o in rects], dtype=float).reshape(-1, 2)
+    rect_axes = np.array([o.axes for o in rects], dtype=float).reshape(-1, 2, 2)
+    rect_half = np.array([o.size for o in rects], dtype=float).reshape(-1, 2) / 2 + margin
+    signs = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    local = signs[None, :, :] * rect_half[:, None, :]  # (R, 4, 2)
+    corners = rect_centers[:, None, :] + np.einsum("rkj,rji->rki", local, rect_axes)
+    boxes = np.vstack(
+        [
+            np.hstack([centers - radii[:, None], centers + radii[:, None]]),
+            np.hstack([corners.min(axis=1), corners.max(axis=1)]),
+        ]
+    )
+    slack = box_slack(*world.bounds, *boxes.ravel().tolist())
+    # The exact tests round within a few ulps of the true shapes: pad the boxes well above.
+    grid = BoxGrid(boxes + np.array([-slack, -slack, slack, slack]), world.bounds)
     return _Grown(
-        centers=np.array([o.center for o in circles], dtype=float).reshape(-1, 2),
-        radii=np.array([o.radius + margin for o in circles], dtype=float),
-        rect_centers=np.array([o.center for o in rects], dtype=float).reshape(-1, 2),
-        rect_axes=np.array([o.axes for o in rects], dtype=float).reshape(-1, 2, 2),
-        rect_half=np.array([o.size for o in rects], dtype=float).reshape(-1, 2) / 2 + margin,
+        centers=centers,
+        radii=radii,
+        rect_centers=rect_centers,
+        rect_axes=rect_axes,
+        rect_half=rect_half,
         bounds=world.bounds,
         tol=margin * _TOUCH_FRACTION,
+        rect_corners=corners,
+        grid=grid,
+        slack=slack,
     )
 
 
@@ -216,31 +308,78 @@ def _unit(theta: np.ndarray) -> np.ndarray:
 
 @dataclass
 class _Graph:
-    """Visibility graph: node coordinates, each node's circle (or -1) and angle, edges."""
+    """Visibility graph: node coordinates, each node's circle (or -1) and angle, edges.
+
+    Edge ``e`` joins ``edge_u[e]`` and ``edge_v[e]``; segments come first, in candidate
+    order, then the arcs circle by circle.
+    """
 
     xy: np.ndarray  # (n, 2)
     circle: np.ndarray  # (n,) int, -1 for start, goal and corners
     angle: np.ndarray  # (n,) float, angle on its circle (nan otherwise)
-    edges: list[tuple[int, int, float, float]]  # (u, v, length, arc_delta or nan for segments)
+    edge_u: np.ndarray  # (e,) int
+    edge_v: np.ndarray  # (e,) int
+    edge_length: np.ndarray  # (e,) float
+    edge_arc: np.ndarray  # (e,) float: the arc's angle, nan for a segment
+
+    @property
+    def edge_count(self) -> int:
+        return len(self.edge_u)
+
+    def edge(self, e: int) -> tuple[int, int, float, float]:
+        """``(u, v, length, arc angle or nan)`` of edge ``e``."""
+        return (
+            int(self.edge_u[e]),
+            int(self.edge_v[e]),
+            float(self.edge_length[e]),
+            float(self.edge_arc[e]),
+        )
 
 
-def _build_graph(world: World, g: _Grown) -> _Graph:
-    start = np.asarray(world.start, dtype=float)
-    goal = np.asarray(world.goal, dtype=float)
+def _free_points(g: _Grown, world: World) -> np.ndarray:
+    """Point nodes, (p, 2) float: 0 the start, 1 the goal, then the free grown corners."""
     corners = g.rect_corners.reshape(-1, 2)
     corners = corners[~g.points_blocked(corners)]
-    points = np.vstack([start, goal, corners])  # point nodes: 0 start, 1 goal, then corners
-    n_points = len(points)
+    return np.vstack([np.asarray(world.start, dtype=float), np.asarray(world.goal, float), corners])
 
-    # Candidate segments: ends are point nodes (circle -1) or (circle, angle) tangent points.
-    ends_a: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (point id or -1, circle, angle)
-    ends_b: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+def candidate_segments(world: World, margin: float = 1e-4) -> int:
+    """How many candidate segments the visibility graph of ``world`` tests, at most, with
+    obstacles grown by ``margin``.
+
+    Start, goal and the free grown corners pairwise (``p (p - 1) / 2``), each of them to each
+    grown circle's two tangent points (``2 p c``), and the four bitangents of every circle
+    pair (``2 c (c - 1)``; fewer where circles overlap). Cheap: no candidate is built.
+    """
+    return _candidate_count(world, _grow(world, margin))
+
+
+def _candidate_count(world: World, g: _Grown) -> int:
+    p, c = len(_free_points(g, world)), len(g.radii)
+    return p * (p - 1) // 2 + 2 * p * c + 2 * c * (c - 1)
+
+
+# One block of candidate segments: (point id or -1, circle or -1, angle or nan) of each end.
+_Ends = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _candidate_groups(points: np.ndarray, g: _Grown) -> Iterator[tuple[_Ends, _Ends]]:
+    """Candidate segments in groups of at most about ``_SEGMENT_BLOCK``, as ``(a, b)`` ends.
+
+    The order is fixed (it numbers the graph's nodes): point pairs row by row, then for each
+    circle its tangents from every point (one side, then the other), then for each circle
+    its bitangents to every later circle (outer +, outer -, inner +, inner -).
+    """
     nan = np.nan
-
-    iu, ju = np.triu_indices(n_points, k=1)
-    ends_a.append((iu, np.full(len(iu), -1), np.full(len(iu), nan)))
-    ends_b.append((ju, np.full(len(ju), -1), np.full(len(ju), nan)))
-
+    n_points = len(points)
+    rows_per_group = max(1, _SEGMENT_BLOCK // max(n_points, 1))
+    for i0 in range(0, n_points, rows_per_group):
+        i1 = min(n_points, i0 + rows_per_group)
+        iu = np.repeat(np.arange(i0, i1), n_points - 1 - np.arange(i0, i1))
+        ju = np.concatenate([np.arange(i + 1, n_points) for i in range(i0, i1)])
+        if len(iu):
+            none = np.full(len(iu), -1)
+            yield (iu, none, np.full(len(iu), nan)), (ju, none, np.full(len(iu), nan))
     n_circles = len(g.radii)
     for k in range(n_circles):
         rel = points - g.centers[k]
@@ -250,32 +389,42 @@ def _build_graph(world: World, g: _Grown) -> _Graph:
         gamma = np.arccos(g.radii[k] / d[ok])
         ids = np.flatnonzero(ok)
         for sign in (-1.0, 1.0):
-            ends_a.append((ids, np.full(len(ids), -1), np.full(len(ids), nan)))
-            ends_b.append((np.full(len(ids), -1), np.full(len(ids), k), phi + sign * gamma))
-    for k in range(n_circles):
-        for m in range(k + 1, n_circles):
-            rel = g.centers[m] - g.centers[k]
-            d = float(np.linalg.norm(rel))
-            phi = math.atan2(rel[1], rel[0])
-            rk, rm = g.radii[k], g.radii[m]
-            pairs: list[tuple[float, float]] = []
-            if d > abs(rk - rm):  # outer bitangents: same normal on both circles
-                gamma = math.acos((rk - rm) / d)
-                pairs += [(phi + gamma, phi + gamma), (phi - gamma, phi - gamma)]
-            if d > rk + rm:  # inner bitangents: opposite normals
-                gamma = math.acos((rk + rm) / d)
-                pairs += [
-                    (phi + gamma, phi + gamma + math.pi),
-                    (phi - gamma, phi - gamma + math.pi),
-                ]
-            if pairs:
-                ang = np.array(pairs)
-                ones = np.ones(len(pairs), dtype=int)
-                ends_a.append((-ones, k * ones, ang[:, 0]))
-                ends_b.append((-ones, m * ones, ang[:, 1]))
+            yield (
+                (ids, np.full(len(ids), -1), np.full(len(ids), nan)),
+                (np.full(len(ids), -1), np.full(len(ids), k), phi + sign * gamma),
+            )
+    for k in range(n_circles - 1):
+        m = np.arange(k + 1, n_circles)
+        rel = g.centers[m] - g.centers[k]
+        # sqrt(rel . rel) by BLAS dot, and libm's atan2 and acos: pair by pair the same
+        # numbers as np.linalg.norm and math on one pair (numpy's own einsum, arctan2 and
+        # arccos round differently in the last bit).
+        d = np.sqrt(np.vecdot(rel, rel))
+        rk, rm = g.radii[k], g.radii[m]
+        outer = d > np.abs(rk - rm)  # outer bitangents: same normal on both circles
+        if not outer.any():
+            continue
+        inner = (d > rk + rm)[outer]  # inner bitangents (opposite normals): a subset
+        m, rel, d, rm = m[outer], rel[outer], d[outer], rm[outer]
+        phi = np.array(list(map(math.atan2, rel[:, 1].tolist(), rel[:, 0].tolist())))
+        go = np.array(list(map(math.acos, ((rk - rm) / d).tolist())))
+        gi = np.zeros(len(m))
+        gi[inner] = list(map(math.acos, ((rk + rm[inner]) / d[inner]).tolist()))
+        ang_k = np.stack([phi + go, phi - go, phi + gi, phi - gi], axis=1)  # (m, 4)
+        ang_m = np.stack([phi + go, phi - go, phi + gi + math.pi, phi - gi + math.pi], axis=1)
+        valid = np.stack([np.ones_like(inner), np.ones_like(inner), inner, inner], axis=1)
+        count = int(valid.sum())
+        none = np.full(count, -1)
+        yield (
+            (none, np.full(count, k), ang_k[valid]),
+            (none, np.repeat(m, valid.sum(axis=1)), ang_m[valid]),
+        )
 
-    pid_a, cir_a, ang_a = (np.concatenate(x) for x in zip(*ends_a, strict=True))
-    pid_b, cir_b, ang_b = (np.concatenate(x) for x in zip(*ends_b, strict=True))
+
+def _build_graph(world: World, g: _Grown) -> _Graph:
+    points = _free_points(g, world)  # point nodes: 0 start, 1 goal, then corners
+    n_points = len(points)
+    nan = np.nan
 
     def coords(pid: np.ndarray, cir: np.ndarray, ang: np.ndarray) -> np.ndarray:
         on_circle = cir >= 0
@@ -285,9 +434,35 @@ def _build_graph(world: World, g: _Grown) -> _Graph:
         xy[on_circle] = g.centers[c] + g.radii[c, None] * _unit(ang[on_circle])
         return xy
 
-    xa, xb = coords(pid_a, cir_a, ang_a), coords(pid_b, cir_b, ang_b)
-    keep = ~(g.points_blocked(xa) | g.points_blocked(xb))
-    keep[keep] = ~g.segments_blocked(xa[keep], xb[keep])
+    # Test the candidates block by block; keep only the visible ones (in order).
+    kept: list[tuple[_Ends, _Ends, np.ndarray, np.ndarray]] = []
+    pending: list[tuple[_Ends, _Ends]] = []
+    pending_size = 0
+
+    def flush() -> None:
+        nonlocal pending, pending_size
+        if not pending:
+            return
+        ends_a = tuple(np.concatenate(x) for x in zip(*(e[0] for e in pending), strict=True))
+        ends_b = tuple(np.concatenate(x) for x in zip(*(e[1] for e in pending), strict=True))
+        xa, xb = coords(*ends_a), coords(*ends_b)
+        keep = ~(g.points_blocked(xa) | g.points_blocked(xb))
+        keep[keep] = ~g.segments_blocked(xa[keep], xb[keep])
+        kept.append(
+            (tuple(x[keep] for x in ends_a), tuple(x[keep] for x in ends_b), xa[keep], xb[keep])
+        )
+        pending, pending_size = [], 0
+
+    for ends_a, ends_b in _candidate_groups(points, g):
+        pending.append((ends_a, ends_b))
+        pending_size += len(ends_a[0])
+        if pending_size >= _SEGMENT_BLOCK:
+            flush()
+    flush()
+    pid_a, cir_a, ang_a = (np.concatenate(x) for x in zip(*(k[0] for k in kept), strict=True))
+    pid_b, cir_b, ang_b = (np.concatenate(x) for x in zip(*(k[1] for k in kept), strict=True))
+    xa = np.concatenate([k[2] for k in kept])
+    xb = np.concatenate([k[3] for k in kept])
 
     # Nodes: point nodes, then one node per kept tangent end.
     xy = [points]
@@ -307,17 +482,21 @@ def _build_graph(world: World, g: _Grown) -> _Graph:
         angle.append(np.mod(ang[on_circle], 2 * math.pi))
         return ids
 
-    ua = node_ids(pid_a[keep], cir_a[keep], ang_a[keep], xa[keep])
-    ub = node_ids(pid_b[keep], cir_b[keep], ang_b[keep], xb[keep])
-    lengths = np.linalg.norm(xa[keep] - xb[keep], axis=1)
-    edges = [(int(u), int(v), float(w), nan) for u, v, w in zip(ua, ub, lengths, strict=True)]
+    ua = node_ids(pid_a, cir_a, ang_a, xa)
+    ub = node_ids(pid_b, cir_b, ang_b, xb)
+    lengths = np.linalg.norm(xa - xb, axis=1)
+    edge_u, edge_v, edge_length = [ua], [ub], [lengths]
+    edge_arc = [np.full(len(ua), nan)]
 
     all_xy = np.vstack(xy)
     all_circle = np.concatenate(circle)
     all_angle = np.concatenate(angle)
     two_pi = 2 * math.pi
-    for k in range(n_circles):
-        ids = np.flatnonzero(all_circle == k)
+    # The nodes of each circle, ascending (a stable sort keeps the node order within one).
+    by_circle = np.argsort(all_circle, kind="stable")
+    cuts = np.searchsorted(all_circle[by_circle], np.arange(len(g.radii) + 1))
+    for k in range(len(g.radii)):
+        ids = by_circle[cuts[k] : cuts[k + 1]]
         if len(ids) < 2:
             continue
         ids = ids[np.argsort(all_angle[ids], kind="stable")]
@@ -329,22 +508,39 @@ def _build_graph(world: World, g: _Grown) -> _Graph:
         crossed = ((rel > _ANGLE_TOL) & (rel < delta[:, None] - _ANGLE_TOL)).any(axis=1)
         mid = g.centers[k] + g.radii[k] * _unit(theta + delta / 2)
         ok = ~crossed & ~g.points_blocked(mid)
-        nxt = np.roll(ids, -1)
-        for u, v, dlt in zip(ids[ok], nxt[ok], delta[ok], strict=True):
-            edges.append((int(u), int(v), float(g.radii[k] * dlt), float(dlt)))
-    return _Graph(all_xy, all_circle, all_angle, edges)
+        edge_u.append(ids[ok])
+        edge_v.append(np.roll(ids, -1)[ok])
+        edge_length.append(g.radii[k] * delta[ok])
+        edge_arc.append(delta[ok])
+    return _Graph(
+        all_xy,
+        all_circle,
+        all_angle,
+        np.concatenate(edge_u).astype(np.int64),
+        np.concatenate(edge_v).astype(np.int64),
+        np.concatenate(edge_length),
+        np.concatenate(edge_arc),
+    )
 
 
 def _dijkstra(graph: _Graph) -> tuple[list[int] | None, float, int]:
     """Shortest path 0 -> 1 as a list of edge indices; its length; nodes settled."""
     n = len(graph.xy)
-    adjacency: list[list[tuple[int, float, int]]] = [[] for _ in range(n)]
-    for e, (u, v, w, _) in enumerate(graph.edges):
-        adjacency[u].append((v, w, e))
-        adjacency[v].append((u, w, e))
-    dist = np.full(n, math.inf)
-    via = np.full(n, -1)
-    done = np.zeros(n, dtype=bool)
+    # Adjacency in CSR form, each node's entries in edge order (u's side before v's), as
+    # appending edge by edge would give: ties then break the same way.
+    m = graph.edge_count
+    src = np.empty(2 * m, dtype=np.int64)
+    dst = np.empty(2 * m, dtype=np.int64)
+    src[0::2], src[1::2] = graph.edge_u, graph.edge_v
+    dst[0::2], dst[1::2] = graph.edge_v, graph.edge_u
+    order = np.argsort(src, kind="stable")
+    offsets = np.searchsorted(src[order], np.arange(n + 1)).tolist()
+    neighbours = dst[order].tolist()
+    weights = np.repeat(graph.edge_length, 2)[order].tolist()
+    edge_of = (order // 2).tolist()
+    dist = [math.inf] * n
+    via = [-1] * n
+    done = [False] * n
     dist[0] = 0.0
     heap = [(0.0, 0)]
     settled = 0
@@ -356,19 +552,20 @@ def _dijkstra(graph: _Graph) -> tuple[list[int] | None, float, int]:
         settled += 1
         if u == 1:
             break
-        for v, w, e in adjacency[u]:
+        for j in range(offsets[u], offsets[u + 1]):
+            v, w = neighbours[j], weights[j]
             if du + w < dist[v]:
                 dist[v] = du + w
-                via[v] = e
+                via[v] = edge_of[j]
                 heapq.heappush(heap, (du + w, v))
     if not done[1]:
         return None, math.inf, settled
     route: list[int] = []
     node = 1
     while node != 0:
-        e = int(via[node])
+        e = via[node]
         route.append(e)
-        u, v = graph.edges[e][:2]
+        u, v = int(graph.edge_u[e]), int(graph.edge_v[e])
         node = u if v == node else v
     route.reverse()
     return route, float(dist[1]), settled
@@ -400,7 +597,7 @@ def _polyline(
     pieces = [np.asarray(world.start, dtype=float)[None]]
     node = 0
     for e in route:
-        u, v, _, delta = graph.edges[e]
+        u, v, _, delta = graph.edge(e)
         other = v if u == node else u
         if not math.isnan(delta):
             k = int(graph.circle[u])
@@ -422,19 +619,41 @@ def _check_options(margin: float, arc_tolerance: float) -> None:
         raise ParameterError(f"arc_tolerance: must be a finite number > 0, got {arc_tolerance!r}")
 
 
-def _solve(
-    world: World, margin: float, arc_tolerance: float
-) -> tuple[np.ndarray | None, float, int, _Graph, float]:
+def _prepare(world: World, margin: float) -> tuple[_Grown, float]:
+    """The grown obstacles and the margin used; GraphTooLarge for a graph beyond the limit.
+
+    Needs a free start and goal.
+    """
     # A start or goal closer than 2 margins to an obstacle would sit inside a grown shape:
     # shrink the margin so both stay outside, by half their clearance.
     clearance = min(_clearance(world, world.start), _clearance(world, world.goal))
     used_margin = min(margin, clearance / 2)
     g = _grow(world, used_margin)
+    _check_size(world, g)
+    return g, used_margin
+
+
+def _solve(
+    world: World, g: _Grown, used_margin: float, arc_tolerance: float
+) -> tuple[np.ndarray | None, float, int, _Graph, float]:
     graph = _build_graph(world, g)
     route, length, settled = _dijkstra(graph)
     if route is None:
         return None, math.inf, settled, graph, used_margin
     return _polyline(world, graph, route, g, arc_tolerance), length, settled, graph, used_margin
+
+
+def _check_size(world: World, g: _Grown) -> None:
+    """Refuse, before building anything large, a graph beyond MAX_CANDIDATE_SEGMENTS."""
+    count = _candidate_count(world, g)
+    if count > MAX_CANDIDATE_SEGMENTS:
+        name = f"world {world.name!r}" if world.name else "world"
+        points, circles = len(_free_points(g, world)), len(g.radii)
+        raise GraphTooLarge(
+            f"optimal: {name} needs {count:,} candidate segments ({points:,} endpoints and "
+            f"free corners, {circles:,} circles); the limit is MAX_CANDIDATE_SEGMENTS = "
+            f"{MAX_CANDIDATE_SEGMENTS:,} (refused before building the graph)"
+        )
 
 
 def shortest_path(
@@ -460,6 +679,15 @@ def shortest_path(
         Exact length of the shortest path around the grown obstacles (arcs as arcs), which
         exceeds the true infimum by O(margin); ``inf`` without a path.
 
+    Raises
+    ------
+    GraphTooLarge
+        (a ParameterError) The graph would test more than :data:`MAX_CANDIDATE_SEGMENTS`
+        candidate segments (10 million: about 2,200 circles alone, or about 4,500 free
+        rectangle corners; :func:`candidate_segments` counts them); checked before anything
+        large is allocated. Here 1,000 random circles and rectangles (2.6 million candidates)
+        take about 10 s and 220 MB, 2,000 small circles (8 million) 32-42 s and 280 MB.
+
     Examples
     --------
     >>> from pgpp_geo.geometry import Circle
@@ -471,7 +699,7 @@ def shortest_path(
     _check_options(margin, arc_tolerance)
     if endpoint_status(world) is not None:
         return None, math.inf
-    path, length, *_ = _solve(world, margin, arc_tolerance)
+    path, length, *_ = _solve(world, *_prepare(world, margin), arc_tolerance)
     return path, length
 
 
@@ -489,32 +717,42 @@ def plan_optimal(
     ``iterations`` counts the nodes Dijkstra settled. ``max_iterations`` is accepted for the
     common signature and ignored: the search is complete and small. ``extra`` holds
     ``exact_length`` (arcs as arcs), ``margin`` (as used), ``nodes`` and ``edges``.
+
+    Raises
+    ------
+    GraphTooLarge
+        As :func:`shortest_path`; before the recorder hears of the plan.
     """
     del max_iterations
     _check_options(margin, arc_tolerance)
     recording = recorder is not None and recorder.enabled
+    t0 = time.perf_counter()
+    status = endpoint_status(world)
+    # Grow (and maybe refuse) before the recorder begins: a refused plan records nothing.
+    prepared = _prepare(world, margin) if status is None else None
+    before = time.perf_counter() - t0
     if recording:
         recorder.begin(world, "optimal")
     t0 = time.perf_counter()
-    status = endpoint_status(world)
-    if status is not None:
+    if prepared is None:
         result = validated_result(
             world,
             "optimal",
             None,
             failure=status,
             iterations=0,
-            time_s=time.perf_counter() - t0,
+            time_s=before + time.perf_counter() - t0,
             seed=seed,
         )
     else:
-        path, length, settled, graph, used_margin = _solve(world, margin, arc_tolerance)
-        elapsed = time.perf_counter() - t0
+        path, length, settled, graph, used_margin = _solve(world, *prepared, arc_tolerance)
+        elapsed = before + time.perf_counter() - t0
         if recording:
             recorder.set_iteration(0)
             recorder.points("optimal/nodes", graph.xy)
-            segments = [e for e in graph.edges if math.isnan(e[3])]
-            recorder.lines("optimal/visibility", [graph.xy[[u, v]] for u, v, *_ in segments])
+            segments = np.isnan(graph.edge_arc)
+            pairs = np.stack([graph.edge_u[segments], graph.edge_v[segments]], axis=1)
+            recorder.lines("optimal/visibility", [graph.xy[pair] for pair in pairs])
             recorder.scalars({"nodes": float(len(graph.xy)), "settled": float(settled)})
         result = validated_result(
             world,
@@ -528,7 +766,7 @@ def plan_optimal(
                 "exact_length": None if path is None else length,
                 "margin": used_margin,
                 "nodes": len(graph.xy),
-                "edges": len(graph.edges),
+                "edges": graph.edge_count,
             },
         )
     if recording:

@@ -85,6 +85,7 @@ class BoxGrid:
             if spans.sum() <= ENTRIES_PER_ITEM * m + 64 or self.nx * self.ny == 1:
                 break
             cell *= 2
+        self._first_cell = (ix0, iy0)  # each item's lowest cell, for box_pairs
         cells, owners = _expand_ranges(ix0, ix1, iy0, iy1, self.ny)
         order = np.lexsort((owners, cells))  # by cell, items ascending within a cell
         self.items = owners[order]
@@ -142,14 +143,20 @@ class BoxGrid:
         Returns
         -------
         box, item : (k,) int
-            Ordered by query box; an item is listed once per query box, ascending.
+            Ordered by query box; each item that meets it once.
         """
         q = np.asarray(boxes, dtype=float).reshape(-1, 4)
         ix0, iy0 = self._cells(q[:, 0], q[:, 1])
         ix1, iy1 = self._cells(q[:, 2], q[:, 3])
         cells, owners = _expand_ranges(ix0, ix1, iy0, iy1, self.ny)
-        box, item = self._cell_pairs(cells, owners)
-        # An item spanning several of the query's cells is listed once per cell: once is enough.
+        box, item, cell = self._cell_pairs(cells, owners, with_cells=True)
+        # An item spanning several of the query's cells is listed in each: keep it in the
+        # lowest cell the two share only (no sort needed), and only if the boxes meet.
+        first_x, first_y = self._first_cell
+        once = (cell // self.ny == np.maximum(ix0[box], first_x[item])) & (
+            cell % self.ny == np.maximum(iy0[box], first_y[item])
+        )
+        box, item = box[once], item[once]
         b = self.boxes[item]
         meets = (
             (b[:, 0] <= q[box, 2])
@@ -157,20 +164,21 @@ class BoxGrid:
             & (b[:, 1] <= q[box, 3])
             & (b[:, 3] >= q[box, 1])
         )
-        box, item = box[meets], item[meets]
-        key = np.unique(box * max(len(self.boxes), 1) + item)
-        return key // max(len(self.boxes), 1), key % max(len(self.boxes), 1)
+        return box[meets], item[meets]
 
     def _cell_pairs(
-        self, cells: np.ndarray, owners: np.ndarray | None = None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(owner, item) for every item of every listed cell; owner defaults to the position."""
+        self, cells: np.ndarray, owners: np.ndarray | None = None, with_cells: bool = False
+    ) -> tuple[np.ndarray, ...]:
+        """(owner, item[, cell]) for every item of every listed cell; owner defaults to the
+        position in ``cells``."""
         lo = self.starts[cells]
         counts = self.starts[cells + 1] - lo
         owner = np.repeat(np.arange(len(cells)) if owners is None else owners, counts)
         # Position within each run: a global arange minus the run's first position.
         first = np.repeat(np.cumsum(counts) - counts, counts)
         item = self.items[np.repeat(lo, counts) + np.arange(counts.sum()) - first]
+        if with_cells:
+            return owner, item, np.repeat(cells, counts)
         return owner, item
 
 

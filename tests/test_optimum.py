@@ -249,3 +249,168 @@ def test_optimum_is_never_longer_than_other_planners(name: str) -> None:
         if result.valid:
             # The true infimum is below ``exact`` by O(margin); a valid path is above it.
             assert exact <= result.length + 1e-3, result.planner
+
+
+# -- scale: the indexed tests, blocks and the refusal ----------------------------------------
+
+
+def dense_points_blocked(g, p: np.ndarray) -> np.ndarray:
+    """_Grown.points_blocked as it was: every point against every grown shape at once."""
+    blocked = ~g.in_bounds(p)
+    if len(g.radii):
+        d = np.linalg.norm(p[:, None, :] - g.centers[None], axis=2)
+        blocked |= (d < g.radii[None] - g.tol).any(axis=1)
+    if len(g.rect_half):
+        rel = p[:, None, :] - g.rect_centers[None]
+        local = np.abs(np.einsum("nrj,rij->nri", rel, g.rect_axes))
+        blocked |= (local < g.rect_half[None] - g.tol).all(axis=2).any(axis=1)
+    return blocked
+
+
+def dense_segments_blocked(g, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """_Grown.segments_blocked as it was: (segments x shapes) arrays, no index."""
+    n = len(a)
+    blocked = np.zeros(n, dtype=bool)
+    d = b - a
+    length2 = np.einsum("ni,ni->n", d, d)
+    if len(g.radii):
+        rel = g.centers[None] - a[:, None, :]
+        safe = np.where(length2 > 0, length2, 1.0)
+        t = np.clip(np.einsum("nci,ni->nc", rel, d) / safe[:, None], 0.0, 1.0)
+        closest = a[:, None, :] + t[..., None] * d[:, None, :]
+        dist = np.linalg.norm(closest - g.centers[None], axis=2)
+        blocked |= (dist < g.radii[None] - g.tol).any(axis=1)
+    if len(g.rect_half):
+        length = np.sqrt(length2)
+        degenerate = length < 1e-15
+        u = np.where(
+            degenerate[:, None], [1.0, 0.0], d / np.where(degenerate, 1.0, length)[:, None]
+        )
+        v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+        R = len(g.rect_half)
+        axes = np.concatenate(
+            [
+                np.broadcast_to(g.rect_axes[None], (n, R, 2, 2)),
+                np.broadcast_to(u[:, None, None, :], (n, R, 1, 2)),
+                np.broadcast_to(v[:, None, None, :], (n, R, 1, 2)),
+            ],
+            axis=2,
+        )
+        pa = np.einsum("nrki,ni->nrk", axes, a)
+        pb = np.einsum("nrki,ni->nrk", axes, b)
+        pc = np.einsum("nrki,ri->nrk", axes, g.rect_centers)
+        reach = (np.abs(np.einsum("nrki,rji->nrkj", axes, g.rect_axes)) @ g.rect_half[..., None])[
+            ..., 0
+        ]
+        lo = np.maximum(np.minimum(pa, pb), pc - reach + g.tol)
+        hi = np.minimum(np.maximum(pa, pb), pc + reach - g.tol)
+        blocked |= (lo <= hi).all(axis=2).any(axis=1)
+    return blocked
+
+
+def cluttered_world(seed: int, n: int, size: float = 60.0) -> World:
+    """Overlapping and touching circles and rectangles, some axis-aligned, some rotated."""
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for k in range(n):
+        centre = tuple(rng.uniform(0, size, 2))
+        if k % 2:
+            obstacles.append(Circle(centre, rng.uniform(0.5, 4)))
+        else:
+            angle = rng.choice([0.0, 90.0, 45.0, rng.uniform(-180, 180)])
+            obstacles.append(Rectangle(centre, tuple(rng.uniform(0.5, 8, 2)), angle))
+    if n > 2:  # a circle touching a rectangle's side exactly
+        r = obstacles[0]
+        obstacles.append(Circle((r.center[0] + r.size[0] / 2 + 1.0, r.center[1]), 1.0))
+    keep = [
+        o for o in obstacles if not o.contains_points(np.array([[0.5, 0.5], [59.5, 59.5]])).any()
+    ]
+    return World((0, 0, size, size), (0.5, 0.5), (59.5, 59.5), tuple(keep))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_indexed_blocking_tests_equal_the_dense_ones(seed: int) -> None:
+    """Every candidate segment of the graph (tangents that graze grown shapes included) and
+    random points and segments get the verdict of the all-at-once tests, bit for bit."""
+    from pgpp_geo.optimum import _candidate_groups, _free_points, _grow
+
+    world = cluttered_world(seed, 10 + 8 * seed)
+    g = _grow(world, 1e-4)
+    points = _free_points(g, world)
+    rng = np.random.default_rng(seed)
+    extra = rng.uniform(-1, 61, (300, 2))
+    corners = g.rect_corners.reshape(-1, 2)
+    probe = np.vstack([points, extra, corners, g.centers + g.radii[:, None] * [1.0, 0.0]])
+    assert np.array_equal(g.points_blocked(probe), dense_points_blocked(g, probe))
+    a, b = [], []
+    for ends_a, ends_b in _candidate_groups(points, g):
+        for ends, out in ((ends_a, a), (ends_b, b)):
+            pid, cir, ang = ends
+            xy = np.empty((len(pid), 2))
+            xy[cir < 0] = points[pid[cir < 0]]
+            c = cir[cir >= 0]
+            xy[cir >= 0] = g.centers[c] + g.radii[c, None] * np.stack(
+                [np.cos(ang[cir >= 0]), np.sin(ang[cir >= 0])], axis=1
+            )
+            out.append(xy)
+    a = np.vstack([*a, extra[:150], extra[:5]])
+    b = np.vstack([*b, extra[150:], extra[:5]])  # the last five: points as segments
+    got = g.segments_blocked(a, b)
+    assert np.array_equal(got, dense_segments_blocked(g, a, b))
+    assert 0 < got.mean() < 1  # both verdicts occur
+
+
+def test_blocks_of_any_size_build_the_same_graph(monkeypatch) -> None:
+    import pgpp_geo.optimum as optimum
+
+    worlds = [load_world(PAPER / "combination.toml"), cluttered_world(1, 30)]
+    expected = [plan_optimal(w) for w in worlds]
+    monkeypatch.setattr(optimum, "_SEGMENT_BLOCK", 7)
+    monkeypatch.setattr(optimum, "_PAIR_BLOCK", 3)
+    for w, e in zip(worlds, expected, strict=True):
+        again = plan_optimal(w)
+        assert np.array_equal(again.path, e.path)
+        assert again.extra == e.extra
+
+
+def test_candidate_segments_counts_the_graph() -> None:
+    from pgpp_geo.optimum import candidate_segments
+
+    world = World(
+        (0, 0, 100, 100),
+        (1, 1),
+        (99, 99),
+        (Circle((20, 20), 2), Circle((60, 60), 3), Rectangle((80, 20), (4, 4), 30)),
+    )
+    points = 2 + 4  # start, goal, four free corners
+    assert candidate_segments(world) == points * (points - 1) // 2 + 2 * points * 2 + 2 * 2 * 1
+    square = World(world.bounds, (1, 1), (99, 99), (Rectangle((50, 50), (10, 10)),))
+    assert candidate_segments(square) == 15  # six points pairwise, no circle
+
+
+def test_a_world_beyond_the_limit_is_refused_before_building(monkeypatch) -> None:
+    """2,300 circles: 10.6 million candidate bitangents, over MAX_CANDIDATE_SEGMENTS."""
+    import pgpp_geo.optimum as optimum
+    from pgpp_geo.optimum import MAX_CANDIDATE_SEGMENTS, GraphTooLarge
+    from pgpp_geo.recording import MemoryRecorder
+
+    def never(*args, **kwargs):
+        raise AssertionError("the graph was built")
+
+    monkeypatch.setattr(optimum, "_build_graph", never)
+    rng = np.random.default_rng(0)
+    centres = rng.uniform(2, 998, (2300, 2))
+    world = World(
+        (0, 0, 1000, 1000),
+        (0.5, 0.5),
+        (999.5, 999.5),
+        tuple(Circle(tuple(c), 0.3) for c in centres),
+        name="many",
+    )
+    limit = f"the limit is MAX_CANDIDATE_SEGMENTS = {MAX_CANDIDATE_SEGMENTS:,}"
+    with pytest.raises(GraphTooLarge, match=rf"world 'many' needs 10,5\d\d,\d\d\d .*{limit}"):
+        shortest_path(world)
+    recorder = MemoryRecorder()
+    with pytest.raises(ParameterError, match="2,300 circles"):
+        plan_optimal(world, recorder=recorder)
+    assert recorder.calls == []  # refused before the recorder heard of it
