@@ -136,7 +136,7 @@ def _bud_light(
     the tie with the generator, as light.best_sector does).
     """
     origin, target, offsets, circles, rect_center, rect_axes, rect_half, bounds = light[:8]
-    bucket_origin, bucket_shape, bucket_start, bucket_items = light[8:]
+    bucket_origin, bucket_shape, bucket_start, bucket_items, angles = light[8:]
     cell_size, radius = fparams[F_CELL], fparams[F_RADIUS]
     n_circles = len(circles)
     bx = origin[0] + bi * cell_size
@@ -175,7 +175,7 @@ def _bud_light(
         cj = bj + offsets[m, 1]
         cx = origin[0] + ci * cell_size
         cy = origin[1] + cj * cell_size
-        theta = math.atan2(cy - by, cx - bx) - alpha
+        theta = angles[m] - alpha  # the offset's polar angle (light.offset_angles)
         if theta <= -math.pi:
             theta += 2 * math.pi
         elif theta > math.pi:
@@ -728,13 +728,14 @@ class LightKernel:
     """
 
     def __init__(self, world: World, raster: Raster, params: PGPPParams) -> None:
-        from pgpp_geo.pgpp.light import disk_offsets
+        from pgpp_geo.pgpp.light import disk_offsets, offset_angles
 
         self.raster = raster
         self.obstacles = kernel_obstacles(world)
         self.origin = np.asarray(world.bounds[:2], dtype=float)
         self.target = np.asarray(world.goal, dtype=float)
         self.offsets = disk_offsets(params.reference_radius)
+        self.angles = offset_angles(self.offsets)
         self.fparams = fparams_for(params, world, raster.cell_size, np.zeros(2), 0.0)
         self._box: tuple[int, ...] = ()
         self._inputs: tuple = ()
@@ -752,7 +753,7 @@ class LightKernel:
             )
             self._inputs = (
                 self.origin, self.target, self.offsets, o.circles, o.rect_center, o.rect_axes,
-                o.rect_half, o.bounds, bucket_origin, shape, start, items,
+                o.rect_half, o.bounds, bucket_origin, shape, start, items, self.angles,
             )  # fmt: skip
             self._box = box
         return self._inputs

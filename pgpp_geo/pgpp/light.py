@@ -27,6 +27,7 @@ __all__ = [
     "grid_shadow_cells",
     "in_sorted",
     "initial_intensity",
+    "offset_angles",
     "polar_axis_angle",
     "reference_half_disk",
     "sector_area",
@@ -36,6 +37,7 @@ __all__ = [
     "shadow_polygon",
     "shadow_segments",
     "to_polar",
+    "wrap_angle",
 ]
 
 SECTORS = 12  # Eq. 9: twelve 15-degree sectors
@@ -70,10 +72,7 @@ def to_polar(points: np.ndarray, bud: np.ndarray, alpha: float) -> tuple[np.ndar
     """
     d = np.asarray(points, dtype=float).reshape(-1, 2) - bud
     rho = np.hypot(d[:, 0], d[:, 1])
-    theta = np.arctan2(d[:, 1], d[:, 0]) - alpha
-    theta = np.where(theta <= -math.pi, theta + 2 * math.pi, theta)
-    theta = np.where(theta > math.pi, theta - 2 * math.pi, theta)
-    return rho, theta
+    return rho, wrap_angle(np.arctan2(d[:, 1], d[:, 0]) - alpha)
 
 
 def initial_intensity(
@@ -272,6 +271,7 @@ class LightModel:
         # R counts cells (docs/algorithm.md, "Units and the grid"); shadows need it in world units.
         self.radius = params.reference_radius * self.cell_size
         self.offsets = disk_offsets(params.reference_radius)  # (m, 2) int
+        self.offset_angles = offset_angles(self.offsets)
         k = self.window = int(np.abs(self.offsets).max(initial=0))
         self.offset_index = (self.offsets + k).T  # rows/cols into a blocked_window
         if params.shadow_model == "exact":
@@ -301,7 +301,7 @@ class LightModel:
         alpha = polar_axis_angle(bud, self.target)
         cells = bud_cell + self.offsets
         centres = self.origin + cells * self.cell_size
-        theta = to_polar(centres, bud, alpha)[1]
+        theta = wrap_angle(self.offset_angles - alpha)  # Eqs. 1-4: the cells' polar angles
         in_range = np.abs(theta) <= math.pi / 2 + BOUNDARY_EPS  # Eq. 5 half disk
         k = self.window
         blocked = self.raster.blocked_window(
@@ -395,6 +395,21 @@ def disk_offsets(radius: float) -> np.ndarray:
     offsets = np.column_stack([di.ravel(), dj.ravel()])
     rho = np.hypot(offsets[:, 0], offsets[:, 1])
     return offsets[(rho > 0) & (rho < radius)]
+
+
+def offset_angles(offsets: np.ndarray) -> np.ndarray:
+    """Polar angle of each cell offset (m, 2) int from the bud, (m,) float (Eq. 2).
+
+    A cell's angle from its bud depends only on the offset (cells are a grid of one size),
+    so it is computed once per plan; Eq. 4 then subtracts alpha.
+    """
+    return np.arctan2(offsets[:, 1], offsets[:, 0]).astype(float)
+
+
+def wrap_angle(theta: np.ndarray) -> np.ndarray:
+    """Angles (n,) float brought into (-pi, pi] (one turn at most off)."""
+    theta = np.where(theta <= -math.pi, theta + 2 * math.pi, theta)
+    return np.where(theta > math.pi, theta - 2 * math.pi, theta)
 
 
 def sector_area(radius: float) -> float:
