@@ -12,6 +12,11 @@ Table 8 (time, also as ratios to one reference planner measured in the same run)
 ``runs.csv`` with every run, from which all tables can be recomputed; and
 ``report.md`` with all tables.
 
+A world too large for the exact optimum (:class:`~pgpp_geo.optimum.GraphTooLarge`) still
+benchmarks: its optimum is nan and reported as refused, with the reason, and an ``optimal``
+planner there gets one run of status ``"refused"`` (no path, nan time) instead of stopping
+the benchmark.
+
 Examples
 --------
 >>> from pgpp_geo.worldfile import load_world
@@ -36,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.errors import ParameterError, PGPPError
-from pgpp_geo.optimum import shortest_path
+from pgpp_geo.optimum import GraphTooLarge, shortest_path
 from pgpp_geo.planners import PLANNERS, check_options, get_planner
 from pgpp_geo.result import PlanResult
 from pgpp_geo.world import World
@@ -64,6 +69,8 @@ DEFAULT_PLANNERS = ("pgpp", "abc", "de", "astar", "astar8", "optimal")
 PEER_PLANNERS = ("ompl-rrtconnect", "ompl-bitstar")
 # Planners whose result does not depend on the seed: run once per world.
 DETERMINISTIC = frozenset({"astar", "astar8", "optimal"})
+# RunRecord.status of a plan the planner refused to attempt (the world exceeds its limit).
+REFUSED = "refused"
 
 
 @dataclass(frozen=True)
@@ -125,7 +132,8 @@ class RunRecord:
     seed : int or None
         None for a deterministic planner's single plan.
     status : str
-        ``PlanStatus`` value.
+        ``PlanStatus`` value, or :data:`REFUSED` when the planner refused the world (the
+        exact optimum's graph limit); the run then has no path and a nan time.
     valid : bool
         The exact fcl verdict on the path (False without one).
     length : float
@@ -188,6 +196,8 @@ class PlannerSummary:
         Run once: the seed does not change the plan.
     paper : PaperRow or None
         The paper's printed row, when the world and planner are in its tables.
+    refused : bool
+        The planner refused the world (one run of status :data:`REFUSED`).
     """
 
     world: str
@@ -200,6 +210,7 @@ class PlannerSummary:
     optimum: float
     deterministic: bool
     paper: PaperRow | None
+    refused: bool = False
 
     @property
     def valid_rate(self) -> float:
@@ -225,7 +236,7 @@ class BenchmarkResult:
     summaries : list of PlannerSummary
         One per (world, planner), worlds outermost.
     optimum : dict
-        World name -> exact shortest length.
+        World name -> exact shortest length; nan where it was refused.
     reference : str
         The planner whose median time the ratios of Table 8 divide by.
     warmup : bool
@@ -234,6 +245,8 @@ class BenchmarkResult:
         How many times each deterministic planner planned each world; its time is the median.
     files : dict
         Name -> file written (empty without ``out_dir``).
+    optimum_refused : dict
+        World name -> why its exact optimum was not computed (only those worlds).
     """
 
     worlds: list[str]
@@ -246,6 +259,7 @@ class BenchmarkResult:
     warmup: bool = True
     timing_repeats: int = 1
     files: dict[str, Path] = field(default_factory=dict)
+    optimum_refused: dict[str, str] = field(default_factory=dict)
 
     def summary(self, world: str, planner: str) -> PlannerSummary:
         """The summary of ``planner`` on ``world``."""
@@ -270,8 +284,13 @@ class BenchmarkResult:
     def world_table(self, world: str) -> str:
         """Markdown table of ``world`` in the layout of Tables 2-6, the paper's row beside."""
         ref = self.reference
+        optimum = (
+            f"refused ({self.optimum_refused[world]})"
+            if world in self.optimum_refused
+            else f"{self.optimum[world]:.2f}"
+        )
         lines = [
-            f"Exact optimum: {self.optimum[world]:.2f}. Medians [min-max] over the runs; "
+            f"Exact optimum: {optimum}. Medians [min-max] over the runs; "
             f"time ratio to {ref} measured in the same run.",
             "",
             "| Planner | Runs | Valid | Iterations | Time (s) | Time / "
@@ -287,8 +306,9 @@ class BenchmarkResult:
                 else "| | |"
             )
             runs = f"{s.runs}{'*' if s.deterministic else ''}"
+            valid = "refused" if s.refused else f"{s.valid_runs}/{s.runs}"
             lines.append(
-                f"| {s.planner} | {runs} | {s.valid_runs}/{s.runs} | "
+                f"| {s.planner} | {runs} | {valid} | "
                 f"{_range(s.iterations, '.0f')} | {_range(s.time_s, '.3f')} | "
                 f"{_num(self.time_ratio(world, s.planner), '.2f')} | {_range(s.length, '.1f')} | "
                 f"{_pct(s.gap)} | {paper} |"
@@ -311,7 +331,8 @@ class BenchmarkResult:
             for name in self.planners:
                 s = self.summary(w, name)
                 paper = "" if s.paper is None else f" ({'valid' if s.paper.valid else 'invalid'})"
-                cells.append(f"{s.valid_runs}/{s.runs}{paper}")
+                valid = "refused" if s.refused else f"{s.valid_runs}/{s.runs}"
+                cells.append(f"{valid}{paper}")
             lines.append(f"| {w} | " + " | ".join(cells) + " |")
         rates = []
         for name in self.planners:
@@ -629,35 +650,38 @@ def run_benchmark(
     runs: list[RunRecord] = []
     summaries: list[PlannerSummary] = []
     optimum: dict[str, float] = {}
+    refused: dict[str, str] = {}
     firsts: dict[str, list[PlanResult]] = {}
     try:
         for world, wname in zip(loaded, world_names, strict=True):
-            optimum[wname] = shortest_path(world)[1]
+            try:
+                optimum[wname] = shortest_path(world)[1]
+            except GraphTooLarge as exc:
+                optimum[wname], refused[wname] = math.nan, str(exc)
             firsts[wname] = []
             for name in names:
                 planner = get_planner(name)
-                if warmup:
-                    bar.set_description(f"{wname} {name} (warm-up)")
-                    planner(world, seed=seeds_of(name)[0], **options.get(name, {}))
-                mine: list[RunRecord] = []
-                for k, seed in enumerate(seeds_of(name)):
-                    bar.set_description(f"{wname} {name}")
-                    result = planner(world, seed=seed, **options.get(name, {}))
-                    record = RunRecord.from_result(wname, result)
-                    if name in DETERMINISTIC:
-                        again = partial(planner, world, seed=seed, **options.get(name, {}))
-                        record = _repeat_timing(record, result, timing_repeats, again)
-                    mine.append(record)
-                    if k == 0:
-                        firsts[wname].append(result)
-                    bar.update()
+                try:
+                    mine, first = _plan_all(
+                        world, wname, name, planner, seeds_of(name), options.get(name, {}),
+                        warmup, timing_repeats, bar,
+                    )  # fmt: skip
+                except GraphTooLarge:
+                    # The world is beyond the planner's limit (the exact optimum's graph):
+                    # one refused run instead of stopping the whole benchmark.
+                    mine = [RunRecord(wname, name, None, REFUSED, False, math.nan, 0, math.nan)]
+                    first = None
+                    bar.update(len(seeds_of(name)))
+                if first is not None:
+                    firsts[wname].append(first)
                 runs += mine
                 summaries.append(_summarise(wname, name, mine, optimum[wname]))
     finally:
         bar.close()
     bench = BenchmarkResult(
-        world_names, names, seeds, runs, summaries, optimum, reference, warmup, timing_repeats
-    )
+        world_names, names, seeds, runs, summaries, optimum, reference, warmup, timing_repeats,
+        optimum_refused=refused,
+    )  # fmt: skip
     if out_dir is not None:
         bench.write(out_dir)
         from pgpp_geo.plot import plot_results
@@ -670,6 +694,36 @@ def run_benchmark(
                 show_explored=False,
             )  # fmt: skip
     return bench
+
+
+def _plan_all(
+    world: World,
+    wname: str,
+    name: str,
+    planner: Callable[..., PlanResult],
+    seeds: list[int | None],
+    options: Mapping[str, Any],
+    warmup: bool,
+    timing_repeats: int,
+    bar: Any,
+) -> tuple[list[RunRecord], PlanResult]:
+    """Every run of one planner on one world (after its warm-up); also the first result."""
+    if warmup:
+        bar.set_description(f"{wname} {name} (warm-up)")
+        planner(world, seed=seeds[0], **options)
+    mine: list[RunRecord] = []
+    results: list[PlanResult] = []
+    for seed in seeds:
+        bar.set_description(f"{wname} {name}")
+        result = planner(world, seed=seed, **options)
+        record = RunRecord.from_result(wname, result)
+        if name in DETERMINISTIC:
+            again = partial(planner, world, seed=seed, **options)
+            record = _repeat_timing(record, result, timing_repeats, again)
+        mine.append(record)
+        results.append(result)
+        bar.update()
+    return mine, results[0]
 
 
 def _repeat_timing(
@@ -697,7 +751,7 @@ class _NoBar:
     def set_description(self, text: str) -> None:
         return None
 
-    def update(self) -> None:
+    def update(self, n: int = 1) -> None:
         return None
 
     def close(self) -> None:
@@ -728,4 +782,5 @@ def _summarise(world: str, planner: str, runs: list[RunRecord], optimum: float) 
         optimum=optimum,
         deterministic=planner in DETERMINISTIC,
         paper=PAPER.get(world, {}).get(planner),
+        refused=all(r.status == REFUSED for r in runs),
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import sys
 from dataclasses import replace
 
@@ -194,6 +195,32 @@ def test_bad_arguments_raise_before_running():
     for bad in (0, -1, 2.5, True):
         with pytest.raises(ParameterError, match="timing_repeats"):
             run_benchmark([WORLDS["circles-1"]], ["astar"], [0], timing_repeats=bad)
+
+
+def test_bench_completes_on_a_world_whose_optimum_is_refused(tmp_path, capsys, monkeypatch):
+    """The exact optimum's graph limit refuses the world: the report says so, the other
+    planners' results stand, and nothing dies (here with the limit lowered to 10)."""
+    import pgpp_geo.optimum as optimum
+
+    monkeypatch.setattr(optimum, "MAX_CANDIDATE_SEGMENTS", 10)
+    out = tmp_path / "b"
+    argv = ["bench", str(WORLDS["circles-2"]), "--seeds", "1", "--planners", "astar8,optimal"]
+    assert main([*argv, "--timing-repeats", "1", "--out", str(out), "--quiet"]) == 0
+    rows = {r["planner"]: r for r in _read(out / "runs.csv")}
+    assert rows["optimal"]["status"] == "refused" and rows["optimal"]["valid"] == "False"
+    assert rows["optimal"]["length"] == "" and rows["optimal"]["time_s"] == ""
+    assert rows["astar8"]["status"] == "solved"
+    report = (out / "report.md").read_text()
+    assert "Exact optimum: refused (optimal: world 'circles-2' needs" in report
+    assert "the limit is MAX_CANDIDATE_SEGMENTS = 10 " in report
+    assert "| optimal | 1* | refused |" in report
+    summary = {r["planner"]: r for r in _read(out / "circles-2.csv")}
+    assert summary["astar8"]["optimum"] == "" and summary["astar8"]["gap"] == ""
+    result = run_benchmark([WORLDS["circles-2"]], ["astar8", "optimal"], [0], timing_repeats=1)
+    assert math.isnan(result.optimum["circles-2"])
+    assert result.summary("circles-2", "optimal").refused
+    assert result.summary("circles-2", "astar8").valid_runs == 1
+    assert "refused" in result.table7()
 
 
 def test_cli_bench_writes_tables(tmp_path, capsys):
