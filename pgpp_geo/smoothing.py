@@ -1,4 +1,4 @@
-"""Path shortening: straight shortcuts, each checked exactly by the collision module."""
+"""Path shortening: straight shortcuts and taut pulling, each step checked exactly."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 from pgpp_geo.collision import checker_for
 from pgpp_geo.world import World
 
-__all__ = ["shortcut_path"]
+__all__ = ["shortcut_path", "taut_path"]
 
 
 def shortcut_path(world: World, path: np.ndarray) -> np.ndarray:
@@ -36,3 +36,75 @@ def shortcut_path(world: World, path: np.ndarray) -> np.ndarray:
             j -= 1
         kept.append(j)
     return p[kept]
+
+
+def taut_path(
+    world: World, path: np.ndarray, *, passes: int = 60, steps: int = 10, tolerance: float = 1e-6
+) -> np.ndarray:
+    """Pull a free path taut against the exact shapes: shortcuts, then vertex relaxation.
+
+    After :func:`shortcut_path`, every segment is split in two (so a path can bend round a
+    circle with more than one vertex), and each interior vertex in turn moves towards the
+    nearest point of the chord between its neighbours, as far as both its segments stay
+    free (bisection on the step, each candidate checked exactly); vertices that end up in
+    free sight of each other are shortcut. Passes repeat until one shortens the path by
+    less than ``tolerance`` of its length. The path stays free, keeps its ends, and never
+    gets longer; it converges to a locally shortest polygon round the obstacles it
+    touches (as close to them as the bisection lets it get).
+
+    Parameters
+    ----------
+    world : World
+    path : (n, 2) float
+        A path whose segments are free.
+    passes : int
+        Most relaxation passes.
+    steps : int
+        Bisection steps per vertex move (the last move is within 2^-steps of the best).
+    tolerance : float
+        Relative shortening below which a pass ends the relaxation.
+
+    Returns
+    -------
+    (m, 2) float
+    """
+    checker = checker_for(world)
+    p = shortcut_path(world, path)
+    for split in range(2):
+        if len(p) < 2:
+            return p
+        if split:  # one more round after a first convergence, with the vertices doubled
+            mids = (p[:-1] + p[1:]) / 2
+            p = np.insert(p, np.arange(1, len(p)), mids, axis=0)
+        length = _length(p)
+        for _ in range(passes):
+            moved = False
+            for i in range(1, len(p) - 1):
+                a, b, c = p[i - 1], p[i], p[i + 1]
+                ac = c - a
+                denom = float(ac @ ac)
+                t = 0.0 if denom == 0 else min(max(float((b - a) @ ac) / denom, 0.0), 1.0)
+                target = a + t * ac
+                lo, hi = 0.0, 1.0
+                for _ in range(steps):
+                    mid = (lo + hi) / 2
+                    q = b + mid * (target - b)
+                    if checker.segment_free(a, q) and checker.segment_free(q, c):
+                        lo = mid
+                    else:
+                        hi = mid
+                    if lo == 0.0 and mid < 1.0 / 64:
+                        break  # blocked right away: leave the vertex
+                if lo > 0:
+                    p[i] = b + lo * (target - b)
+                    moved = True
+            p = shortcut_path(world, p)
+            new_length = _length(p)
+            if not moved or length - new_length <= tolerance * length:
+                break
+            length = new_length
+    return p
+
+
+def _length(p: np.ndarray) -> float:
+    return float(np.hypot(*np.diff(p, axis=0).T).sum())

@@ -102,18 +102,22 @@ def test_growth_rate_with_given_maximum():
 # --- Eq. 15 -------------------------------------------------------------------------------
 
 
-def test_gravity_vector_raw_and_normalised():
+def test_gravity_vector_raw_unit_and_radius():
     # G_R = (x_T - x_S, y_T - y_S) = (3, 4) from (1, 2) to (4, 6); unit: (0.6, 0.8).
     start, goal = np.array([1.0, 2.0]), np.array([4.0, 6.0])
-    np.testing.assert_allclose(gravity_vector(start, goal, normalize=False), [3.0, 4.0])
-    np.testing.assert_allclose(gravity_vector(start, goal, normalize=True), [0.6, 0.8])
+    np.testing.assert_allclose(gravity_vector(start, goal, "raw"), [3.0, 4.0])
+    # In cells: on a grid of 0.5 the raw vector is twice as many cells long.
+    np.testing.assert_allclose(gravity_vector(start, goal, "raw", cell_size=0.5), [6.0, 8.0])
+    np.testing.assert_allclose(gravity_vector(start, goal, "unit"), [0.6, 0.8])
+    np.testing.assert_allclose(gravity_vector(start, goal, "radius", radius=10), [6.0, 8.0])
     # circles-1: (110 - 7, 71 - 7) = (103, 64), |G_R| = sqrt(10609 + 4096) = sqrt(14705).
-    g = gravity_vector(np.array([7.0, 7.0]), np.array([110.0, 71.0]), normalize=True)
+    g = gravity_vector(np.array([7.0, 7.0]), np.array([110.0, 71.0]), "unit")
     np.testing.assert_allclose(g, np.array([103.0, 64.0]) / math.sqrt(14705))
 
 
-def test_gravity_vector_zero_stays_zero():
-    g = gravity_vector(np.array([5.0, 5.0]), np.array([5.0, 5.0]), normalize=True)
+@pytest.mark.parametrize("length", ["raw", "unit", "radius"])
+def test_gravity_vector_zero_stays_zero(length):
+    g = gravity_vector(np.array([5.0, 5.0]), np.array([5.0, 5.0]), length, radius=10)
     np.testing.assert_array_equal(g, [0.0, 0.0])
 
 

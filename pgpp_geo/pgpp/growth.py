@@ -54,7 +54,9 @@ def auxin_concentration(
         ``K_a1 Li_max + K_a2 (Age_max - Age)`` while ``K_a1 Li_max`` is at most the best
         auxin point, ``AC_best + K_a2 (Age_max - Age)`` above it.
     """
-    light = params.auxin_light_coefficient * np.asarray(li_max, dtype=float)
+    # K_a1 = 0 takes no light into account, also from a sector holding the light (Li = inf).
+    li = np.asarray(li_max, dtype=float)
+    light = np.where(params.auxin_light_coefficient == 0, 0.0, params.auxin_light_coefficient * li)
     transport = params.auxin_transport_coefficient * (age_max - np.asarray(age, dtype=float))
     return np.minimum(light, params.best_auxin) + transport
 
@@ -74,11 +76,26 @@ def growth_rate(auxin: np.ndarray, params: PGPPParams) -> np.ndarray:
     return np.maximum(np.where(a <= params.best_auxin, rising, falling), 0.0)
 
 
-def gravity_vector(start: np.ndarray, goal: np.ndarray, normalize: bool) -> np.ndarray:
-    """Eq. 15: G_R = (x_T - x_S, y_T - y_S), as a unit vector when ``normalize``; (2,) float."""
+def gravity_vector(
+    start: np.ndarray,
+    goal: np.ndarray,
+    length: str = "unit",
+    cell_size: float = 1.0,
+    radius: float = 1.0,
+) -> np.ndarray:
+    """Eq. 15: G_R along (x_T - x_S, y_T - y_S), in cells; (2,) float.
+
+    ``length`` (``PGPPParams.gravity_length``): ``"raw"`` is Eq. 15 as printed, the
+    start-to-goal vector (``cell_size`` converts it to cells); ``"unit"`` its direction;
+    ``"radius"`` its direction scaled to ``radius`` cells (R). A start on the goal gives 0.
+    """
     g = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
+    if length == "raw":
+        return g / cell_size
     norm = float(np.hypot(*g))
-    return g / norm if normalize and norm > 0 else g
+    if norm == 0:
+        return g
+    return g / norm * (radius if length == "radius" else 1.0)
 
 
 def growth_vector(

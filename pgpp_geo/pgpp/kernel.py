@@ -72,8 +72,10 @@ F_KN1, F_KN2, F_KN3, F_GRAVITY_X, F_GRAVITY_Y = range(15, 20)
 F_ORIGIN_X, F_ORIGIN_Y, F_GOAL_X, F_GOAL_Y, F_TOLERANCE = range(20, 25)
 F_COUNT = 25
 # ... iparams (ints) ...
-I_AGE, I_TOP, I_DIAGONAL, I_SLIDE, I_REACH, I_NX, I_NY = range(7)
-I_COUNT = 7
+I_AGE, I_TOP, I_DIAGONAL, I_SLIDE, I_REACH, I_NX, I_NY, I_RESPROUT = range(8)
+I_COUNT = 8
+# exhausted_rule="resprout": dormant buds woken at once when every bud has died.
+RESPROUT_BUDS = 4
 # ... and counts, the running totals grow() updates.
 C_PLANT, C_BUDS, C_ITERATIONS, C_BRANCHES, C_LIVE, C_GROWING = range(6)
 
@@ -496,6 +498,10 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
             if bud_alive[b]:
                 live[n_live] = b
                 n_live += 1
+        if n_live == 0 and iparams[I_RESPROUT]:
+            if not _room_to_resprout(state, scratch, need):
+                return ROOM, -1
+            n_live = _resprout(state, fparams, iparams, live)
         counts[C_LIVE] = n_live
         if n_live == 0:
             return NO_LIVE_BUDS, -1
@@ -545,7 +551,8 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
             s = bud_inherited[b] if bud_inherited[b] >= 0 else best[rows[k]]
             sector[k] = s
             li_max = sums[rows[k], s]
-            light_part = fparams[F_KA1] * li_max
+            # K_a1 = 0: no light part, also from a sector holding the light (0 x inf).
+            light_part = fparams[F_KA1] * li_max if fparams[F_KA1] != 0 else 0.0
             # Eq. 13: the light part is capped at the BAP (a NaN stays, as np.minimum keeps it).
             if not light_part < fparams[F_BAP] and light_part == light_part:
                 light_part = fparams[F_BAP]
@@ -589,6 +596,99 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
                 counts[C_GROWING] = k + 1
                 return REACHED_LIGHT, counts[C_PLANT] - 1
     return BUDGET, -1
+
+
+@njit(cache=True)
+def _room_to_resprout(state, scratch, need):
+    """Whether the arrays hold RESPROUT_BUDS more buds and cells (else ``need`` says)."""
+    bud_last, cells, counts = state[5], state[7], state[14]
+    need[:4] = state[13][0], state[13][1], state[13][0], state[13][1]
+    need[4] = counts[C_BUDS] + RESPROUT_BUDS
+    need[5] = counts[C_PLANT] + RESPROUT_BUDS
+    need[6] = 2 * RESPROUT_BUDS
+    return need[4] <= len(bud_last) and need[5] <= len(cells) and need[6] <= len(scratch[1])
+
+
+@njit(cache=True)
+def _resprout(state, fparams, iparams, live):
+    """Wake dormant buds: up to RESPROUT_BUDS plant cells nearest the light that border a
+    free cell each put out a new bud there, one division long (exhausted_rule="resprout").
+
+    Every plant cell may hold a dormant bud, released when no apex is left (the release
+    from apical dominance that the plant metaphor gives); each new bud adds a cell, so the
+    plant keeps growing while it borders free cells, and the search is complete on the grid.
+
+    Returns
+    -------
+    int
+        The new live buds, listed in ``live``.
+    """
+    bud_cell, bud_age, bud_alive, bud_parent, bud_origin, bud_last, bud_inherited = state[:7]
+    cells, parent, grower, knot, occupied, index, window0, counts = state[7:15]
+    n_plant = counts[C_PLANT]
+    origin_x, origin_y, s = fparams[F_ORIGIN_X], fparams[F_ORIGIN_Y], fparams[F_CELL]
+    gx, gy = fparams[F_GOAL_X], fparams[F_GOAL_Y]
+    distance = np.full(n_plant, np.inf)
+    for row in range(n_plant):
+        if (
+            _free_neighbour(
+                cells[row, 0], cells[row, 1], occupied, index, window0, iparams, gx, gy, fparams
+            )[0]
+            >= 0
+        ):
+            distance[row] = math.hypot(
+                origin_x + cells[row, 0] * s - gx, origin_y + cells[row, 1] * s - gy
+            )
+    n_live = 0
+    for row in np.argsort(distance, kind="mergesort"):
+        if n_live == RESPROUT_BUDS or not math.isfinite(distance[row]):
+            break
+        i, j = _free_neighbour(
+            cells[row, 0], cells[row, 1], occupied, index, window0, iparams, gx, gy, fparams
+        )
+        if i < 0:
+            continue  # its last free neighbour went to a bud woken just before
+        b = counts[C_BUDS]
+        n = counts[C_PLANT]
+        index[i - window0[0], j - window0[1]] = n
+        cells[n, 0], cells[n, 1] = i, j
+        parent[n], grower[n], knot[n] = row, b, True
+        counts[C_PLANT] = n + 1
+        bud_cell[b, 0], bud_cell[b, 1] = i, j
+        bud_age[b], bud_alive[b], bud_parent[b], bud_origin[b] = 1, True, grower[row], row
+        bud_last[b, 0] = bud_last[b, 1] = 0.0
+        bud_inherited[b] = -1
+        counts[C_BUDS] = b + 1
+        live[n_live] = b
+        n_live += 1
+    return n_live
+
+
+@njit(cache=True)
+def _free_neighbour(i, j, occupied, index, window0, iparams, gx, gy, fparams):
+    """The free 8-neighbour of cell (i, j) nearest the goal, or (-1, -1)."""
+    best_i, best_j, best = -1, -1, math.inf
+    s = fparams[F_CELL]
+    for m in range(8):
+        di, dj = _MOVES[m, 0], _MOVES[m, 1]
+        a, b = i + di - window0[0], j + dj - window0[1]
+        if a < 0 or b < 0 or a >= occupied.shape[0] or b >= occupied.shape[1]:
+            continue
+        if occupied[a, b] != 0 or index[a, b] >= 0:
+            continue
+        if (
+            iparams[I_DIAGONAL]
+            and di != 0
+            and dj != 0
+            and (occupied[a, j - window0[1]] != 0 or occupied[i - window0[0], b] != 0)
+        ):
+            continue
+        d = math.hypot(
+            fparams[F_ORIGIN_X] + (i + di) * s - gx, fparams[F_ORIGIN_Y] + (j + dj) * s - gy
+        )
+        if d < best:
+            best_i, best_j, best = i + di, j + dj, d
+    return best_i, best_j
 
 
 @njit(cache=True)

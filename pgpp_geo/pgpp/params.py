@@ -9,10 +9,32 @@ from typing import Any, Literal
 
 from pgpp_geo.errors import ParameterError
 
-__all__ = ["CELL_SIZE_NAMES", "PGPPParams"]
+__all__ = ["CELL_SIZE_NAMES", "PRESETS", "PGPPParams"]
 
 # Named resolutions: chosen from the world, or the paper's grid of one world unit.
 CELL_SIZE_NAMES = ("auto", "unit")
+
+# Named presets: the values each sets on top of the field defaults (docs/algorithm.md,
+# "Presets", gives every value's reason).
+PRESETS: dict[str, dict[str, Any]] = {
+    # The most literal reading that reproduces the paper's tables: the cell chain of Step 6,
+    # Eq. 10's raw sums, and the paper's maps on a grid of half a map unit.
+    "paper": {
+        "path_output": "cells",
+        "sector_weighting": "count",
+        "cell_size": 0.5,
+    },
+    # This package's defaults: chords between growth points, area-weighted sectors.
+    "default": {},
+    # Beyond the paper: never gives up while the plant borders unexplored space, and pulls
+    # its path taut against the exact shapes.
+    "extended": {
+        "exhausted_rule": "resprout",
+        "stuck_rule": "slide",
+        "gravity_length": "radius",
+        "path_output": "taut",
+    },
+}
 
 
 @dataclass(frozen=True)
@@ -44,7 +66,9 @@ class PGPPParams:
     # --- left open by the paper: our choices (docs/algorithm.md) ---
     max_growth_rate: float | None = None  # G_rmax (Eq. 14); None: K_G1*BAP + K_G2, continuous
     branch_top_sectors: int = 5  # a new bud takes one of its parent's this many brightest sectors
-    normalize_gravity: bool = True  # G_R as a unit vector; False: Eq. 15's raw start->goal vector
+    # G_R (Eq. 15) in cells: "unit" its direction; "radius" that times R; "raw" the printed
+    # start->goal vector (it swamps the light: docs/algorithm.md)
+    gravity_length: Literal["unit", "radius", "raw"] = "unit"
     # exact: analytic shadows of the true shapes (compiled); polygon: the same from shapely
     # polygons (circles as 256-gons, the reference); grid: Eq. 7's shadow lines over cells
     shadow_model: Literal["exact", "polygon", "grid"] = "exact"
@@ -55,11 +79,16 @@ class PGPPParams:
     goal_tolerance: float | None = None  # a cell this close with a free segment reaches the light
     # None: one diagonal step, cell_size * sqrt(2)
     sector_weighting: Literal["area", "count"] = "area"  # Eq. 10 sums per sector area, or raw
-    path_output: Literal["growth_points", "cells"] = "growth_points"  # step 6 polyline
+    # step 6 polyline: the cell chain, chords between growth points, or those pulled taut
+    path_output: Literal["growth_points", "cells", "taut"] = "growth_points"
     max_iterations: int = 500  # iteration budget; the plan then ends with ITERATION_LIMIT
     # --- beyond the paper (off by default) ---
     shortcut: bool = False  # shorten the output path with exactly checked straight shortcuts
     stuck_rule: Literal["die", "slide"] = "die"  # Fig. 5c: a blocked bud dies, or slides on
+    # every bud dead, light not reached: stop (the paper), or wake dormant buds on the plant
+    # cells nearest the light that still border free cells (docs/algorithm.md)
+    exhausted_rule: Literal["stop", "resprout"] = "stop"
+    preset_name: str = "default"  # the preset these values started from (PGPPParams.preset)
 
     def __post_init__(self) -> None:
         positive = ("reference_radius", "light_coefficient", "best_auxin")
@@ -106,8 +135,21 @@ class PGPPParams:
         )
         self._check(
             "path_output",
-            self.path_output in ("growth_points", "cells"),
-            "must be growth_points or cells",
+            self.path_output in ("growth_points", "cells", "taut"),
+            "must be growth_points, cells or taut",
+        )
+        self._check(
+            "gravity_length",
+            self.gravity_length in ("unit", "radius", "raw"),
+            "must be unit, radius or raw",
+        )
+        self._check(
+            "exhausted_rule",
+            self.exhausted_rule in ("stop", "resprout"),
+            "must be stop or resprout",
+        )
+        self._check(
+            "preset_name", self.preset_name in PRESETS, f"must be one of {', '.join(PRESETS)}"
         )
         self._check("stuck_rule", self.stuck_rule in ("die", "slide"), "must be die or slide")
         self._check(
@@ -135,6 +177,23 @@ class PGPPParams:
         if self.goal_tolerance is not None:
             return self.goal_tolerance
         return cell_size * math.sqrt(2.0) + 1e-9
+
+    @classmethod
+    def preset(cls, name: str, **overrides: Any) -> PGPPParams:
+        """The parameters of a named preset (:data:`PRESETS`), with ``overrides`` on top.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown preset or parameter name.
+        """
+        if name not in PRESETS:
+            raise ParameterError(f"preset: unknown name {name!r}; known: {', '.join(PRESETS)}")
+        fields = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(overrides) - fields)
+        if unknown:
+            raise ParameterError(f"pgpp: unknown parameter(s) {unknown}; known: {sorted(fields)}")
+        return cls(**{**PRESETS[name], **overrides, "preset_name": name})
 
     @classmethod
     def from_strings(cls, pairs: dict[str, str], base: PGPPParams | None = None) -> PGPPParams:

@@ -26,7 +26,7 @@ from pgpp_geo.pgpp.record import IterationRecorder, branch_lines
 from pgpp_geo.raster import auto_cell_size, raster_for
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, seeded_rng, validated_result
-from pgpp_geo.smoothing import shortcut_path
+from pgpp_geo.smoothing import shortcut_path, taut_path
 from pgpp_geo.world import World
 
 __all__ = ["plan_pgpp", "resolve_cell_size"]
@@ -149,7 +149,10 @@ class _Growth:
             hi = np.maximum(seed_cell, goal_cell) + pad
             self.plant = Plant(seed_cell, self.raster, (*lo.tolist(), *hi.tolist()))
             self.reach_cells = self._reach_cells()
-            self.gravity = gravity_vector(self.start, self.goal, self.params.normalize_gravity)
+            p = self.params
+            self.gravity = gravity_vector(
+                self.start, self.goal, p.gravity_length, self.cell_size, p.reference_radius
+            )
             if self.recorder is not None:
                 self.recording = IterationRecorder(
                     self.recorder, self.raster, self.light, self.params, self.gravity
@@ -173,6 +176,8 @@ class _Growth:
             extra={
                 "plant_cells": len(plant) if plant is not None else 0,
                 "cell_size": self.cell_size,
+                "preset": self.params.preset_name,
+                "params": dataclasses.asdict(self.params),
             },
             explored=self._branches() if plant is not None else (),
         )
@@ -238,6 +243,7 @@ class _Growth:
             [
                 p.branch_age_threshold, p.branch_top_sectors, p.raster_mode != "conservative",
                 p.stuck_rule == "slide", self.reach, *self.raster.shape,
+                p.exhausted_rule == "resprout",
             ],
             dtype=np.int64,
         )  # fmt: skip
@@ -298,13 +304,15 @@ class _Growth:
     def _path_to(self, row: int) -> np.ndarray:
         lineage = self.plant.lineage(row)
         points = self.raster.cell_centers(self.plant.cells[lineage])
-        if self.params.path_output == "growth_points":
+        if self.params.path_output in ("growth_points", "taut"):
             points = self._chords(points, self.plant.knot[lineage].copy())
         if not np.array_equal(points[0], self.start):
             points = np.vstack([self.start, points])
         if not np.array_equal(points[-1], self.goal):
             points = np.vstack([points, self.goal])
-        if self.params.shortcut:
+        if self.params.path_output == "taut":
+            points = taut_path(self.world, points)
+        elif self.params.shortcut:
             points = shortcut_path(self.world, points)
         return points
 
