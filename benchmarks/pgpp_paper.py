@@ -1,6 +1,6 @@
 """PGPP on the five paper worlds over seeds: median and range of iterations, length, time.
 
-Usage: python benchmarks/pgpp_paper.py [--seeds 20] [--param name=value ...]
+Usage: python benchmarks/pgpp_paper.py [--seeds 20] [--preset NAME] [--param name=value ...]
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import numpy as np
 from pgpp_geo.bench import PAPER
 from pgpp_geo.cli.plan import parse_params
 from pgpp_geo.pgpp import PGPPParams, plan_pgpp
+from pgpp_geo.pgpp.params import PRESETS
 from pgpp_geo.worldfile import load_world
 
 
@@ -19,9 +20,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--param", action="append", default=[])
+    ap.add_argument("--preset", default="default", choices=sorted(PRESETS))
     args = ap.parse_args()
-    params = PGPPParams.from_strings(parse_params(args.param))
-    print(f"params: {args.param or 'Table 1 defaults'}; seeds 0..{args.seeds - 1}")
+    params = PGPPParams.from_strings(parse_params(args.param), PGPPParams.preset(args.preset))
+    print(f"preset {args.preset}, params: {args.param or 'none'}; seeds 0..{args.seeds - 1}")
     print("| map | solved+valid | iterations | length | time (s) | paper it / t / length |")
     print("|---|---|---|---|---|---|")
     for name, rows in PAPER.items():

@@ -144,3 +144,12 @@ def test_negative_seed_in_python_is_a_parameter_error(planner: str) -> None:
 
     with pytest.raises(ParameterError, match="seed: must be an int >= 0 or None, got -1"):
         get_planner(planner)(load_world(CIRCLES), seed=-1, max_iterations=2)
+
+
+def test_preset_flag_sets_the_pgpp_preset(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", CIRCLES, "--preset", "extended", "--seed", "1", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["extra"]["preset"] == "extended"
+    assert out["extra"]["params"]["path_output"] == "taut"
+    assert main(["plan", CIRCLES, "--planner", "astar", "--preset", "paper"]) == 2
+    assert "--preset: only for the pgpp planner" in capsys.readouterr().err

@@ -307,3 +307,76 @@ def test_paper_worlds_twenty_seeds(name):
     # Measured (default params): medians 126.6, 109.7, 112.4, 127.1, 124.3 against the
     # printed 131, 111, 115, 133, 129.
     assert np.median(lengths) <= 1.03 * PAPER_LENGTHS[name]
+
+
+# --- presets (docs/algorithm.md, "Presets") ------------------------------------------------
+
+
+def test_presets_set_their_values_and_record_them():
+    paper = PGPPParams.preset("paper")
+    assert (paper.path_output, paper.sector_weighting, paper.cell_size) == ("cells", "count", 0.5)
+    assert PGPPParams.preset("default") == PGPPParams()
+    extended = PGPPParams.preset("extended", branch_probability=0.3)
+    assert extended.exhausted_rule == "resprout" and extended.path_output == "taut"
+    assert extended.branch_probability == 0.3 and extended.preset_name == "extended"
+    world = load_world("worlds/paper/circles-1.toml")
+    result = plan_pgpp(world, seed=1, params=extended)
+    assert result.extra["preset"] == "extended"
+    assert result.extra["params"]["branch_probability"] == 0.3
+    assert result.extra["params"]["cell_size"] == "auto" and result.extra["cell_size"] == 1.0
+
+
+def test_unknown_preset_is_a_parameter_error():
+    with pytest.raises(ParameterError, match="preset: unknown name 'fast'; known: paper"):
+        PGPPParams.preset("fast")
+    with pytest.raises(ParameterError, match=r"unknown parameter\(s\) \['nosuch'\]"):
+        PGPPParams.preset("paper", nosuch=1)
+
+
+def test_no_light_coefficient_gives_no_nan():
+    # K_a1 = 0 with the goal's cell in range used to make 0 x inf = NaN (Eq. 13).
+    world = load_world("worlds/paper/circles-1.toml")
+    with np.errstate(all="raise"):
+        result = plan_pgpp(world, seed=0, auxin_light_coefficient=0.0)
+    assert result.solved and result.valid
+
+
+def _random_worlds(count: int) -> list[World]:
+    from pgpp_geo.worldgen import random_world
+
+    return [random_world((0, 0, 130, 90), 4 + k % 9, seed=500 + k) for k in range(count)]
+
+
+@pytest.mark.slow
+def test_extended_solves_every_world_the_optimum_solves():
+    # Completeness on seeded random 130 x 90 worlds of 4-12 circles and rotated rectangles:
+    # wherever the exact optimum finds a path, the extended preset does, near its length.
+    from pgpp_geo.optimum import shortest_path
+
+    extended = PGPPParams.preset("extended")
+    ratios = []
+    for k, world in enumerate(_random_worlds(30)):
+        optimum = shortest_path(world)[1]
+        if not math.isfinite(optimum):
+            continue
+        result = plan_pgpp(world, seed=k, params=extended)
+        assert result.solved and result.valid, (k, result.status)
+        ratios.append(result.length / optimum)
+    assert len(ratios) >= 25
+    assert np.median(ratios) <= 1.02
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", ["paper", "default", "extended"])
+def test_no_preset_reports_an_invalid_path_as_solved(preset):
+    from pgpp_geo.collision import validate_path
+
+    params = PGPPParams.preset(preset)
+    for k, world in enumerate(_random_worlds(12)):
+        result = plan_pgpp(world, seed=k, params=params)
+        if result.solved:
+            assert validate_path(world, result.path).valid
+            assert np.array_equal(result.path[0], world.start)
+            assert np.array_equal(result.path[-1], world.goal)
+        else:
+            assert result.status is not PlanStatus.INVALID_PATH, (k, preset)

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.pathfile import save_path_csv, save_path_json
+from pgpp_geo.pgpp.params import PRESETS
 from pgpp_geo.planners import PLANNERS, check_options, get_planner
 from pgpp_geo.result import PlanResult
 from pgpp_geo.worldfile import load_world
@@ -36,6 +37,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=[],
         metavar="NAME=VALUE",
         help="planner parameter, repeatable (PGPP: any PGPPParams field)",
+    )
+    p.add_argument(
+        "--preset",
+        default=None,
+        choices=sorted(PRESETS),
+        help="PGPP preset the --param values apply on top of (default: default)",
     )
     p.add_argument(
         "--out",
@@ -91,11 +98,13 @@ def typed_value(value: str) -> object:
     return {"true": True, "false": False}.get(value.lower(), value)
 
 
-def _options(planner: str, raw: dict[str, str]) -> dict[str, object]:
+def _options(planner: str, raw: dict[str, str], preset: str | None = None) -> dict[str, object]:
     if planner == "pgpp":
         from pgpp_geo.pgpp.params import PGPPParams
 
-        return {"params": PGPPParams.from_strings(raw)}
+        return {"params": PGPPParams.from_strings(raw, PGPPParams.preset(preset or "default"))}
+    if preset is not None:
+        raise ParameterError(f"--preset: only for the pgpp planner, got --planner {planner}")
     options = {name: typed_value(value) for name, value in raw.items()}
     check_options(planner, options)
     return options
@@ -115,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     planner = get_planner(args.planner)
     # A drawn seed is still a seed: the result names it and a re-run reproduces it.
     seed = args.seed if args.seed is not None else secrets.randbits(32)
-    options = _options(args.planner, parse_params(args.param))
+    options = _options(args.planner, parse_params(args.param), args.preset)
     failures: list[str] = []
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)  # the recording may go inside it
