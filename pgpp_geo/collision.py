@@ -58,6 +58,10 @@ _KIND_ORDER = {"collision": 0, "clearance": 1, "bounds": 2}
 # Largest (segments x obstacle sites) block of the exact distance arrays in one go; each pair
 # costs about 80 bytes of temporaries, so a block stays near 20 MB however long the path.
 GAP_BLOCK_PAIRS = 2**18
+# Below this many obstacle sites (a circle is one, a rectangle four) every segment simply
+# takes every obstacle as a candidate: the index's queries cost more than they save there
+# (bench_checks: equal at 100 random obstacles, about 250 sites; 1.7x slower at 10).
+INDEX_MIN_SITES = 256
 
 
 @dataclass(frozen=True)
@@ -532,6 +536,8 @@ class CollisionChecker:
             self._manager.collide(self._segment_object(a, b), data, _stop_at_first_hit)
             if data.result.is_collision:
                 return 0.0
+        if len(self._sites) < INDEX_MIN_SITES:
+            return float(self._gaps(a[None], (b - a)[None])[0].min())
         (near,) = self._candidates(a[None], b[None], 0.0, [[]])
         return float(self._gaps(a[None], (b - a)[None], self._padded(set(near.tolist())))[0].min())
 
@@ -644,7 +650,10 @@ class CollisionChecker:
                 else self._colliding(self._segment_object(a, b))
                 for a, b in zip(starts, ends, strict=True)
             ]
-            candidates = self._candidates(starts, ends, clearance, colliding)
+            if len(self._sites) < INDEX_MIN_SITES:
+                candidates = [np.arange(len(self._obstacles))] * n
+            else:
+                candidates = self._candidates(starts, ends, clearance, colliding)
             for first, stop, obstacles in self._gap_blocks(n, candidates):
                 gaps, ts = self._gaps(
                     starts[first:stop], ends[first:stop] - starts[first:stop], obstacles

@@ -710,17 +710,19 @@ def test_indexed_validate_equals_every_obstacle_at_once(seed, n, steps, clearanc
     checker = CollisionChecker(world)
     import pgpp_geo.collision as collision
 
-    saved = collision.GAP_BLOCK_PAIRS
-    collision.GAP_BLOCK_PAIRS = block
+    # The index even for these small worlds (by default they take every obstacle).
+    saved = collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES
+    collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES = block, 0
     try:
         got = checker.validate(walk, clearance)
+        a, b = walk[0], walk[-1]
+        clear = checker.segment_clearance(a, b)
     finally:
-        collision.GAP_BLOCK_PAIRS = saved
+        collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES = saved
     assert got == brute_validate(checker, walk, clearance)
-    a, b = walk[0], walk[-1]
     brute = math.inf if not n else float(checker._gaps(a[None], (b - a)[None])[0].min())
-    if n and checker.segment_free(a, a) and not checker._colliding(checker._segment_object(a, b)):
-        assert checker.segment_clearance(a, b) == brute
+    if not checker._colliding(checker._segment_object(a, b)) or (a == b).all():
+        assert clear == brute
 
 
 def test_validate_memory_does_not_grow_with_the_obstacles():
