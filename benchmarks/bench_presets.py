@@ -44,7 +44,8 @@ def main() -> None:
         else:
             failures.append((k, result.status.value))
     r = np.array(ratios)
-    print(f"preset {args.preset}, {args.worlds} worlds (random_world seeds 1000-{999 + args.worlds})")
+    last = 999 + args.worlds
+    print(f"preset {args.preset}, {args.worlds} worlds (random_world seeds 1000-{last})")
     print(f"solved and valid: {len(r)}/{args.worlds}; failures: {failures}")
     print(
         f"length / exact optimum: median {np.median(r):.4f}, 90th percentile "
