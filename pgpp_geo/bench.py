@@ -142,6 +142,8 @@ class RunRecord:
     time_s : float
         Planning wall time (validation excluded); for a deterministic planner, the median over
         the benchmark's ``timing_repeats`` identical plans.
+    preset : str
+        PGPP's preset (``PGPPParams.preset_name``); empty for the other planners.
     """
 
     world: str
@@ -152,6 +154,7 @@ class RunRecord:
     length: float
     iterations: int
     time_s: float
+    preset: str = ""
 
     @classmethod
     def from_result(cls, world: str, result: PlanResult) -> RunRecord:
@@ -164,6 +167,7 @@ class RunRecord:
             result.length,
             int(result.iterations),
             float(result.time_s),
+            str(result.extra.get("preset", "")),
         )
 
 
@@ -198,6 +202,8 @@ class PlannerSummary:
         The paper's printed row, when the world and planner are in its tables.
     refused : bool
         The planner refused the world (one run of status :data:`REFUSED`).
+    preset : str
+        PGPP's preset in these runs; empty for the other planners.
     """
 
     world: str
@@ -211,6 +217,12 @@ class PlannerSummary:
     deterministic: bool
     paper: PaperRow | None
     refused: bool = False
+    preset: str = ""
+
+    @property
+    def label(self) -> str:
+        """The planner's name, with PGPP's preset: ``pgpp [extended]``."""
+        return f"{self.planner} [{self.preset}]" if self.preset else self.planner
 
     @property
     def valid_rate(self) -> float:
@@ -293,9 +305,9 @@ class BenchmarkResult:
             f"Exact optimum: {optimum}. Medians [min-max] over the runs; "
             f"time ratio to {ref} measured in the same run.",
             "",
-            "| Planner | Runs | Valid | Iterations | Time (s) | Time / "
+            "| Planner | Preset | Runs | Valid | Iterations | Time (s) | Time / "
             f"{ref} | Length | Gap | Paper: iterations | time (s) | length | valid |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
         ]
         for s in (s for s in self.summaries if s.world == world):
             p = s.paper
@@ -308,7 +320,7 @@ class BenchmarkResult:
             runs = f"{s.runs}{'*' if s.deterministic else ''}"
             valid = "refused" if s.refused else f"{s.valid_runs}/{s.runs}"
             lines.append(
-                f"| {s.planner} | {runs} | {valid} | "
+                f"| {s.planner} | {s.preset} | {runs} | {valid} | "
                 f"{_range(s.iterations, '.0f')} | {_range(s.time_s, '.3f')} | "
                 f"{_num(self.time_ratio(world, s.planner), '.2f')} | {_range(s.length, '.1f')} | "
                 f"{_pct(s.gap)} | {paper} |"
@@ -322,9 +334,13 @@ class BenchmarkResult:
         repeats = "one timed run" if n == 1 else f"time the median of {n} repeats"
         return f"one plan (the seed does not change it), {repeats}"
 
+    def _labels(self) -> list[str]:
+        """Column heads of Tables 7-8: each planner, PGPP with its preset."""
+        return [self.summary(self.worlds[0], name).label for name in self.planners]
+
     def table7(self) -> str:
         """Markdown: valid runs per world and planner, and each planner's success rate."""
-        head = "| World | " + " | ".join(self.planners) + " |"
+        head = "| World | " + " | ".join(self._labels()) + " |"
         lines = [head, "|---|" + "---:|" * len(self.planners)]
         for w in self.worlds:
             cells = []
@@ -346,7 +362,7 @@ class BenchmarkResult:
     def table8(self) -> str:
         """Markdown: median time per world and planner, then the ratios to the reference."""
         ref = self.reference
-        head = "| World | " + " | ".join(self.planners) + " |"
+        head = "| World | " + " | ".join(self._labels()) + " |"
         rule = "|---|" + "---:|" * len(self.planners)
         times, ratios = [head, rule], [head, rule]
         for w in self.worlds:
@@ -453,7 +469,7 @@ class BenchmarkResult:
 
     def _summary_row(self, s: PlannerSummary) -> list[str]:
         p = s.paper
-        values: list[Any] = [s.planner, s.runs, s.valid_runs, s.valid_rate]
+        values: list[Any] = [s.planner, s.preset, s.runs, s.valid_runs, s.valid_rate]
         values += [*s.iterations, *s.time_s, self.time_ratio(s.world, s.planner), *s.length]
         values += [s.optimum, s.gap, s.deterministic]
         values += (
@@ -462,9 +478,11 @@ class BenchmarkResult:
         return [_cell(v) for v in values]
 
 
-RUN_COLUMNS = ("world", "planner", "seed", "status", "valid", "length", "iterations", "time_s")
+RUN_COLUMNS = (
+    "world", "planner", "preset", "seed", "status", "valid", "length", "iterations", "time_s",
+)  # fmt: skip
 SUMMARY_COLUMNS = (
-    "planner", "runs", "valid_runs", "valid_rate",
+    "planner", "preset", "runs", "valid_runs", "valid_rate",
     "iterations_median", "iterations_min", "iterations_max",
     "time_median", "time_min", "time_max", "time_ratio",
     "length_median", "length_min", "length_max",
@@ -783,4 +801,5 @@ def _summarise(world: str, planner: str, runs: list[RunRecord], optimum: float) 
         deterministic=planner in DETERMINISTIC,
         paper=PAPER.get(world, {}).get(planner),
         refused=all(r.status == REFUSED for r in runs),
+        preset=runs[0].preset if runs else "",
     )

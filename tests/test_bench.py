@@ -213,7 +213,7 @@ def test_bench_completes_on_a_world_whose_optimum_is_refused(tmp_path, capsys, m
     report = (out / "report.md").read_text()
     assert "Exact optimum: refused (optimal: world 'circles-2' needs" in report
     assert "the limit is MAX_CANDIDATE_SEGMENTS = 10 " in report
-    assert "| optimal | 1* | refused |" in report
+    assert "| optimal |  | 1* | refused |" in report
     summary = {r["planner"]: r for r in _read(out / "circles-2.csv")}
     assert summary["astar8"]["optimum"] == "" and summary["astar8"]["gap"] == ""
     result = run_benchmark([WORLDS["circles-2"]], ["astar8", "optimal"], [0], timing_repeats=1)
@@ -321,3 +321,21 @@ def test_peers_without_ompl_name_the_extra(monkeypatch):
             get_planner(name)(world, seed=0)
     with pytest.raises(ParameterError, match="peers"):
         run_benchmark([WORLDS["circles-1"]], ["ompl-bitstar"], [0])
+
+
+def test_bench_preset_labels_pgpp_in_every_table(tmp_path) -> None:
+    from pgpp_geo.cli import main
+
+    out = tmp_path / "b"
+    world = "worlds/paper/circles-2.toml"
+    code = main(["bench", world, "--planners", "pgpp,astar8", "--seeds", "2", "--preset",
+                 "extended", "--out", str(out), "--quiet", "--no-warmup",
+                 "--timing-repeats", "1"])  # fmt: skip
+    assert code == 0
+    rows = _read(out / "runs.csv")
+    assert {r["preset"] for r in rows if r["planner"] == "pgpp"} == {"extended"}
+    assert {r["preset"] for r in rows if r["planner"] == "astar8"} == {""}
+    assert "| pgpp | extended |" in (out / "circles-2.md").read_text()
+    assert "| pgpp [extended] |" in (out / "table7.md").read_text()
+    assert "| pgpp [extended] |" in (out / "table8.md").read_text()
+    assert main(["bench", world, "--planners", "astar8", "--preset", "paper", "--quiet"]) == 2

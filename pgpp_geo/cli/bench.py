@@ -10,6 +10,7 @@ from typing import Any
 from pgpp_geo.bench import DEFAULT_PLANNERS, PEER_PLANNERS, paper_world_files, run_benchmark
 from pgpp_geo.cli.plan import typed_value
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.pgpp.params import PRESETS, PGPPParams
 
 __all__ = ["parse_options", "register"]
 
@@ -56,6 +57,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=[],
         metavar="PLANNER.NAME=VALUE",
         help="planner option, repeatable (e.g. ompl-bitstar.time_limit=1.0)",
+    )
+    p.add_argument(
+        "--preset",
+        default=None,
+        choices=sorted(PRESETS),
+        help="PGPP preset (default: default); --option pgpp.NAME=VALUE applies on top",
     )
     p.add_argument(
         "--reference",
@@ -111,13 +118,18 @@ def run(args: argparse.Namespace) -> int:
         else:
             print(f"pgpp bench: --peers: ompl is not installed ({PEERS_HINT})", file=sys.stderr)
     worlds = args.worlds or paper_world_files()
+    options = parse_options(args.option)
+    if args.preset is not None:
+        if "pgpp" not in planners:
+            raise ParameterError("--preset: only for the pgpp planner, which does not run here")
+        options.setdefault("pgpp", {})["params"] = PGPPParams.preset(args.preset)
     bench = run_benchmark(
         worlds,
         planners,
         range(args.seeds),
         out_dir=args.out,
         progress=not args.quiet and sys.stderr.isatty(),
-        options=parse_options(args.option),
+        options=options,
         reference=args.reference,
         warmup=not args.no_warmup,
         timing_repeats=args.timing_repeats,
