@@ -7,7 +7,7 @@ import numpy as np
 from pgpp_geo.collision import checker_for
 from pgpp_geo.world import World
 
-__all__ = ["shortcut_path", "taut_path"]
+__all__ = ["TAUT_CLEARANCE", "shortcut_path", "taut_path"]
 
 
 def shortcut_path(world: World, path: np.ndarray) -> np.ndarray:
@@ -38,6 +38,11 @@ def shortcut_path(world: World, path: np.ndarray) -> np.ndarray:
     return p[kept]
 
 
+# taut_path keeps its segments at least this fraction of the world's extent off every
+# obstacle, so a path pulled onto a corner does not rest within rounding of touching it.
+TAUT_CLEARANCE = 1e-6
+
+
 def taut_path(
     world: World, path: np.ndarray, *, passes: int = 60, steps: int = 10, tolerance: float = 1e-6
 ) -> np.ndarray:
@@ -50,7 +55,8 @@ def taut_path(
     free sight of each other are shortcut. Passes repeat until one shortens the path by
     less than ``tolerance`` of its length. The path stays free, keeps its ends, and never
     gets longer; it converges to a locally shortest polygon round the obstacles it
-    touches (as close to them as the bisection lets it get).
+    rests on, as close to them as the bisection gets but never nearer than
+    :data:`TAUT_CLEARANCE` of the world's extent.
 
     Parameters
     ----------
@@ -69,6 +75,12 @@ def taut_path(
     (m, 2) float
     """
     checker = checker_for(world)
+    xmin, ymin, xmax, ymax = world.bounds
+    margin = TAUT_CLEARANCE * max(xmax - xmin, ymax - ymin)
+
+    def clear(a: np.ndarray, q: np.ndarray, c: np.ndarray) -> bool:
+        return min(checker.segment_clearance(a, q), checker.segment_clearance(q, c)) >= margin
+
     p = shortcut_path(world, path)
     for split in range(2):
         if len(p) < 2:
@@ -95,6 +107,12 @@ def taut_path(
                         hi = mid
                     if lo == 0.0 and mid < 1.0 / 64:
                         break  # blocked right away: leave the vertex
+                for _ in range(4):  # back off from an obstacle the move came too close to
+                    if lo == 0 or clear(a, b + lo * (target - b), c):
+                        break
+                    lo /= 2
+                else:
+                    lo = 0.0
                 if lo > 0:
                     p[i] = b + lo * (target - b)
                     moved = True
