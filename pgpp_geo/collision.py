@@ -11,6 +11,13 @@ axis-parallel segments on a 0.1 grid against axis-aligned boxes gave 468 wrong o
 the box's symmetry axis and 14 of 1,738 off it, errors up to 1.3), while fcl's collision
 verdict held on every one of 16,355 such degenerate cases.
 
+Scale: fcl's broad-phase tree finds the obstacles a segment touches; a point is tested
+against the obstacles whose boxes hold it (the world's grid, :meth:`World.point_free`); and
+the exact clearance of a path's segment is computed only to its candidate obstacles (an
+STRtree of the obstacles' boxes, queried within the required clearance or an upper bound on
+the nearest gap, whichever is larger), in blocks of bounded size. The results are those of
+every segment against every obstacle, to the last bit (tests/test_collision.py checks it).
+
 Examples
 --------
 >>> from pgpp_geo import Circle, World

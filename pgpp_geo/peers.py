@@ -4,8 +4,11 @@ The state space is a ``RealVectorStateSpace(2)`` over the world's bounds. OMPL a
 questions, and both are answered by the same exact fcl model that validates every result:
 "is this point free?" (``checker_for(world).point_free``) and "is this segment free?"
 (a Python subclass of ``ompl.base.MotionValidator`` calling ``segment_free``), so OMPL
-never interpolates states along a motion and no resolution setting is involved. The final
-path is still checked by :func:`~pgpp_geo.result.validated_result` like every planner's.
+never interpolates states along a motion and no resolution setting is involved. Both
+questions go through spatial indexes (the world's grid of obstacle boxes, fcl's broad-phase
+tree), so they cost about the same at 10 obstacles as at 2000 (benchmarks/bench_checks.py).
+The final path is still checked by :func:`~pgpp_geo.result.validated_result` like every
+planner's.
 
 OMPL draws its random numbers from one global generator: each plan calls
 ``ompl.util.RNG.setSeed`` first. OMPL rejects the seed 0, so the seed given to OMPL is
