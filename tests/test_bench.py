@@ -285,6 +285,33 @@ def shortest_path_length(world):
     return shortest_path(world)[1]
 
 
+def test_rrtconnect_on_a_thousand_obstacles():
+    """The peers' point and segment checks scale: RRTConnect + simplify on a 1000 x 1000
+    world of 1000 random circles and rotated rectangles finds a valid path. A generous
+    budget, so the test does not time anything (benchmarks/bench_checks.py does: 0.1-0.4 s
+    within the default 1 s; the loop over every obstacle solved nothing in 10 s)."""
+    pytest.importorskip("ompl")
+    from pgpp_geo import Circle, Rectangle, World
+    from pgpp_geo.collision import checker_for
+
+    rng = np.random.default_rng(0)
+    obstacles = []
+    for k in range(1000):
+        centre = tuple(rng.uniform(0, 1000, 2))
+        if k % 2:
+            obstacles.append(Circle(centre, rng.uniform(5, 15)))
+        else:
+            obstacles.append(Rectangle(centre, tuple(rng.uniform(10, 30, 2)), rng.uniform(-90, 90)))
+    ends = np.array([[10.0, 10.0], [990.0, 990.0]])
+    free = tuple(o for o in obstacles if not o.contains_points(ends).any())
+    world = World((0, 0, 1000, 1000), (10, 10), (990, 990), free)
+    result = get_planner("ompl-rrtconnect")(world, seed=0, max_iterations=50_000, time_limit=60)
+    assert result.solved and result.extra["simplified"]
+    assert validate_path(world, result.path).valid
+    checker = checker_for(world)
+    assert all(checker.point_free(p) for p in result.path)
+
+
 @pytest.mark.parametrize("name", PEERS)
 def test_peers_same_seed_same_path(name):
     # OMPL reseeds its global generator per plan: reproducible in one process. BIT* only
