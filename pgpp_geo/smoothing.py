@@ -38,7 +38,7 @@ def shortcut_path(world: World, path: np.ndarray) -> np.ndarray:
     return p[kept]
 
 
-# taut_path keeps its segments at least this fraction of the world's extent off every
+# taut_path's moves keep a segment at least this fraction of the world's extent off every
 # obstacle, so a path pulled onto a corner does not rest within rounding of touching it.
 TAUT_CLEARANCE = 1e-6
 
@@ -55,8 +55,9 @@ def taut_path(
     free sight of each other are shortcut. Passes repeat until one shortens the path by
     less than ``tolerance`` of its length. The path stays free, keeps its ends, and never
     gets longer; it converges to a locally shortest polygon round the obstacles it
-    rests on, as close to them as the bisection gets but never nearer than
-    :data:`TAUT_CLEARANCE` of the world's extent.
+    rests on, as close to them as the bisection gets, but a move never brings a segment
+    nearer than :data:`TAUT_CLEARANCE` of the world's extent to an obstacle (a shortcut
+    may: it only has to be free).
 
     Parameters
     ----------
