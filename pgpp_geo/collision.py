@@ -492,15 +492,25 @@ class CollisionChecker:
         more, and never a single circle alone in a world of several obstacles.
         """
         sites = np.where(self._is_circle, 1, 4)
+        if all(c is candidates[0] for c in candidates) and len(candidates[0]) == len(sites):
+            # Every segment takes every obstacle (a small world): rows only.
+            rows = max(2, GAP_BLOCK_PAIRS // int(sites.sum()))
+            spans = [(f, min(n, f + rows)) for f in range(0, n, rows)]
+            if len(spans) > 1 and spans[-1][1] - spans[-1][0] == 1:
+                spans[-2:] = [(spans[-2][0], n)]
+            return [(f, stop, candidates[0]) for f, stop in spans]
         blocks: list[tuple[int, int, set[int]]] = []
-        first, union = 0, set()
+        first, union, union_sites = 0, set(), 0
         for i in range(n):
-            grown = union | set(candidates[i].tolist())
-            cost = (i - first + 1) * int(sites[list(grown)].sum())
-            if union and i - first >= 2 and cost > GAP_BLOCK_PAIRS:
+            new = set(candidates[i].tolist()) - union
+            grown_sites = union_sites + int(sites[list(new)].sum())
+            if union and i - first >= 2 and (i - first + 1) * grown_sites > GAP_BLOCK_PAIRS:
                 blocks.append((first, i, union))
-                first, grown = i, set(candidates[i].tolist())
-            union = grown
+                first, union, union_sites = i, set(), 0
+                new = set(candidates[i].tolist())
+                grown_sites = int(sites[list(new)].sum())
+            union |= new
+            union_sites = grown_sites
         blocks.append((first, n, union))
         if len(blocks) > 1 and blocks[-1][1] - blocks[-1][0] == 1:
             (f0, _, u0), (_, s1, u1) = blocks[-2], blocks[-1]
@@ -666,10 +676,14 @@ class CollisionChecker:
                     starts[first:stop], ends[first:stop] - starts[first:stop], obstacles
                 )
                 for i in range(first, stop):
-                    cols = np.searchsorted(obstacles, candidates[i])
+                    if candidates[i] is obstacles:
+                        row_gaps, row_ts = gaps[i - first], ts[i - first]
+                    else:
+                        cols = np.searchsorted(obstacles, candidates[i])
+                        row_gaps, row_ts = gaps[i - first, cols], ts[i - first, cols]
                     seg_hits, seg_clear = self._segment_hits(
                         i, starts[i], ends[i], clearance, colliding[i],
-                        candidates[i], gaps[i - first, cols], ts[i - first, cols],
+                        candidates[i], row_gaps, row_ts,
                     )  # fmt: skip
                     hits.extend(seg_hits)
                     min_clear = min(min_clear, seg_clear)
