@@ -43,6 +43,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import datetime
+import importlib.metadata
 import json
 import math
 import os
@@ -373,10 +374,10 @@ def scale_tables(reports: list[WorldReport]) -> list[str]:
     lines.append("|" + "---|" * (6 + 2 * has10))
     for rep in reports:
         opt = rep.optimum
-        source = rep.best_source
-        if "error" in opt and source:
+        source = rep.best_source or "no valid path"
+        if "error" in opt:
             source += f"; optimal: {opt['error']}"
-        row = [rep.world, f"{_fmt(rep.best_length)} ({source or 'none'})",
+        row = [rep.world, f"{_fmt(rep.best_length)} ({source})",
                length_cell(rep.column("pgpp"), rep.best_length),
                length_cell(rep.column("rrt"), rep.best_length)]  # fmt: skip
         if has10:
@@ -512,11 +513,9 @@ def code_version() -> str:
 
 def header(args: argparse.Namespace, started: float) -> list[str]:
     versions = [f"Python {platform.python_version()}", f"numpy {np.__version__}"]
-    for mod in ("shapely", "ompl", "numba"):
-        try:
-            versions.append(f"{mod} {__import__(mod).__version__}")
-        except (ImportError, AttributeError):
-            pass
+    for dist in ("shapely", "python-fcl", "scipy", "ompl", "numba"):
+        with contextlib.suppress(importlib.metadata.PackageNotFoundError):
+            versions.append(f"{dist} {importlib.metadata.version(dist)}")
     return [
         f"- Command: `{shlex.join(['python', *sys.argv])}`",
         f"- Package: `{code_version()}`",
