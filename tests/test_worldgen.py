@@ -106,7 +106,7 @@ def test_walled_in_goal_raises_a_clear_error() -> None:
         Rectangle((gx + 3, gy), (1, 8), id="east"),
     )
     with pytest.raises(WorldGenerationError, match=r"no free path proved .* in 3 attempt"):
-        random_world((130, 90), 5, seed=0, fixed_obstacles=wall, max_attempts=3)
+        random_world((130, 90), 5, seed=0, fixed_obstacles=wall, max_attempts=3, proof_cells=FAST)
     assert not free_path_proved(load_world(WORLDS / "more" / "walled-goal.toml"))
     assert free_path_proved(load_world(WORLDS / "paper" / "circles-1.toml"))
 
