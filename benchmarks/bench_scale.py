@@ -76,6 +76,9 @@ PLANNER_COLUMNS: dict[str, tuple[str, dict[str, Any]]] = {
     "rrt10": ("ompl-rrtconnect", {"time_limit": 10.0}),
 }
 
+# PGPP options for every PGPP plan of the run (``--pgpp name=value``), e.g. cell_size=1.
+PGPP_OPTIONS: dict[str, Any] = {}
+
 # Address-space limit of the optimum's child (it can ask for hundreds of GiB).
 OPTIMUM_ADDRESS_LIMIT = 4 * 2**30
 
@@ -145,6 +148,8 @@ def plan_once(
 ) -> Run:  # fmt: skip
     """Plan ``world`` with a planner column; PGPP under the wall cap."""
     name, options = PLANNER_COLUMNS[column]
+    if name == "pgpp":
+        options = {**options, **PGPP_OPTIONS}
     planner = get_planner(name)
     c0, w0 = time.process_time(), time.perf_counter()
     try:
@@ -178,6 +183,7 @@ def vm_status() -> dict[str, int]:
 def child_memory(spec: dict[str, Any]) -> dict[str, Any]:
     """In a fresh child: load the world, plan once, report the peak."""
     world = load_world(spec["world"], require_free_endpoints=False)
+    PGPP_OPTIONS.update(spec["pgpp_options"])
     name, _options = PLANNER_COLUMNS[spec["column"]]
     get_planner(name)  # import the planner's module before the baseline
     before = vm_status()
@@ -294,7 +300,8 @@ def measure_world(
             log(f"  {world.name} rrt10 seed {seed}: {run.status} {run.time_s:.3f} s")
     if not args.no_memory:
         for column in columns:
-            spec = {"world": str(path), "column": column, "seed": seeds[0], "cap": args.cap}
+            spec = {"world": str(path), "column": column, "seed": seeds[0], "cap": args.cap,
+                    "pgpp_options": PGPP_OPTIONS}  # fmt: skip
             report.memory[column] = run_child("memory", spec, (args.cap or 600) + 120)
             log(f"  {world.name} memory {column}: {report.memory[column]}")
     optimum_length = report.optimum.get("length")
@@ -501,9 +508,9 @@ def code_version() -> str:
 
     def git(*argv: str) -> str:
         done = subprocess.run(["git", "-C", str(package), *argv], capture_output=True, text=True)
-        return done.stdout.strip() if done.returncode == 0 else ""
+        return done.stdout.rstrip("\n") if done.returncode == 0 else ""
 
-    commit = git("rev-parse", "--short", "HEAD")
+    commit = git("rev-parse", "--short", "HEAD").strip()
     if not commit:
         return f"{package} (not a git checkout)"
     changed = [line[3:] for line in git("status", "--porcelain", ".").splitlines()]
@@ -518,7 +525,7 @@ def header(args: argparse.Namespace, started: float) -> list[str]:
             versions.append(f"{dist} {importlib.metadata.version(dist)}")
     return [
         f"- Command: `{shlex.join(['python', *sys.argv])}`",
-        f"- Package: `{code_version()}`",
+        f"- Package: `{code_version()}`; PGPP options: {PGPP_OPTIONS or 'defaults'}",
         f"- Date: {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC, "
         f"{time.perf_counter() - started:.0f} s; {os.cpu_count()} cores, load average "
         f"{os.getloadavg()[0]:.2f} at the end; {', '.join(versions)}",
@@ -543,6 +550,8 @@ def main() -> None:
     ap.add_argument("--cap", type=float, default=300.0, help="wall-s cap of a PGPP plan")
     ap.add_argument("--optimum-timeout", type=float, default=60.0,
                     help="s for the exact optimum's child (0: skip it)")  # fmt: skip
+    ap.add_argument("--pgpp", action="append", default=[], metavar="NAME=VALUE",
+                    help="a PGPP option for every PGPP plan, e.g. cell_size=1.0")  # fmt: skip
     ap.add_argument("--no-memory", action="store_true", help="skip the memory children")
     ap.add_argument("--child-memory", help=argparse.SUPPRESS)
     ap.add_argument("--child-optimum", help=argparse.SUPPRESS)
@@ -553,6 +562,11 @@ def main() -> None:
         print("RESULT " + json.dumps(fn(json.loads(spec))), flush=True)
         return
     started = time.perf_counter()
+    for item in args.pgpp:
+        key, sep, value = item.partition("=")
+        if not sep:
+            ap.error(f"--pgpp: expected NAME=VALUE, got {item!r}")
+        PGPP_OPTIONS[key] = json.loads(value) if value[:1] in "-0123456789[{tn" else value
     suites: list[str] = []
     for s in args.suite or ["scale"]:
         if s not in all_suites():
@@ -562,7 +576,10 @@ def main() -> None:
     # Start-up warm-up: every first-call cost (imports, numba compilation) paid here.
     circles = load_world(PAPER_DIR / "circles-1.toml")
     for column in ("pgpp", "rrt"):
-        plan_once(circles, column, 0, None)
+        try:
+            plan_once(circles, column, 0, None)
+        except pgpp_geo.ParameterError as exc:  # e.g. an unknown --pgpp option
+            ap.error(str(exc))
     body: list[str] = []
     record: dict[str, Any] = {"argv": sys.argv, "package": code_version(), "suites": {}}
     reports: list[WorldReport] = []
