@@ -5,11 +5,18 @@ before building anything to record, so a disabled recorder costs one attribute r
 per iteration. Entity names are slash paths relative to the recording's root, such as
 ``plant/buds``; a recorder maps them to its own store (``RerunRecorder`` to rerun
 entity paths).
+
+Each points/lines/arrows call replaces what the entity showed before, unless the planner
+declared the entity *accumulating* (:meth:`Recorder.declare`): then each call adds to the
+earlier ones, so a planner logs only what is new (the plant's new branch segments) and the
+file grows with the new data, not with the whole plant again every iteration. Entities
+declared *transient* belong to their iteration only and are cleared when the plan ends.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -18,7 +25,51 @@ if TYPE_CHECKING:
     from pgpp_geo.result import PlanResult
     from pgpp_geo.world import World
 
-__all__ = ["MemoryRecorder", "NullRecorder", "RecordedCall", "Recorder"]
+__all__ = ["Layout", "MemoryRecorder", "NullRecorder", "RecordedCall", "Recorder", "Series"]
+
+
+@dataclass(frozen=True)
+class Series:
+    """One scalar time series a planner logs through :meth:`Recorder.scalars`.
+
+    Attributes
+    ----------
+    key : str
+        The key in the ``scalars()`` dict.
+    label : str
+        Its name in a legend.
+    panel : str
+        The plot it goes in: series of one kind of quantity share a panel, so a count of
+        43,000 cells does not flatten a mean auxin near 1 onto zero.
+    color : (3,) int
+        RGB, fixed, so that series are told apart the same way in every recording.
+    """
+
+    key: str
+    label: str
+    panel: str
+    color: tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """What a planner declares about its recording before its first iteration.
+
+    Attributes
+    ----------
+    series : tuple of Series
+        Its scalar series, in the order their panels are shown.
+    accumulating : tuple of str
+        Entity names whose calls add to the earlier ones instead of replacing them (the
+        viewer shows every row up to the current iteration).
+    transient : tuple of str
+        Entity names that describe the current iteration only (light sectors, labels,
+        vectors): cleared when the plan ends, so the final frame shows the plant and path.
+    """
+
+    series: tuple[Series, ...] = ()
+    accumulating: tuple[str, ...] = ()
+    transient: tuple[str, ...] = ()
 
 
 @runtime_checkable
@@ -32,6 +83,9 @@ class Recorder(Protocol):
 
     def begin(self, world: World, planner: str) -> None:
         """Log the static world (bounds, exact obstacles, start, goal)."""
+
+    def declare(self, layout: Layout) -> None:
+        """Say, once and before the first iteration, how the recording is laid out."""
 
     def set_iteration(self, iteration: int) -> None:
         """Move the ``iteration`` timeline; later calls log at this iteration."""
@@ -85,6 +139,9 @@ class NullRecorder:
     def begin(self, world: World, planner: str) -> None:
         return None
 
+    def declare(self, layout: Layout) -> None:
+        return None
+
     def set_iteration(self, iteration: int) -> None:
         return None
 
@@ -114,22 +171,25 @@ class RecordedCall:
     Attributes
     ----------
     kind : str
-        ``begin``, ``iteration``, ``points``, ``lines``, ``arrows``, ``scalars``, ``text``
-        or ``end``.
+        ``begin``, ``declare``, ``iteration``, ``points``, ``lines``, ``arrows``,
+        ``scalars``, ``text`` or ``end``.
     iteration : int or None
         The iteration set when the call came (None before the first).
     name : str or None
         The entity name for points, lines and arrows.
     data : object
-        What was passed: the planner name (begin), the iteration, the (n, 2) points, the
-        list of strips, the (origins, vectors) pair, the scalars dict, the message, or the
-        result (end).
+        What was passed: the planner name (begin), the :class:`Layout` (declare), the
+        iteration, the (n, 2) points, the list of strips, the (origins, vectors) pair, the
+        scalars dict, the message, or the result (end).
+    options : dict
+        The keyword arguments (``colors``, ``labels``, ``radii``, ``level``).
     """
 
     kind: str
     iteration: int | None
     name: str | None
     data: Any
+    options: dict = field(default_factory=dict)
 
 
 class MemoryRecorder:
@@ -141,35 +201,40 @@ class MemoryRecorder:
     def __init__(self) -> None:
         self.calls: list[RecordedCall] = []
         self.iteration: int | None = None
+        self.layout = Layout()
 
-    def of(self, kind: str) -> list[RecordedCall]:
-        """The calls of one ``kind``, in order."""
-        return [c for c in self.calls if c.kind == kind]
+    def of(self, kind: str, name: str | None = None) -> list[RecordedCall]:
+        """The calls of one ``kind`` (and entity ``name`` if given), in order."""
+        return [c for c in self.calls if c.kind == kind and (name is None or c.name == name)]
 
-    def _add(self, kind: str, data: Any, name: str | None = None) -> None:
-        self.calls.append(RecordedCall(kind, self.iteration, name, data))
+    def _add(self, kind: str, data: Any, name: str | None = None, **options: object) -> None:
+        self.calls.append(RecordedCall(kind, self.iteration, name, data, options))
 
     def begin(self, world: World, planner: str) -> None:
         self._add("begin", planner)
+
+    def declare(self, layout: Layout) -> None:
+        self.layout = layout
+        self._add("declare", layout)
 
     def set_iteration(self, iteration: int) -> None:
         self.iteration = iteration
         self._add("iteration", iteration)
 
     def points(self, name: str, xy: np.ndarray, **kwargs: object) -> None:
-        self._add("points", np.asarray(xy), name)
+        self._add("points", np.asarray(xy), name, **kwargs)
 
-    def lines(self, name: str, strips: list[np.ndarray], **kwargs: object) -> None:
-        self._add("lines", list(strips), name)
+    def lines(self, name: str, strips: Sequence[np.ndarray], **kwargs: object) -> None:
+        self._add("lines", list(strips), name, **kwargs)
 
     def arrows(self, name: str, origins: np.ndarray, vectors: np.ndarray, **kw: object) -> None:
-        self._add("arrows", (np.asarray(origins), np.asarray(vectors)), name)
+        self._add("arrows", (np.asarray(origins), np.asarray(vectors)), name, **kw)
 
     def scalars(self, values: dict[str, float]) -> None:
         self._add("scalars", dict(values))
 
     def text(self, message: str, level: str = "INFO") -> None:
-        self._add("text", message)
+        self._add("text", message, level=level)
 
     def end(self, result: PlanResult) -> None:
         self._add("end", result)

@@ -3,15 +3,19 @@
 Every protocol name ``plant/buds`` becomes the rerun entity ``world/plant/buds``, so the
 planner's data overlays the static world in one 2-D view; scalars go to ``scalars/<key>``,
 events to ``events`` and the final status to ``status``. See ``docs/rerun.md`` for the
-entity table.
+entity table and the layout (blueprint) the file carries.
 """
 
 from __future__ import annotations
 
 import os
-import shutil
+import socket
+import subprocess
 import sys
+import tempfile
+import time
 import warnings
+from datetime import timedelta
 from pathlib import Path
 from typing import TYPE_CHECKING
 from urllib.parse import quote
@@ -22,6 +26,8 @@ import rerun.blueprint as rrb
 
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.geometry import Circle
+from pgpp_geo.recording import Layout
+from pgpp_geo.rerun_view import viewer_executable
 
 if TYPE_CHECKING:
     from pgpp_geo.result import PlanResult
@@ -29,23 +35,68 @@ if TYPE_CHECKING:
 
 __all__ = ["RerunRecorder"]
 
-# Colours of the static world and of the validated path, RGB uint8.
+# Colours of the static world and of the validated path, RGB uint8. They are mid-tones
+# that read on the viewer's dark and light themes alike (pure yellow does not on light).
 BOUNDS_COLOR = (120, 120, 120)
 OBSTACLE_COLOR = (90, 110, 200)
 START_COLOR = (160, 100, 40)
-GOAL_COLOR = (250, 200, 0)  # the light source
-PATH_OK_COLOR = (40, 180, 60)
-PATH_HIT_COLOR = (220, 40, 40)
+GOAL_COLOR = (230, 170, 0)  # the light source
+# The path is the answer: a saturated green (red where the exact check finds a hit),
+# three times as wide as the plant's tan branches and drawn above everything else.
+PATH_OK_COLOR = (0, 200, 90)
+PATH_HIT_COLOR = (225, 30, 30)
 # Contact markers by SegmentHit.kind: a clearance shortfall is not a collision.
 HIT_COLORS = {"collision": PATH_HIT_COLOR, "bounds": (200, 0, 200), "clearance": (240, 140, 0)}
 
 # Line widths in UI points, so they stay readable whatever the world's scale.
 LINE_WIDTH = rr.Radius.ui_points(1.0)
-PATH_WIDTH = rr.Radius.ui_points(2.0)
+PATH_WIDTH = rr.Radius.ui_points(3.0)
 MARKER_RADIUS = rr.Radius.ui_points(5.0)
+ARROW_WIDTH = rr.Radius.ui_points(2.0)
+LABEL_RADIUS = rr.Radius.ui_points(1.0)  # a dot under an id label
+
+# Stacking of the 2-D view, bottom to top (rerun draws a higher draw order on top). The
+# per-iteration light overlays go under the plant, the growth vectors over it (they were
+# hidden under the sector fans), the labels over those, the final path over everything.
+DRAW_ORDER = {
+    "bounds": 1.0,
+    "obstacles": 5.0,
+    "light/shadows": 8.0,
+    "light/sectors": 12.0,
+    "light/best": 14.0,
+    "plant/branches": 20.0,
+    "plant/dead": 24.0,
+    "plant/buds": 26.0,
+    "plant/vectors": 30.0,
+    "light/labels": 34.0,
+    "path": 40.0,
+    "path/contacts": 45.0,
+    "start": 50.0,
+    "goal": 50.0,
+}
+DEFAULT_DRAW_ORDER = 18.0  # other planners' entities: above the light, under the plant
+
+# Line widths by protocol name (else LINE_WIDTH).
+LINE_WIDTHS = {"light/best": rr.Radius.ui_points(1.5), "light/sectors": rr.Radius.ui_points(0.75)}
+# Point sizes by protocol name when the planner gives none: in UI points, so that a bud
+# shows on a 2000-unit world as on a 130-unit one (rerun's default is one world unit).
+POINT_RADII = {
+    "plant/buds": rr.Radius.ui_points(3.0),
+    "plant/dead": rr.Radius.ui_points(1.5),
+    "light/labels": rr.Radius.ui_points(0.5),
+}
 
 # TextLog levels rerun colours; anything else is logged as given.
 TEXT_LEVELS = frozenset({"TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL"})
+
+# How long rows wait to be batched into one chunk. Every chunk carries its own schema
+# (about 1 KB): batching a file over 0.5 s instead of rerun's default 8 ms cut a
+# 250-iteration plan's file by a third. A viewer sees data at most this late.
+FLUSH_TICK = timedelta(seconds=0.5)
+FLUSH_BYTES = 8 * 1024 * 1024
+
+# Time for a served viewer (``rerun --serve-web``) to start listening.
+SERVE_START_TIMEOUT_S = 20.0
 
 
 def _check_target(path: Path) -> None:
@@ -72,14 +123,67 @@ def _check_display() -> None:
         )
 
 
-def _viewer_executable() -> str | None:
-    """The ``rerun`` viewer on PATH, else the one installed beside this interpreter."""
-    found = shutil.which("rerun")
-    if found is None:
-        # A venv's bin/ is often not on PATH when its scripts are run by full path.
-        beside = Path(sys.executable).with_name("rerun")
-        found = str(beside) if beside.is_file() else None
-    return found
+def _draw_order(name: str) -> float:
+    """The draw order of protocol name ``name``: its longest listed prefix's."""
+    parts = name.split("/")
+    for k in range(len(parts), 0, -1):
+        order = DRAW_ORDER.get("/".join(parts[:k]))
+        if order is not None:
+            return order
+    return DEFAULT_DRAW_ORDER
+
+
+def _listening(port: int) -> bool:
+    with socket.socket() as s:
+        s.settimeout(0.2)
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+class _WebServer:
+    """``rerun --serve-web --bind 127.0.0.1``: a gRPC proxy and the web viewer, loopback only.
+
+    rerun 0.41's ``rr.serve_web_viewer`` has no bind address and listens on 0.0.0.0; the
+    viewer executable's ``--bind`` applies to both of its servers, so the recorder runs
+    that (one child process, ended by :meth:`stop`).
+    """
+
+    def __init__(self, grpc_port: int, web_port: int) -> None:
+        exe = viewer_executable()
+        if exe is None:
+            raise RecordingError("cannot serve the web viewer: no rerun executable found")
+        for port in (grpc_port, web_port):
+            if _listening(port):
+                raise RecordingError(f"cannot serve the web viewer: port {port} is in use")
+        self.log = tempfile.TemporaryFile()
+        env = dict(os.environ, RUST_LOG=os.environ.get("RUST_LOG", "warn"))
+        self.process = subprocess.Popen(
+            [
+                exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
+                "--web-viewer-port", str(web_port), "--hide-welcome-screen",
+            ],
+            stdin=subprocess.DEVNULL, stdout=self.log, stderr=self.log, env=env,
+        )  # fmt: skip
+        deadline = time.monotonic() + SERVE_START_TIMEOUT_S
+        while not (_listening(grpc_port) and _listening(web_port)):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                output = self._output()
+                self.stop()
+                raise RecordingError(f"cannot serve the web viewer: {output or 'no answer'}")
+            time.sleep(0.05)
+
+    def _output(self) -> str:
+        self.log.seek(0)
+        return self.log.read().decode(errors="replace").strip()[-2000:]
+
+    def stop(self) -> None:
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.log.close()
 
 
 class RerunRecorder:
@@ -94,9 +198,10 @@ class RerunRecorder:
     spawn : bool
         Start the native viewer (``rerun`` executable) and stream to it. Needs a display.
     serve : bool
-        Host a gRPC server on ``127.0.0.1:grpc_port`` and a web viewer on
-        ``http://127.0.0.1:web_port``. The servers live until :meth:`close`, so the caller
-        must keep the process alive after :meth:`end` for the browser to see the data.
+        Start ``rerun --serve-web`` bound to 127.0.0.1: a gRPC proxy on ``grpc_port`` that
+        the recording streams to, and the web viewer on ``http://127.0.0.1:web_port``. The
+        servers live until :meth:`close`, so the caller keeps the process alive after
+        :meth:`end` for a browser to see the data.
     application_id : str
         Rerun application id; the viewer keeps one blueprint per application.
     recording_id : str, optional
@@ -109,7 +214,8 @@ class RerunRecorder:
     Raises
     ------
     RecordingError
-        The file cannot be created, or ``spawn`` without a display.
+        The file cannot be created, ``spawn`` without a display, or the web viewer cannot
+        start (a port in use, no ``rerun`` executable).
     ParameterError
         No target, or both ``spawn`` and ``serve`` (they would share a port).
 
@@ -121,6 +227,8 @@ class RerunRecorder:
     viewer_url : str or None
         Where to point a viewer: the web viewer's address with ``serve``, the gRPC
         address with ``spawn``.
+    final_iteration : int or None
+        The time :meth:`end` logged the path at (one after the last iteration).
     """
 
     def __init__(
@@ -146,13 +254,26 @@ class RerunRecorder:
             _check_display()
         self.serving = serve
         self.viewer_url: str | None = None
+        self.grpc_url: str | None = None
+        self.final_iteration: int | None = None
         self.enabled = True
         self._iteration: int | None = None
         self._ended = False
         self._closed = False
-        self._rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self._server: _WebServer | None = None
+        self._bounds: tuple[float, float, float, float] | None = None
+        self._layout = Layout()
+        self._layout_sent: Layout | None = None
+        self._logged: set[str] = set()
+        self._rec = rr.RecordingStream(
+            application_id,
+            recording_id=recording_id,
+            batcher_config=rr.ChunkBatcherConfig(
+                flush_tick=FLUSH_TICK, flush_num_bytes=FLUSH_BYTES
+            ),
+        )
 
-        sinks: list[rr.FileSink | rr.GrpcSink | rr.GrpcServerSink] = []
+        sinks: list[rr.FileSink | rr.GrpcSink] = []
         try:
             if self.path is not None:
                 sinks.append(rr.FileSink(self.path))
@@ -161,43 +282,53 @@ class RerunRecorder:
                     port=grpc_port,
                     connect=False,
                     hide_welcome_screen=True,
-                    executable_path=_viewer_executable(),
+                    executable_path=viewer_executable(),
                 )
-                self.viewer_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
-                sinks.append(rr.GrpcSink(self.viewer_url))
+                self.grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
+                self.viewer_url = self.grpc_url
+                sinks.append(rr.GrpcSink(self.grpc_url))
             if serve:
-                # Loopback only: a planning run should not expose a server to the network.
-                server = rr.GrpcServerSink("127.0.0.1", grpc_port)
-                sinks.append(server)
+                self._server = _WebServer(grpc_port, web_port)
+                self.grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
+                sinks.append(rr.GrpcSink(self.grpc_url))
+                self.viewer_url = (
+                    f"http://127.0.0.1:{web_port}/?url={quote(self.grpc_url, safe='')}"
+                )
+                if open_browser:
+                    import webbrowser
+
+                    webbrowser.open(self.viewer_url)
             self._rec.set_sinks(*sinks)
-            if serve:
-                rr.serve_web_viewer(
-                    web_port=web_port, open_browser=open_browser, connect_to=server.uri
-                )
-                self.viewer_url = f"http://127.0.0.1:{web_port}/?url={quote(server.uri, safe='')}"
         except (RuntimeError, OSError) as exc:
+            if self._server is not None:
+                self._server.stop()
+            if isinstance(exc, RecordingError):
+                raise
             target = self.path if self.path is not None else "the rerun viewer"
             raise RecordingError(f"{target}: cannot start the recording: {exc}", path) from exc
 
     # -- protocol -------------------------------------------------------------------------
 
     def begin(self, world: World, planner: str) -> None:
-        """Log the static world under ``world/`` and send the default layout.
+        """Log the static world under ``world/``.
 
         Bounds as a closed strip, circles as exact ellipses, rotated rectangles as closed
-        strips through their corners (labelled with their obstacle ids), the start and the
-        goal (the light source).
+        strips through their corners, every obstacle's id as a label (circles at their
+        centre: rerun 0.41 does not draw ellipse labels), the start and the goal (the
+        light source).
         """
         rec = self._rec
         rec.send_recording_name(f"{planner} {world.name}".strip())
+        self._bounds = world.bounds
         xmin, ymin, xmax, ymax = world.bounds
-        rec.send_blueprint(_blueprint(world.bounds), make_active=True, make_default=True)
         # The 2-D view draws +y downwards; flip the world so it reads like the paper's maps.
         rec.log("world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
         box = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax], [xmin, ymin]])
         rec.log(
             "world/bounds",
-            rr.LineStrips2D([box], colors=BOUNDS_COLOR, radii=LINE_WIDTH),
+            rr.LineStrips2D(
+                [box], colors=BOUNDS_COLOR, radii=LINE_WIDTH, draw_order=DRAW_ORDER["bounds"]
+            ),
             static=True,
         )
 
@@ -210,6 +341,7 @@ class RerunRecorder:
         ]
         centers = np.array([o.center for o, _ in circles], dtype=float).reshape(-1, 2)
         radii = np.array([o.radius for o, _ in circles], dtype=float)
+        order = DRAW_ORDER["obstacles"]
         rec.log(
             "world/obstacles/circles",
             rr.Ellipses2D(
@@ -219,6 +351,19 @@ class RerunRecorder:
                 line_radii=LINE_WIDTH,
                 labels=[i for _, i in circles],
                 show_labels=True,
+                draw_order=order,
+            ),
+            static=True,
+        )
+        rec.log(
+            "world/obstacles/circles/ids",
+            rr.Points2D(
+                centers,
+                colors=OBSTACLE_COLOR,
+                radii=LABEL_RADIUS,
+                labels=[i for _, i in circles],
+                show_labels=True,
+                draw_order=order,
             ),
             static=True,
         )
@@ -231,6 +376,7 @@ class RerunRecorder:
                 radii=LINE_WIDTH,
                 labels=[i for _, i in rects],
                 show_labels=True,
+                draw_order=order,
             ),
             static=True,
         )
@@ -240,15 +386,45 @@ class RerunRecorder:
         ):
             rec.log(
                 f"world/{name}",
-                rr.Points2D([xy], colors=color, radii=MARKER_RADIUS, labels=[label]),
+                rr.Points2D(
+                    [xy],
+                    colors=color,
+                    radii=MARKER_RADIUS,
+                    labels=[label],
+                    show_labels=True,
+                    draw_order=DRAW_ORDER[name],
+                ),
                 static=True,
             )
         # On the iteration timeline, or the viewer would not list it beside later events.
         rec.set_time("iteration", sequence=0)
         rec.log("events", rr.TextLog(f"{planner} starts on {world.name or 'world'}", level="INFO"))
 
+    def declare(self, layout: Layout) -> None:
+        """Take the planner's layout: one time-series panel per ``Series.panel``, each series
+        with its fixed name and colour, accumulating and transient entities.
+
+        The blueprint goes out with the first iteration (or :meth:`end`), so it is sent once.
+        """
+        self._layout = layout
+        for series in layout.series:
+            self._rec.log(
+                f"scalars/{series.key}",
+                rr.SeriesLines(colors=[series.color], names=[series.label], widths=[1.5]),
+                static=True,
+            )
+
+    def _send_layout(self) -> None:
+        if self._layout_sent is self._layout or self._bounds is None:
+            return
+        self._layout_sent = self._layout
+        self._rec.send_blueprint(
+            _blueprint(self._bounds, self._layout), make_active=True, make_default=True
+        )
+
     def set_iteration(self, iteration: int) -> None:
         """Move the ``iteration`` sequence timeline; later calls log at ``iteration``."""
+        self._send_layout()
         self._iteration = int(iteration)
         self._rec.set_time("iteration", sequence=self._iteration)
 
@@ -261,10 +437,22 @@ class RerunRecorder:
         radii: float | np.ndarray | None = None,
         labels: list[str] | None = None,
     ) -> None:
-        """Log ``Points2D`` at ``world/<name>``; ``xy`` (n, 2) float, n may be 0."""
+        """Log ``Points2D`` at ``world/<name>``; ``xy`` (n, 2) float, n may be 0.
+
+        Labels are shown whenever given (rerun hides them past a few points otherwise).
+        """
         positions = np.asarray(xy, dtype=float).reshape(-1, 2)
+        self._logged.add(name)
         self._rec.log(
-            f"world/{name}", rr.Points2D(positions, colors=colors, radii=radii, labels=labels)
+            f"world/{name}",
+            rr.Points2D(
+                positions,
+                colors=colors,
+                radii=POINT_RADII.get(name) if radii is None else radii,
+                labels=labels,
+                show_labels=True if labels is not None else None,
+                draw_order=_draw_order(name),
+            ),
         )
 
     def lines(
@@ -276,9 +464,17 @@ class RerunRecorder:
         labels: list[str] | None = None,
     ) -> None:
         """Log ``LineStrips2D`` at ``world/<name>``; each strip (k, 2) float, list may be empty."""
+        self._logged.add(name)
         self._rec.log(
             f"world/{name}",
-            rr.LineStrips2D(strips, colors=colors, labels=labels, radii=LINE_WIDTH),
+            rr.LineStrips2D(
+                strips,
+                colors=colors,
+                labels=labels,
+                show_labels=True if labels is not None else None,
+                radii=LINE_WIDTHS.get(name, LINE_WIDTH),
+                draw_order=_draw_order(name),
+            ),
         )
 
     def arrows(
@@ -290,12 +486,15 @@ class RerunRecorder:
         colors: np.ndarray | tuple | None = None,
     ) -> None:
         """Log ``Arrows2D`` at ``world/<name>`` from ``origins`` (n, 2) along ``vectors`` (n, 2)."""
+        self._logged.add(name)
         self._rec.log(
             f"world/{name}",
             rr.Arrows2D(
                 origins=np.asarray(origins, dtype=float).reshape(-1, 2),
                 vectors=np.asarray(vectors, dtype=float).reshape(-1, 2),
                 colors=colors,
+                radii=ARROW_WIDTH,
+                draw_order=_draw_order(name),
             ),
         )
 
@@ -314,10 +513,12 @@ class RerunRecorder:
 
         Logged one iteration after the last one set (0 if none): ``world/path`` as one
         two-point strip per segment, green where free and red where ``result.validation``
-        reports a hit; ``world/path/contacts`` each hit's contact point, labelled
-        ``"<kind>: <obstacle ids>"``; ``status`` a one-line summary. Then the file's footer
-        is written (the gRPC server of ``serve`` stays up until :meth:`close`). A second
-        call does nothing.
+        reports a hit, drawn above everything; ``world/path/contacts`` each hit's contact
+        point, labelled ``"<kind>: <obstacle ids>"``; ``status`` a one-line summary. Every
+        declared transient entity is cleared at that time, so the final frame shows the
+        plant and the path without the last iteration's light sectors and labels. Then the
+        file's footer is written (the servers of ``serve`` stay up until :meth:`close`). A
+        second call does nothing.
 
         Raises
         ------
@@ -327,9 +528,14 @@ class RerunRecorder:
         if self._ended:
             return
         self._ended = True
+        self._send_layout()
         rec = self._rec
         final = 0 if self._iteration is None else self._iteration + 1
+        self.final_iteration = final
         rec.set_time("iteration", sequence=final)
+        for name in self._layout.transient:
+            if name in self._logged:
+                rec.log(f"world/{name}", rr.Clear(recursive=False))
 
         path = np.asarray(result.path, dtype=float).reshape(-1, 2)
         segments = np.stack([path[:-1], path[1:]], axis=1) if len(path) > 1 else np.empty((0, 2, 2))
@@ -338,7 +544,12 @@ class RerunRecorder:
         hit_segments = np.array([h.segment for h in hits], dtype=int)
         if hit_segments.size:
             colors[hit_segments[hit_segments < len(segments)]] = PATH_HIT_COLOR
-        rec.log("world/path", rr.LineStrips2D(segments, colors=colors, radii=PATH_WIDTH))
+        rec.log(
+            "world/path",
+            rr.LineStrips2D(
+                segments, colors=colors, radii=PATH_WIDTH, draw_order=DRAW_ORDER["path"]
+            ),
+        )
         rec.log(
             "world/path/contacts",
             rr.Points2D(
@@ -346,6 +557,8 @@ class RerunRecorder:
                 colors=np.array([HIT_COLORS.get(h.kind, PATH_HIT_COLOR) for h in hits], np.uint8),
                 radii=MARKER_RADIUS,
                 labels=[f"{h.kind}: {', '.join(h.obstacle_ids)}" for h in hits],
+                show_labels=True,
+                draw_order=DRAW_ORDER["path/contacts"],
             ),
         )
         rec.log(
@@ -356,6 +569,37 @@ class RerunRecorder:
             self.close()
         else:
             rec.flush()
+            if self.path is not None:
+                # The file is complete now, not when the servers stop: end its sink only.
+                self._finish_file()
+
+    def _finish_file(self) -> None:
+        """Write the file's footer while the web viewer's stream goes on."""
+        rec = self._rec
+        try:
+            rec.flush()
+            rec.set_sinks(rr.GrpcSink(self.grpc_url))
+        except (RuntimeError, OSError) as exc:
+            raise RecordingError(f"{self.path}: cannot finish: {exc}", self.path) from exc
+        _verify_file(self.path)
+
+    def open_at(self, iteration: int) -> None:
+        """Move the spawned native viewer's time cursor to ``iteration``, paused.
+
+        Raises
+        ------
+        RecordingError
+            Not spawned, or the viewer does not answer.
+        """
+        if self.serving or self.grpc_url is None:
+            raise RecordingError("open_at: only a spawned viewer can be moved to an iteration")
+        from rerun.experimental import ViewerClient
+
+        try:
+            client = ViewerClient.connect(self.grpc_url)
+            client.set_time("iteration", sequence=int(iteration), play_state="paused")
+        except (RuntimeError, OSError) as exc:
+            raise RecordingError(f"the rerun viewer did not move to {iteration}: {exc}") from exc
 
     def close(self) -> None:
         """Flush, disconnect every sink (writes the footer, stops servers); safe to repeat.
@@ -376,6 +620,9 @@ class RerunRecorder:
             raise RecordingError(
                 f"{self.path or 'rerun'}: cannot finish: {exc}", self.path
             ) from exc
+        finally:
+            if self._server is not None:
+                self._server.stop()
         if self.path is not None:
             _verify_file(self.path)
 
@@ -386,22 +633,52 @@ class RerunRecorder:
         self.close()
 
 
-def _blueprint(bounds: tuple[float, float, float, float]) -> rrb.Blueprint:
-    """The world in 2-D beside the scalars' time series and the text logs."""
+def _blueprint(bounds: tuple[float, float, float, float], layout: Layout) -> rrb.Blueprint:
+    """The world in 2-D beside one time-series plot per panel of ``layout`` and the events.
+
+    Accumulating entities are shown over ``(-inf, cursor]`` on the ``iteration`` timeline
+    (every row up to the current iteration), all others at the latest row. The side
+    panels start collapsed so the world view gets the room.
+    """
     xmin, ymin, xmax, ymax = bounds
     # With the y flip on ``world`` the view's y range is the negated world range.
     visual = rrb.VisualBounds2D(x_range=[xmin, xmax], y_range=[-ymax, -ymin])
+    history = rrb.VisibleTimeRanges(
+        timeline="iteration",
+        start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.cursor_relative(seq=0),
+    )
+    world = rrb.Spatial2DView(
+        # Rooted at "/" so the y flip logged on "world" applies to everything below it.
+        origin="/",
+        contents="/world/**",
+        name="world",
+        visual_bounds=visual,
+        overrides={f"/world/{name}": history for name in layout.accumulating},
+    )
+    panels: dict[str, list] = {}
+    for series in layout.series:
+        panels.setdefault(series.panel, []).append(series)
+    plots = [
+        rrb.TimeSeriesView(
+            origin="/scalars",
+            contents=[f"/scalars/{s.key}" for s in members],
+            name=panel,
+            # One series: the title names it. Two: a small legend in the upper left.
+            plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=len(members) > 1),
+        )
+        for panel, members in panels.items()
+    ] or [rrb.TimeSeriesView(origin="/scalars", name="scalars")]
+    events = rrb.TextLogView(origin="/", contents=["/events", "/status"], name="events")
     return rrb.Blueprint(
         rrb.Horizontal(
-            # Rooted at "/" so the y flip logged on "world" applies to everything below it.
-            rrb.Spatial2DView(origin="/", contents="/world/**", name="world", visual_bounds=visual),
-            rrb.Vertical(
-                rrb.TimeSeriesView(origin="/scalars", name="scalars"),
-                rrb.TextLogView(origin="/", contents=["/events", "/status"], name="events"),
-                row_shares=[2, 1],
-            ),
+            world,
+            rrb.Vertical(*plots, events, row_shares=[2] * len(plots) + [3]),
             column_shares=[3, 2],
         ),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed", timeline="iteration"),
     )
 
 

@@ -8,13 +8,14 @@ import urllib.request
 from pathlib import Path
 
 import numpy as np
+import psutil
 import pytest
 from rerun.chunk import RrdReader
-from rrd_helpers import static_rows, temporal_rows
+from rrd_helpers import blueprint_rows, latest_at, static_rows, temporal_rows
 
 from pgpp_geo.errors import ParameterError, PGPPError, RecordingError
 from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.recording import NullRecorder, Recorder
+from pgpp_geo.recording import Layout, MemoryRecorder, NullRecorder, Recorder, Series
 from pgpp_geo.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
 from pgpp_geo.result import PlanStatus, validated_result
 from pgpp_geo.world import World
@@ -240,6 +241,15 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def listening_addresses(pid: int) -> set[tuple[str, int]]:
+    """The (address, port) pairs a process listens on (TCP)."""
+    return {
+        (c.laddr.ip, c.laddr.port)
+        for c in psutil.Process(pid).net_connections(kind="tcp")
+        if c.status == psutil.CONN_LISTEN
+    }
+
+
 def test_serve_hosts_web_viewer_and_grpc_until_close(world: World, tmp_path: Path) -> None:
     grpc_port, web_port = free_port(), free_port()
     file = tmp_path / "served.rrd"
@@ -249,13 +259,20 @@ def test_serve_hosts_web_viewer_and_grpc_until_close(world: World, tmp_path: Pat
     )
     with urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=10) as page:
         assert page.status == 200
+    assert listening_addresses(recorder._server.process.pid) == {
+        ("127.0.0.1", grpc_port),
+        ("127.0.0.1", web_port),
+    }, "both servers on loopback only"
     recorder.begin(world, "pgpp")
     recorder.end(
         validated_result(world, "pgpp", None, failure=PlanStatus.NO_PATH, iterations=0, time_s=0)
     )
     with socket.create_connection(("127.0.0.1", grpc_port), timeout=5):
         pass  # still served after end(), for a browser that connects late
+    assert "/world/path" in temporal_rows(file), "the file is complete at end(), before close()"
+    server = recorder._server.process
     recorder.close()
+    assert server.poll() is not None, "close() ends the server process"
     assert "/world/path" in temporal_rows(file)
     deadline = time.monotonic() + 5
     while time.monotonic() < deadline:
@@ -269,7 +286,77 @@ def test_serve_hosts_web_viewer_and_grpc_until_close(world: World, tmp_path: Pat
 
 def test_null_recorder_is_a_recorder() -> None:
     assert isinstance(NullRecorder(), Recorder)
+    assert isinstance(MemoryRecorder(), Recorder)
     assert not NullRecorder().enabled
+
+
+LAYOUT = Layout(
+    series=(
+        Series("buds", "live buds", "counts", (220, 60, 160)),
+        Series("auxin", "mean auxin", "rates", (150, 70, 220)),
+        Series("rate", "mean rate", "rates", (0, 160, 160)),
+    ),
+    accumulating=("plant/branches",),
+    transient=("plant/vectors/light", "light/labels"),
+)
+
+
+def test_declared_layout_becomes_the_blueprint_and_clears_transients(
+    world: World, tmp_path: Path
+) -> None:
+    file = tmp_path / "declared.rrd"
+    recorder = RerunRecorder(file)
+    recorder.begin(world, "pgpp")
+    recorder.declare(LAYOUT)
+    for i in range(1, 4):
+        recorder.set_iteration(i)
+        recorder.lines("plant/branches", [np.array([[i, i], [i + 1, i]], float)])
+        recorder.arrows("plant/vectors/light", np.zeros((2, 2)), np.ones((2, 2)))
+        recorder.points("light/labels", np.zeros((1, 2)), labels=[f"it {i}"])
+        recorder.scalars({"buds": i, "auxin": 0.1 * i, "rate": 1.0})
+    recorder.end(
+        validated_result(world, "pgpp", None, failure=PlanStatus.NO_PATH, iterations=3, time_s=0)
+    )
+    assert recorder.final_iteration == 4
+    assert len(RrdReader(file).blueprints()) == 1, "one layout, sent once"
+    blueprint = blueprint_rows(file)
+    views = {
+        row["ViewBlueprint:display_name"][0]: (entity, row["ViewBlueprint:class_identifier"][0])
+        for entity, row in blueprint.items()
+        if "ViewBlueprint:class_identifier" in row
+    }
+    assert {n for n, (_, kind) in views.items() if kind == "TimeSeries"} == {"counts", "rates"}
+    rates = views["rates"][0]
+    assert blueprint[f"{rates}/ViewContents"]["ViewContents:query"] == [
+        "/scalars/auxin",
+        "/scalars/rate",
+    ]
+    assert blueprint[f"{rates}/PlotLegend"]["PlotLegend:visible"] == [True]
+    assert blueprint[f"{views['counts'][0]}/PlotLegend"]["PlotLegend:visible"] == [False]
+    override = f"{views['world'][0]}/ViewContents/overrides/world/plant/branches/visualizers"
+    assert blueprint[override]["VisibleTimeRanges:ranges"][0]["range"] == {"start": None, "end": 0}
+    static = static_rows(file)
+    assert static["/scalars/rate"]["SeriesLines:names"] == ["mean rate"]
+    assert static["/scalars/rate"]["SeriesLines:colors"] == [rgba((0, 160, 160))]
+
+    rows = temporal_rows(file)
+    for entity in ("/world/plant/vectors/light", "/world/light/labels"):
+        assert latest_at(rows[entity], 3).get("Clear:is_recursive") is None
+        assert latest_at(rows[entity], 4)["Clear:is_recursive"] == [False]
+    # Accumulating rows are kept as logged: one new piece per iteration, not cleared.
+    assert [len(r["LineStrips2D:strips"]) for _, r in rows["/world/plant/branches"]] == [1, 1, 1]
+
+
+def test_memory_recorder_keeps_options_and_layout() -> None:
+    recorder = MemoryRecorder()
+    recorder.declare(LAYOUT)
+    recorder.set_iteration(1)
+    recorder.points("light/labels", np.zeros((1, 2)), labels=["a"], colors=(1, 2, 3))
+    recorder.text("hello", "WARN")
+    assert recorder.layout is LAYOUT
+    (call,) = recorder.of("points", "light/labels")
+    assert call.options == {"labels": ["a"], "colors": (1, 2, 3)}
+    assert recorder.of("text")[0].options == {"level": "WARN"}
 
 
 def test_cost_per_iteration_call(
@@ -291,3 +378,12 @@ def test_cost_per_iteration_call(
     with capsys.disabled():
         print(f"\nset_iteration + points(50): median {np.median(times) * 1e6:.0f} us")
     assert len(temporal_rows(file)["/world/plant/buds"]) == 2000
+
+
+def test_serve_on_a_busy_port_is_a_recording_error(tmp_path: Path) -> None:
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        with pytest.raises(RecordingError, match=f"port {port} is in use"):
+            RerunRecorder(tmp_path / "a.rrd", serve=True, grpc_port=port, web_port=free_port())

@@ -1,0 +1,196 @@
+"""Looking at a recording in the real rerun viewer: open it at an iteration, or render it to PNG.
+
+``python -m pgpp_geo.rerun_view run.rrd --at 13`` opens the native viewer on ``run.rrd``
+at iteration 13 (needs a display); ``--screenshot shot.png`` renders that frame with a
+headless viewer instead (needs a Vulkan driver, a software one such as Mesa's lavapipe
+will do; no display). The viewer executable is found beside this interpreter, so a
+virtual environment's ``bin/`` need not be on ``PATH``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes.util
+import glob
+import importlib.util
+import os
+import shutil
+import socket
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from rerun.experimental import ViewerClient
+
+__all__ = ["main", "open_at", "render_problem", "screenshots", "viewer_executable"]
+
+# Seconds to wait for a viewer to load a file, and after moving its time cursor before a
+# screenshot (the software rasteriser paints a 1920 x 1080 frame in about a second).
+LOAD_TIMEOUT_S = 60.0
+SETTLE_S = 1.5
+
+# Where the Vulkan loader looks for drivers (ICD manifests) on Linux.
+_ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
+
+
+def viewer_executable() -> str | None:
+    """The rerun viewer: the binary shipped in the ``rerun_cli`` package, else ``rerun`` on
+    PATH, else the one beside this interpreter (a venv's ``bin/`` is often not on PATH)."""
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is not None and spec.submodule_search_locations:
+        for folder in spec.submodule_search_locations:
+            binary = Path(folder) / ("rerun.exe" if sys.platform == "win32" else "rerun")
+            if binary.is_file() and os.access(binary, os.X_OK):
+                return str(binary)
+    found = shutil.which("rerun")
+    if found is None:
+        beside = Path(sys.executable).with_name("rerun")
+        found = str(beside) if beside.is_file() else None
+    return found
+
+
+def render_problem() -> str | None:
+    """Why a headless viewer cannot render here, or None if it should.
+
+    Checks for the viewer executable and, on Linux, for a Vulkan loader and driver: the
+    viewer renders with wgpu on Vulkan (its GL backend cannot draw its R32Float targets).
+    """
+    if viewer_executable() is None:
+        return "no rerun viewer executable (pip install rerun-sdk)"
+    if sys.platform.startswith("linux"):
+        if ctypes.util.find_library("vulkan") is None:
+            return "no Vulkan loader (Debian: apt-get install mesa-vulkan-drivers)"
+        manifests = [f for d in _ICD_DIRS for f in glob.glob(f"{d}/*.json")]
+        if not (manifests or os.environ.get("VK_ICD_FILENAMES")):
+            return "no Vulkan driver (Debian: apt-get install mesa-vulkan-drivers)"
+    return None
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_loaded(client: ViewerClient, timeout: float) -> int:
+    """Wait until the active recording has an ``iteration`` timeline and nothing is loading.
+
+    Returns the last iteration on that timeline (the final frame).
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        state = client.get_state()
+        ends = [t.end for r in state.recordings for t in r.timelines if t.name == "iteration"]
+        if not state.loading and ends and ends[0] is not None:
+            return int(ends[0])
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"the viewer did not load the recording in {timeout:.0f} s")
+        time.sleep(0.25)
+
+
+def screenshots(
+    rrd: str | os.PathLike, shots: Sequence[tuple[int | None, str | os.PathLike]]
+) -> list[Path]:
+    """Render ``rrd`` in a headless rerun viewer, one PNG (1920 x 1080) per ``(iteration, png)``.
+
+    Parameters
+    ----------
+    rrd : path
+        The recording.
+    shots : sequence of (int or None, path)
+        The iteration to show (None: the last one, the final frame) and the PNG to write.
+
+    Returns
+    -------
+    list of Path
+        The PNGs written.
+
+    Raises
+    ------
+    RuntimeError
+        The viewer cannot start or render (see :func:`render_problem`), or times out.
+    """
+    from rerun.experimental import ViewerClient
+
+    problem = render_problem()
+    if problem is not None:
+        raise RuntimeError(f"cannot render a recording here: {problem}")
+    client = ViewerClient.spawn(
+        headless=True,
+        port=_free_port(),
+        hide_welcome_screen=True,
+        executable_path=viewer_executable(),
+    )
+    written = []
+    try:
+        client.open(str(Path(rrd).resolve()))
+        final = _wait_loaded(client, LOAD_TIMEOUT_S)
+        for iteration, png in shots:
+            at = final if iteration is None else int(iteration)
+            client.set_time("iteration", sequence=at, play_state="paused")
+            time.sleep(SETTLE_S)
+            target = Path(png).resolve()
+            client.save_screenshot(str(target))
+            written.append(target)
+    finally:
+        client.quit()
+    return written
+
+
+def open_at(rrd: str | os.PathLike, iteration: int | None = None) -> None:
+    """Open ``rrd`` in a native viewer (a window; it stays open) at ``iteration``, paused.
+
+    Raises
+    ------
+    RuntimeError
+        No display, or the viewer does not start.
+    """
+    from rerun.experimental import ViewerClient
+
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise RuntimeError("no DISPLAY or WAYLAND_DISPLAY: use --screenshot to render headless")
+    client = ViewerClient.spawn(
+        port=_free_port(),
+        hide_welcome_screen=True,
+        detach_process=True,
+        executable_path=viewer_executable(),
+    )
+    client.open(str(Path(rrd).resolve()))
+    if iteration is not None:
+        _wait_loaded(client, LOAD_TIMEOUT_S)
+        client.set_time("iteration", sequence=int(iteration), play_state="paused")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m pgpp_geo.rerun_view FILE.rrd [--at N] [--screenshot PNG]``."""
+    parser = argparse.ArgumentParser(
+        prog="python -m pgpp_geo.rerun_view",
+        description="open a pgpp recording in the rerun viewer at an iteration, or render it",
+    )
+    parser.add_argument("rrd", type=Path, metavar="FILE.rrd")
+    parser.add_argument("--at", type=int, default=None, metavar="N", help="iteration to show")
+    parser.add_argument(
+        "--screenshot", type=Path, default=None, metavar="PNG", help="render headless to PNG"
+    )
+    args = parser.parse_args(argv)
+    if not args.rrd.is_file():
+        parser.error(f"{args.rrd}: no such file")
+    try:
+        if args.screenshot is not None:
+            (png,) = screenshots(args.rrd, [(args.at, args.screenshot)])
+            print(f"wrote {png}")
+        else:
+            open_at(args.rrd, args.at)
+    except (RuntimeError, TimeoutError) as exc:
+        print(f"rerun_view: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
