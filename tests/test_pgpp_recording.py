@@ -1,17 +1,23 @@
-"""A real PGPP run recorded to .rrd: one row per iteration, the static world, the path once."""
+"""A real PGPP run recorded to .rrd: what each iteration adds, the layout, the final frame."""
 
 from __future__ import annotations
 
+import itertools
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
-from rrd_helpers import static_rows, temporal_rows
+from rrd_helpers import blueprint_rows, latest_at, static_rows, temporal_rows, unpack_rgba
 
 from pgpp_geo.pgpp import plan_pgpp
+from pgpp_geo.pgpp.params import PGPPParams
+from pgpp_geo.pgpp.record import LAYOUT
 from pgpp_geo.planners import get_planner
 from pgpp_geo.recording import MemoryRecorder
-from pgpp_geo.rerun_recorder import RerunRecorder
+from pgpp_geo.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
 from pgpp_geo.worldfile import load_world
+from pgpp_geo.worldgen import random_world
 
 PAPER = Path(__file__).resolve().parents[1] / "worlds" / "paper"
 
@@ -26,49 +32,216 @@ PER_ITERATION = (
     "/world/plant/vectors/new",
     "/world/light/sectors",
     "/world/light/best",
+    "/world/light/labels",
     "/world/light/shadows",
     "/scalars/buds",
+    "/scalars/cells",
     "/scalars/auxin",
     "/scalars/growth_rate",
     "/scalars/distance_to_light",
 )
-STATIC = ("/world/bounds", "/world/obstacles/circles", "/world/start", "/world/goal")
+TRANSIENT = tuple(f"/world/{name}" for name in LAYOUT.transient)
+STATIC = (
+    "/world/bounds",
+    "/world/obstacles/circles",
+    "/world/obstacles/circles/ids",
+    "/world/start",
+    "/world/goal",
+)
+PLANT_ENTITIES = ("/world/plant/branches", "/world/plant/buds", "/world/plant/dead")
 
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory: pytest.TempPathFactory):
     path = tmp_path_factory.mktemp("rrd") / "plan.rrd"
     world = load_world(PAPER / "circles-1.toml")
-    result = plan_pgpp(world, seed=3, recorder=RerunRecorder(path))
-    return result, temporal_rows(path), static_rows(path)
+    recorder = RerunRecorder(path)
+    result = plan_pgpp(world, seed=3, recorder=recorder)
+    return result, temporal_rows(path), static_rows(path), path, recorder.final_iteration
 
 
 def test_one_row_per_iteration(recorded) -> None:
-    result, rows, _ = recorded
+    result, rows, _, _, final = recorded
     assert result.solved
+    assert final == result.iterations + 1
     expected = list(range(1, result.iterations + 1))
     for entity in PER_ITERATION:
-        assert sorted(it for it, _ in rows[entity]) == expected, entity
+        # Transient entities get one more row: the clear at the final time.
+        its = sorted(it for it, _ in rows[entity] if it != final)
+        assert its == expected, entity
 
 
-def test_static_world_present(recorded) -> None:
-    _, _, static = recorded
+def test_static_world_present_with_circle_ids_shown(recorded) -> None:
+    _, _, static, _, _ = recorded
     for entity in STATIC:
         assert entity in static, entity
+    ids = static["/world/obstacles/circles/ids"]
+    circles = static["/world/obstacles/circles"]
+    assert ids["Points2D:labels"] == ["1", "2", "3"]
+    assert ids["Points2D:show_labels"] == [True]
+    np.testing.assert_allclose(ids["Points2D:positions"], circles["Ellipses2D:centers"])
 
 
-def test_path_logged_once_after_the_last_iteration(recorded) -> None:
-    result, rows, _ = recorded
-    path_rows = rows["/world/path"]
-    assert len(path_rows) == 1
-    assert path_rows[0][0] > result.iterations
+def test_path_logged_once_after_the_last_iteration_on_top(recorded) -> None:
+    _, rows, static, _, final = recorded
+    ((it, row),) = rows["/world/path"]
+    assert it == final
+    markers = ("/world/path", "/world/path/contacts", "/world/start", "/world/goal")
+    others = [
+        value[0]
+        for entity, entity_rows in [*rows.items(), *((e, [(0, r)]) for e, r in static.items())]
+        if entity.startswith("/world/") and entity not in markers
+        for _, r in entity_rows
+        for key, value in r.items()
+        if key.endswith(":draw_order") and value
+    ]
+    assert len(others) > 100
+    assert row["LineStrips2D:draw_order"] == [40.0]
+    assert max(others) < 40.0
+
+
+def colour_distance(a: tuple[int, int, int], b: tuple[int, int, int]) -> float:
+    return math.dist(a, b)
+
+
+def test_path_colour_differs_from_every_plant_colour(recorded) -> None:
+    _, rows, _, _, _ = recorded
+    ((_, path),) = rows["/world/path"]
+    path_colours = {unpack_rgba(c) for c in path["LineStrips2D:colors"]}
+    assert path_colours == {PATH_OK_COLOR}
+    plant_colours = set()
+    for entity in PLANT_ENTITIES:
+        for _, row in rows[entity]:
+            for key in ("LineStrips2D:colors", "Points2D:colors"):
+                plant_colours |= {unpack_rgba(c) for c in row.get(key) or []}
+    assert len(plant_colours) == 3
+    for plant in plant_colours:
+        for verdict in (PATH_OK_COLOR, PATH_HIT_COLOR):
+            assert colour_distance(plant, verdict) > 100, (plant, verdict)
+    # Three times as wide as the branches.
+    assert (
+        path["LineStrips2D:radii"][0]
+        == 3 * rows["/world/plant/branches"][0][1]["LineStrips2D:radii"][0]
+    )
+
+
+def test_blueprint_has_a_time_series_per_kind_of_quantity(recorded) -> None:
+    _, _, _, path, _ = recorded
+    blueprint = blueprint_rows(path)
+    views = {
+        row["ViewBlueprint:display_name"][0]: (entity, row["ViewBlueprint:class_identifier"][0])
+        for entity, row in blueprint.items()
+        if "ViewBlueprint:class_identifier" in row
+    }
+    series = {name for name, (_, kind) in views.items() if kind == "TimeSeries"}
+    assert series == {"buds", "plant cells", "auxin and growth rate", "distance to light"}
+    assert views["world"][1] == "2D" and views["events"][1] == "TextLog"
+    contents = {
+        name: blueprint[f"{entity}/ViewContents"]["ViewContents:query"]
+        for name, (entity, _) in views.items()
+    }
+    assert contents["auxin and growth rate"] == ["/scalars/auxin", "/scalars/growth_rate"]
+    assert contents["plant cells"] == ["/scalars/cells"]
+    # The accumulating entities are shown from the first iteration up to the cursor.
+    world_view = views["world"][0]
+    for name in LAYOUT.accumulating:
+        override = blueprint[f"{world_view}/ViewContents/overrides/world/{name}/visualizers"]
+        ((ranges),) = override["VisibleTimeRanges:ranges"]
+        assert ranges["timeline"] == "iteration"
+        assert ranges["range"] == {"start": None, "end": 0}
+
+
+def test_series_have_fixed_distinct_named_colours(recorded) -> None:
+    _, _, static, _, _ = recorded
+    colours = {}
+    for series in LAYOUT.series:
+        row = static[f"/scalars/{series.key}"]
+        assert row["SeriesLines:names"] == [series.label]
+        colours[series.key] = unpack_rgba(row["SeriesLines:colors"][0])
+        assert colours[series.key] == series.color
+    values = list(colours.values())
+    assert min(colour_distance(a, b) for i, a in enumerate(values) for b in values[i + 1 :]) > 80
+
+
+def test_nothing_transient_has_data_in_the_final_frame(recorded) -> None:
+    _, rows, _, _, final = recorded
+    for entity in TRANSIENT:
+        last = latest_at(rows[entity], final)
+        assert last is not None and last.get("Clear:is_recursive") == [False], entity
+        before = latest_at(rows[entity], final - 1)
+        assert "Clear:is_recursive" not in before, entity
+    # Sector and label entities carry data during the plan, none at the end.
+    assert latest_at(rows["/world/light/labels"], final - 1)["Points2D:labels"]
+    assert all(not row.get("Points2D:labels") for _, row in rows["/world/plant/buds"]), (
+        "bud ids are in the light labels, not on the buds"
+    )
+    # The plant stays.
+    assert latest_at(rows["/world/plant/buds"], final)["Points2D:positions"]
+
+
+def test_sector_labels_are_readable(recorded) -> None:
+    _, rows, _, _, _ = recorded
+    labels = [
+        label for _, row in rows["/world/light/labels"] for label in row.get("Points2D:labels", [])
+    ]
+    assert labels and not any("inf" in label for label in labels)
+    assert any("light in range" in label for label in labels)
+    assert all(label.startswith(("bud ", "buds ")) for label in labels)
+
+
+def test_branches_add_up_to_the_whole_plant(recorded) -> None:
+    result, rows, _, _, _ = recorded
+    logged = set()
+    points = 0
+    for _, row in rows["/world/plant/branches"]:
+        for strip in row["LineStrips2D:strips"]:
+            points += len(strip)
+            logged |= {(tuple(a), tuple(b)) for a, b in itertools.pairwise(strip)}
+    plant = set()
+    for line in result.explored:
+        line = np.asarray(line, dtype=np.float32).tolist()
+        plant |= {(tuple(a), tuple(b)) for a, b in itertools.pairwise(line)}
+    assert logged == plant
+    cells = result.extra["plant_cells"]
+    assert len(logged) == cells - 1  # each parent -> child edge once
+    strips = sum(len(row["LineStrips2D:strips"]) for _, row in rows["/world/plant/branches"])
+    assert points == cells - 1 + strips  # each cell once, plus each piece's start
+
+
+def test_dead_buds_are_logged_once(recorded) -> None:
+    _, rows, _, _, _ = recorded
+    dead = [tuple(p) for _, row in rows["/world/plant/dead"] for p in row["Points2D:positions"]]
+    deaths = sum("died" in row["TextLog:text"][0] for _, row in rows["/events"])
+    assert len(dead) == deaths
 
 
 def test_bud_count_scalar_matches_the_plant(recorded) -> None:
-    result, rows, _ = recorded
+    result, rows, _, _, _ = recorded
     counts = [row["Scalars:scalars"][0] for _, row in sorted(rows["/scalars/buds"])]
     assert counts[0] >= 1
     assert max(counts) <= result.buds
+
+
+def test_per_iteration_payload_follows_the_growth_not_the_plant() -> None:
+    """What an iteration logs is bounded by what grew in it: the recording is linear in the
+    plant's growth. 120 iterations on a 400 x 400 world, unit cells."""
+    world = random_world((0, 0, 400, 400), 20, seed=2)
+    recorder = MemoryRecorder()
+    result = plan_pgpp(
+        world,
+        seed=1,
+        params=PGPPParams(cell_size="unit", max_iterations=120),
+        recorder=recorder,
+    )
+    assert result.iterations > 60
+    branch_points = [sum(map(len, c.data)) for c in recorder.of("lines", "plant/branches")]
+    cells = [c.data["cells"] for c in recorder.of("scalars")]
+    grown = np.diff([1.0, *cells])
+    strips = [len(c.data) for c in recorder.of("lines", "plant/branches")]
+    np.testing.assert_array_equal(branch_points, grown + strips)
+    live = [c.data["buds"] for c in recorder.of("scalars")]
+    sectors = [len(c.data) for c in recorder.of("lines", "light/sectors")]
+    assert max(sectors) <= max(live) + max(strips)  # one outline per growing bud
 
 
 @pytest.mark.parametrize("planner", ["astar", "astar8", "optimal"])
@@ -80,11 +253,13 @@ def test_other_planners_record_on_the_same_timeline(planner: str, tmp_path: Path
     assert len(rows["/world/path"]) == 1
     assert any(entity.startswith("/world/") for entity in rows if entity != "/world/path")
     assert result.solved
+    assert blueprint_rows(path), "the layout is sent without a declaration too"
 
 
 def test_memory_recorder_sees_every_iteration_and_event() -> None:
     recorder = MemoryRecorder()
     result = plan_pgpp(load_world(PAPER / "rectangles-2.toml"), seed=5, recorder=recorder)
+    assert recorder.layout is LAYOUT
     assert [c.data for c in recorder.of("iteration")] == list(range(1, result.iterations + 1))
     messages = [c.data for c in recorder.of("text")]
     assert sum("branched" in m for m in messages) == result.branches

@@ -1,27 +1,111 @@
-"""Recording one PGPP plan: every iteration's light, vectors, buds, branches and events.
+"""Recording one PGPP plan: every iteration's light, vectors, buds, new branches and events.
 
-Only a plan with an enabled recorder builds any of this (the planner checks first).
+Only a plan with an enabled recorder builds any of this (the planner checks first). The
+plant is logged incrementally: each iteration sends the branch segments it grew and the
+buds that died in it (the recorder accumulates them), plus the live buds, so a recording
+grows with what the plant grows, not with the whole plant again every iteration.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections import defaultdict
 
 import numpy as np
+import shapely
 
 from pgpp_geo.pgpp import kernel
-from pgpp_geo.pgpp.light import SECTOR_WIDTH, LightModel, sector_mid_angles
+from pgpp_geo.pgpp.light import (
+    SECTOR_WIDTH,
+    LightModel,
+    reference_half_disk,
+    sector_mid_angles,
+    shadow_polygon,
+)
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.pgpp.plant import Plant
 from pgpp_geo.raster import Raster
-from pgpp_geo.recording import Recorder
+from pgpp_geo.recording import Layout, Recorder, Series
 
-__all__ = ["IterationRecorder", "branch_lines"]
+__all__ = ["LAYOUT", "IterationRecorder", "branch_lines"]
+
+# Colours (RGB or RGBA uint8): mid-tones that read on a dark and a light background. The
+# plant is tan so that the final path (green, or red where invalid) stands out from it.
+BRANCH_COLOR = (170, 130, 80)
+BUD_COLOR = (220, 60, 160)
+DEAD_COLOR = (115, 115, 115)
+SECTOR_COLOR = (215, 160, 0, 170)
+BEST_COLOR = (235, 120, 0, 255)
+LABEL_COLOR = (200, 110, 0)
+SHADOW_COLOR = (100, 100, 150, 220)
+LIGHT_VECTOR_COLOR = (215, 160, 0)
+GRAVITY_VECTOR_COLOR = (140, 90, 50)
+LAST_VECTOR_COLOR = (150, 150, 150)
+NEW_VECTOR_COLOR = (0, 140, 255)
+
+# The scalar series, one panel per kind of quantity, each with a fixed colour.
+SERIES = (
+    Series("buds", "live buds", "buds", BUD_COLOR),
+    Series("cells", "plant cells", "plant cells", BRANCH_COLOR),
+    Series("auxin", "mean auxin A_c (Eq. 13)", "auxin and growth rate", (150, 70, 220)),
+    Series("growth_rate", "mean |G_L| (Eq. 14)", "auxin and growth rate", (0, 160, 160)),
+    Series("distance_to_light", "nearest bud to the light", "distance to light", (40, 110, 230)),
+)
+LAYOUT = Layout(
+    series=SERIES,
+    accumulating=("plant/branches", "plant/dead"),
+    transient=(
+        "light/sectors",
+        "light/best",
+        "light/labels",
+        "light/shadows",
+        "plant/vectors/light",
+        "plant/vectors/gravity",
+        "plant/vectors/last",
+        "plant/vectors/new",
+    ),
+)
+
+# A sector's drawn length is its share of the bud's brightest sector, never below this
+# fraction of R, so a dark sector still shows where it is.
+_MIN_SECTOR_LENGTH = 0.12
+# Labels closer than this fraction of the world's longer side share one label: the viewer
+# does not move overlapping labels apart. About 40 px on a 1200 px wide view.
+_LABEL_SPACING = 1 / 30
+# Where a bud's label goes, along its chosen sector, in units of R.
+_LABEL_OFFSET = 1.3
+# Most buds named in one shared label.
+_LABEL_MAX_BUDS = 3
 
 
 def branch_lines(plant: Plant, raster: Raster) -> tuple[np.ndarray, ...]:
     """Each bud's cells from its germination cell, as world polylines (k, 2) float."""
     return tuple(raster.cell_centers(cells) for cells in plant.branches())
+
+
+def new_segments(plant: Plant, start: int) -> list[np.ndarray]:
+    """The branch pieces grown since the plant had ``start`` cells, as plant-cell rows.
+
+    Each piece is a chain of rows, each the child of the one before, starting at the
+    parent of its first new cell (a cell of an earlier iteration, or a branch point): the
+    union over iterations of these pieces is every parent -> child edge of the plant once.
+
+    Returns
+    -------
+    list of (k,) int64
+        Row indices into ``plant.cells``, k >= 2.
+    """
+    stop = plant.size
+    if stop <= start:
+        return []
+    rows = np.arange(start, stop, dtype=np.int64)
+    parents = plant.parent[start:stop]
+    starts = np.flatnonzero(parents != rows - 1)
+    if not len(starts) or starts[0] != 0:
+        starts = np.concatenate([[0], starts])
+    bounds = [*starts.tolist(), len(rows)]
+    return [np.concatenate([[parents[a]], rows[a:b]]) for a, b in itertools.pairwise(bounds)]
 
 
 class IterationRecorder:
@@ -30,11 +114,11 @@ class IterationRecorder:
     Parameters
     ----------
     recorder : Recorder
-        Enabled.
+        Enabled; :meth:`Recorder.declare` is called with :data:`LAYOUT` here.
     raster : Raster
         The growth grid (cells to world points).
     light : LightModel
-        Draws the shadow outlines (shapely polygons).
+        The world, the light source and R in world units, for the shadow outlines.
     params : PGPPParams
     gravity : (2,) float
         G_R in cells.
@@ -55,6 +139,13 @@ class IterationRecorder:
         self.gravity = gravity
         self.cell_size = raster.cell_size
         self.goal = np.asarray(raster.world.goal, dtype=float)
+        xmin, ymin, xmax, ymax = raster.world.bounds
+        self.bounds_box = shapely.box(xmin, ymin, xmax, ymax)
+        self.label_spacing = _LABEL_SPACING * max(xmax - xmin, ymax - ymin)
+        # The plant as far as it has been logged: rows of plant.cells, and dead buds.
+        self._cells_logged = 1  # the seed; its first branch piece starts from it
+        self._dead_logged = np.zeros(0, dtype=bool)
+        recorder.declare(LAYOUT)
 
     def _centres(self, cells: np.ndarray) -> np.ndarray:
         return self.raster.cell_centers(np.asarray(cells, dtype=np.int64).reshape(-1, 2))
@@ -103,81 +194,139 @@ class IterationRecorder:
         last: np.ndarray,
         vectors: np.ndarray,
     ) -> None:
+        """The light each growing bud saw and the vectors it grew by (transient entities)."""
         rec = self.recorder
         rec.set_iteration(iteration)
         origins = self._centres(cells)
         radius = self.params.reference_radius * self.cell_size
-        wedges, best = [], []
         sums = all_sums[rows]  # (n, 12); inf where the light is
-        finite = sums[np.isfinite(sums)]
-        peak = float(finite.max()) if finite.size and finite.max() > 0 else 1.0
-        opacity = (40 + 100 * np.clip(np.nan_to_num(sums / peak, posinf=1.0), 0, 1)).ravel()
+        axes = alpha[rows]
+        rec.lines(
+            "light/sectors",
+            [_sector_rose(o, a, s, radius) for o, a, s in zip(origins, axes, sums, strict=True)],
+            colors=SECTOR_COLOR,
+        )
         mids = sector_mid_angles()
-        for origin, row, chosen in zip(origins, rows, sectors, strict=True):
-            for k in range(12):
-                wedges.append(_wedge(origin, alpha[row] + mids[k], radius))
-            best.append(wedges[-12 + chosen])
-        colours = np.column_stack([np.tile([255, 200, 0], (len(opacity), 1)), opacity])
-        rec.lines("light/sectors", wedges, colors=colours.astype(np.uint8))
-        labels = [
-            f"bud {b}: sector {k + 1}, Li {s[k]:.3g}"
-            for b, k, s in zip(buds, sectors, sums, strict=True)
-        ]
-        rec.lines("light/best", best, colors=(255, 230, 0, 255), labels=labels)
-        shadows = [
-            np.asarray(ring.coords)
-            for origin, row in zip(origins, rows, strict=True)
-            for shadow in self.light.shadows(origin, alpha[row])
-            for geom in getattr(shadow, "geoms", [shadow])
-            for ring in [geom.exterior]
-        ]
-        rec.lines("light/shadows", shadows, colors=(60, 60, 90, 255))
-        angles = alpha[rows] + mids[sectors]
+        angles = axes + mids[sectors]
+        rec.lines(
+            "light/best",
+            [_wedge(o, m, radius) for o, m in zip(origins, angles, strict=True)],
+            colors=BEST_COLOR,
+        )
         directions = np.column_stack([np.cos(angles), np.sin(angles)])
+        # Labels just beyond the tip of the sector each bud follows, off the bud and its fan.
+        tips = origins + _LABEL_OFFSET * radius * directions
+        anchors, labels = self._labels(tips, buds, sectors, sums)
+        rec.points("light/labels", anchors, colors=LABEL_COLOR, labels=labels)
+        rec.lines("light/shadows", self._shadows(origins, axes, radius), colors=SHADOW_COLOR)
         n = len(buds)
         s = self.cell_size  # vectors count cells; the world is drawn in world units
         rec.arrows(
             "plant/vectors/light",
             origins,
             directions * rate[:, None] * 2 * s,
-            colors=(255, 200, 0, 255),
+            colors=LIGHT_VECTOR_COLOR,
         )
         rec.arrows(
             "plant/vectors/gravity",
             origins,
             np.tile(self.gravity * s, (n, 1)),
-            colors=(120, 80, 40, 255),
+            colors=GRAVITY_VECTOR_COLOR,
         )
-        rec.arrows("plant/vectors/last", origins, last * s, colors=(150, 150, 150, 255))
-        rec.arrows("plant/vectors/new", origins, vectors * s, colors=(0, 160, 255, 255))
+        rec.arrows("plant/vectors/last", origins, last * s, colors=LAST_VECTOR_COLOR)
+        rec.arrows("plant/vectors/new", origins, vectors * s, colors=NEW_VECTOR_COLOR)
+
+    def _labels(
+        self, anchors: np.ndarray, buds: np.ndarray, sectors: np.ndarray, sums: np.ndarray
+    ) -> tuple[np.ndarray, list[str]]:
+        """One label per group of nearby buds: which sector each follows and its sum Li.
+
+        Buds whose anchors lie within ``label_spacing`` of a group's first share its
+        label (``"buds 3, 7: s5, s6"``), since the viewer draws overlapping labels over
+        each other. The nearest bud to the light labels its group first.
+
+        Returns
+        -------
+        anchors : (g, 2) float
+        labels : list of g str
+        """
+        if not len(buds):
+            return np.empty((0, 2)), []
+        order = np.argsort(np.hypot(*(anchors - self.goal).T), kind="stable")
+        heads: list[int] = []
+        members: dict[int, list[int]] = defaultdict(list)
+        for k in order:
+            if heads:
+                gaps = np.hypot(*(anchors[heads] - anchors[k]).T)
+                nearest = int(np.argmin(gaps))
+                if gaps[nearest] < self.label_spacing:
+                    members[heads[nearest]].append(int(k))
+                    continue
+            heads.append(int(k))
+            members[int(k)].append(int(k))
+        labels = []
+        for head in heads:
+            group = members[head]
+            if len(group) == 1:
+                li = sums[head, sectors[head]]
+                light = "light in range" if math.isinf(li) else f"Li {li:.3g}"
+                labels.append(f"bud {buds[head]}: s{sectors[head] + 1}, {light}")
+                continue
+            shown = group[:_LABEL_MAX_BUDS]
+            more = f" +{len(group) - len(shown)}" if len(group) > len(shown) else ""
+            ids = ", ".join(str(buds[k]) for k in shown)
+            chosen = ", ".join(f"s{sectors[k] + 1}" for k in shown)
+            labels.append(f"buds {ids}{more}: {chosen}")
+        return anchors[heads], labels
+
+    def _shadows(self, origins: np.ndarray, axes: np.ndarray, radius: float) -> list[np.ndarray]:
+        """Outlines of the shadows the buds' ranges see, one shape per obstacle.
+
+        Each bud's shadows are clipped to its reference half disk (Eq. 5: only that part
+        of a shadow matters), merged per obstacle over the buds (nearby buds see nearly
+        the same shadow, which was drawn once per bud) and clipped to the bounds.
+        """
+        world, target = self.light.world, self.light.target
+        parts: dict[int, list] = defaultdict(list)
+        for origin, axis in zip(origins, axes, strict=True):
+            half_disk = reference_half_disk(origin, float(axis), radius, arc_points=16)
+            reach = float(np.hypot(*(origin - target))) + 2 * radius  # past the whole range
+            for index in world.tree.query(half_disk):
+                shadow = shadow_polygon(world.shapes[index], half_disk, target, reach)
+                if shadow is not None and not shadow.is_empty:
+                    parts[int(index)].append(shadow.intersection(half_disk))
+        rings = []
+        for pieces in parts.values():
+            merged = shapely.union_all(pieces).intersection(self.bounds_box)
+            for polygon in getattr(merged, "geoms", [merged]):
+                if isinstance(polygon, shapely.Polygon) and not polygon.is_empty:
+                    rings.append(np.asarray(polygon.exterior.coords))
+                    rings.extend(np.asarray(r.coords) for r in polygon.interiors)
+        return rings
 
     def _after_growth(
         self, plant: Plant, auxin: np.ndarray, rate: np.ndarray, events: list[str]
     ) -> None:
+        """The plant after the growth: what is new since the last iteration, the live buds."""
         rec = self.recorder
+        pieces = new_segments(plant, self._cells_logged)
+        self._cells_logged = plant.size
+        cells = plant.cells
+        rec.lines("plant/branches", [self._centres(cells[p]) for p in pieces], colors=BRANCH_COLOR)
         alive = plant.bud_alive
-        live = np.flatnonzero(alive)
-        dead = np.flatnonzero(~alive)
+        if len(self._dead_logged) < len(alive):
+            grown = np.zeros(2 * len(alive), dtype=bool)
+            grown[: len(self._dead_logged)] = self._dead_logged
+            self._dead_logged = grown
+        died = np.flatnonzero(~alive & ~self._dead_logged[: len(alive)])
+        self._dead_logged[died] = True
         bud_cell = plant.bud_cell
-        rec.points(
-            "plant/buds",
-            self._centres(bud_cell[live]),
-            colors=_palette(live),
-            radii=0.6 * self.cell_size,
-            labels=[str(b) for b in live],
-        )
-        rec.points(
-            "plant/dead",
-            self._centres(bud_cell[dead]),
-            colors=(90, 90, 90, 255),
-            radii=0.4 * self.cell_size,
-        )
-        rec.lines(
-            "plant/branches", list(branch_lines(plant, self.raster)), colors=(40, 170, 60, 255)
-        )
+        rec.points("plant/dead", self._centres(bud_cell[died]), colors=DEAD_COLOR)
+        live = np.flatnonzero(alive)
+        centres = self._centres(bud_cell[live])
+        rec.points("plant/buds", centres, colors=BUD_COLOR)
         for message in events:
             rec.text(message)
-        centres = self._centres(bud_cell[live])
         distances = np.hypot(*(centres - self.goal).T) if len(live) else np.array([math.nan])
         rec.scalars(
             {
@@ -190,18 +339,28 @@ class IterationRecorder:
         )
 
 
+def _sector_rose(origin: np.ndarray, axis: float, sums: np.ndarray, radius: float) -> np.ndarray:
+    """The twelve sectors of one bud's half disk as one closed outline, (26, 2) float.
+
+    Sector k is drawn as a wedge of length ``radius * share_k`` (its sum over the bud's
+    brightest, at least ``_MIN_SECTOR_LENGTH``; a sector with the light in it, an infinite
+    sum, is full length): a polar bar chart of Eq. 10's sums, in one strip instead of
+    twelve, which keeps a recording small when hundreds of buds grow at once.
+    """
+    finite = np.where(np.isfinite(sums), sums, 0.0)
+    peak = float(finite.max())
+    share = finite / peak if peak > 0 else np.zeros_like(finite)
+    share = np.where(np.isinf(sums), 1.0, np.clip(share, _MIN_SECTOR_LENGTH, 1.0))
+    mids = axis + sector_mid_angles()
+    # Each sector's two edges, sector 1 (left of the axis) first, as in Eq. 9.
+    edges = np.stack([mids + SECTOR_WIDTH / 2, mids - SECTOR_WIDTH / 2], axis=1).ravel()
+    lengths = np.repeat(share * radius, 2)
+    arc = origin + lengths[:, None] * np.column_stack([np.cos(edges), np.sin(edges)])
+    return np.vstack([origin, arc, origin])
+
+
 def _wedge(origin: np.ndarray, mid: float, radius: float, points: int = 4) -> np.ndarray:
     """Closed outline of one 15-degree sector around ``mid``, (points + 3, 2) float."""
     angles = mid + np.linspace(-SECTOR_WIDTH / 2, SECTOR_WIDTH / 2, points + 1)
     arc = origin + radius * np.column_stack([np.cos(angles), np.sin(angles)])
     return np.vstack([origin, arc, origin])
-
-
-def _palette(ids: np.ndarray) -> np.ndarray:
-    """A distinct colour per bud id, (n, 4) uint8 (golden-angle hues)."""
-    hue = (ids * 0.618034) % 1.0
-    rgb = np.stack(
-        [np.abs(hue * 6 - 3) - 1, 2 - np.abs(hue * 6 - 2), 2 - np.abs(hue * 6 - 4)], axis=1
-    )
-    rgb = np.clip(rgb, 0, 1) * 200 + 40
-    return np.column_stack([rgb, np.full(len(ids), 255)]).astype(np.uint8)
