@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import secrets
+import signal
 import sys
 import time
 from pathlib import Path
@@ -21,7 +22,7 @@ if TYPE_CHECKING:
     from pgpp_geo.rerun_recorder import RerunRecorder
     from pgpp_geo.world import World
 
-__all__ = ["parse_params", "register", "seed_value", "typed_value"]
+__all__ = ["iteration_value", "parse_params", "register", "seed_value", "typed_value"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -61,9 +62,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--rerun-spawn", action="store_true", help="open the rerun viewer")
     p.add_argument(
-        "--rerun-serve", action="store_true", help="serve the rerun web viewer on a local port"
+        "--rerun-serve",
+        action="store_true",
+        help="after planning and saving, serve the rerun web viewer on 127.0.0.1 until stopped",
     )
+    p.add_argument(
+        "--rerun-open-at",
+        type=iteration_value,
+        default=None,
+        metavar="N",
+        help="show iteration N: moves a --rerun-spawn viewer there; otherwise prints how",
+    )
+    p.add_argument(
+        "--rerun-grpc-port", type=int, default=9876, metavar="PORT", help="default: 9876"
+    )
+    p.add_argument("--rerun-web-port", type=int, default=9090, metavar="PORT", help="default: 9090")
     p.set_defaults(func=run)
+
+
+def iteration_value(text: str) -> int:
+    """``--rerun-open-at``: an int >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an iteration (an int >= 0), got {text!r}")
+    return value
 
 
 def seed_value(text: str) -> int:
@@ -115,7 +140,13 @@ def _recorder(args: argparse.Namespace) -> RerunRecorder | None:
         return None
     from pgpp_geo.rerun_recorder import RerunRecorder
 
-    return RerunRecorder(args.rerun, spawn=args.rerun_spawn, serve=args.rerun_serve)
+    return RerunRecorder(
+        args.rerun,
+        spawn=args.rerun_spawn,
+        serve=args.rerun_serve,
+        grpc_port=args.rerun_grpc_port,
+        web_port=args.rerun_web_port,
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -142,29 +173,71 @@ def run(args: argparse.Namespace) -> int:
         failures.append(f"recording not written: {exc}")
         recorder = None
         result = planner(world, seed=seed, max_iterations=args.max_iterations, **options)
-    if recorder is not None and args.rerun_serve:
-        _serve_until_interrupted(recorder)
+    # Everything is written and said before any serving starts: a served viewer runs
+    # until the process is stopped, and a stop (Ctrl-C, SIGTERM) must lose nothing.
     if args.out is not None:
         _save(args.out, world, result)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
         print(_summary(args.world, result, args))
+    if recorder is not None:
+        _open_at(recorder, args)
     for message in failures:
         print(f"pgpp: error: {message}", file=sys.stderr)
+    sys.stdout.flush()
+    if recorder is not None and args.rerun_serve:
+        _serve_until_stopped(recorder)
     if failures:
         return 2
     return 0 if result.solved else 1
 
 
-def _serve_until_interrupted(recorder: RerunRecorder) -> None:
-    print(f"rerun web viewer: {recorder.viewer_url} (Ctrl-C to stop)", file=sys.stderr)
+def _open_at(recorder: RerunRecorder, args: argparse.Namespace) -> None:
+    """``--rerun-open-at N``: move a spawned viewer to N, else say how to look at N."""
+    n = args.rerun_open_at
+    if n is None:
+        return
+    if args.rerun_spawn:
+        try:
+            recorder.open_at(n)
+        except RecordingError as exc:
+            print(f"pgpp: warning: {exc}", file=sys.stderr)
+        return
+    if args.rerun is not None:
+        print(
+            f"  iteration {n}: {sys.executable} -m pgpp_geo.rerun_view {args.rerun} --at {n}",
+            file=sys.stderr,
+        )
+    if args.rerun_serve:
+        # A proxy URL takes no time in rerun 0.41 (the #when= fragment is for catalog
+        # datasets only): the web viewer opens at the last iteration.
+        print(
+            f"  iteration {n}: the web viewer cannot be opened at an iteration; type {n} "
+            "into its time field (bottom right)",
+            file=sys.stderr,
+        )
+
+
+def _serve_until_stopped(recorder: RerunRecorder) -> None:
+    """Keep the web viewer up until Ctrl-C or SIGTERM, then stop its server."""
+    print(
+        f"rerun web viewer: {recorder.viewer_url} (serving on 127.0.0.1 until Ctrl-C)",
+        file=sys.stderr,
+        flush=True,
+    )
+
+    def stop(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
     try:
         while True:
             time.sleep(1)
     except KeyboardInterrupt:
         pass
     finally:
+        signal.signal(signal.SIGTERM, previous)
         recorder.close()
 
 
