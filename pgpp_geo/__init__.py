@@ -1,5 +1,6 @@
 """pgpp_geo: plant-growth path planning (Zhou et al. 2016) over exact 2-D geometry."""
 
+from pgpp_geo._version import __version__
 from pgpp_geo.collision import PathValidation, SegmentHit, validate_path
 from pgpp_geo.errors import (
     GeometryError,
@@ -32,6 +33,7 @@ __all__ = [
     "SegmentHit",
     "World",
     "WorldFileError",
+    "__version__",
     "get_planner",
     "load_world",
     "path_length",

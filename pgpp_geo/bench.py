@@ -19,8 +19,9 @@ the benchmark.
 
 Examples
 --------
+>>> from pgpp_geo.resources import world_file
 >>> from pgpp_geo.worldfile import load_world
->>> world = load_world("worlds/paper/circles-2.toml")
+>>> world = load_world(world_file("paper/circles-2"))
 >>> bench = run_benchmark([world], ["astar8", "optimal"], [0])
 >>> [(s.planner, s.runs, s.valid_runs) for s in bench.summaries]
 [('astar8', 1, 1), ('optimal', 1, 1)]
@@ -548,16 +549,10 @@ def _paper_success(planner: str, worlds: Sequence[str]) -> float | None:
 
 
 def paper_world_files() -> list[Path]:
-    """The five paper world files (``worlds/paper/<name>.toml`` of the source tree)."""
-    folder = Path(__file__).resolve().parent.parent / "worlds" / "paper"
-    files = [folder / f"{name}.toml" for name in DEFAULT_WORLDS]
-    missing = [str(f) for f in files if not f.is_file()]
-    if missing:
-        raise ParameterError(
-            f"paper worlds: expected the source tree's worlds/paper/, missing {missing}; "
-            "name the world files explicitly"
-        )
-    return files
+    """The five paper world files, shipped inside the package (``pgpp_geo/worlds/paper``)."""
+    from pgpp_geo.resources import world_files
+
+    return world_files("paper")
 
 
 def _check_planners(planners: Sequence[str]) -> list[str]:

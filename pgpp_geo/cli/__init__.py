@@ -6,6 +6,7 @@ import argparse
 import importlib
 import sys
 
+from pgpp_geo._version import __version__
 from pgpp_geo.errors import PGPPError
 
 __all__ = ["main"]
@@ -18,6 +19,9 @@ def build_parser() -> argparse.ArgumentParser:
     """The full argument parser (every sub-command registered)."""
     parser = argparse.ArgumentParser(
         prog="pgpp", description="Plant-growth path planning over exact 2-D geometry."
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"%(prog)s {__version__}", help="print the version"
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
@@ -36,7 +40,3 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"pgpp: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -31,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "worlds",
         nargs="*",
         metavar="WORLD",
-        help="world files (default: the five paper maps, worlds/paper/*.toml)",
+        help="world files (default: the five paper maps shipped in the package)",
     )
     p.add_argument(
         "--seeds",
