@@ -89,6 +89,10 @@ class PlanResult:
     explored : tuple of (k, 2) float
         Polylines of what the planner grew or searched (PGPP: the plant's branches), for
         pictures; not part of :meth:`to_dict`.
+    provenance : dict
+        What produced the plan (world file hash, planner, every setting, seed, package
+        version: :func:`pgpp_geo.provenance.provenance`), set by whoever ran the planner
+        (``pgpp plan``, the runner of bench and sweep); empty when planned directly.
     """
 
     planner: str
@@ -103,6 +107,7 @@ class PlanResult:
     branches: int = 0
     extra: dict[str, Any] = field(default_factory=dict)
     explored: tuple[np.ndarray, ...] = ()
+    provenance: dict[str, Any] = field(default_factory=dict)
 
     @property
     def solved(self) -> bool:
@@ -134,6 +139,7 @@ class PlanResult:
             "branches": self.branches,
             "validation": None if self.validation is None else self.validation.to_dict(),
             "extra": self.extra,
+            "provenance": self.provenance,
         }
 
 
