@@ -11,6 +11,13 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from pgpp_geo.cli.replay import (
+    add_replay_argument,
+    prepare_replay,
+    replay_options,
+    replay_verdict,
+    with_provenance,
+)
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.pathfile import save_path_csv, save_path_json
 from pgpp_geo.pgpp.params import PRESETS
@@ -28,7 +35,9 @@ __all__ = ["iteration_value", "parse_params", "register", "seed_value", "typed_v
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``plan``."""
     p = subparsers.add_parser("plan", help="plan a path on a world file")
-    p.add_argument("world", metavar="WORLD", help="TOML or JSON world file")
+    p.add_argument(
+        "world", nargs="?", metavar="WORLD", help="TOML or JSON world file (--replay: optional)"
+    )
     p.add_argument("--planner", default="pgpp", choices=sorted(PLANNERS), help="default: pgpp")
     p.add_argument("--seed", type=seed_value, default=None, help="seed (an int >= 0)")
     p.add_argument("--max-iterations", type=int, default=None, metavar="N")
@@ -77,6 +86,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--rerun-grpc-port", type=int, default=9876, metavar="PORT", help="default: 9876"
     )
     p.add_argument("--rerun-web-port", type=int, default=9090, metavar="PORT", help="default: 9090")
+    add_replay_argument(p)
     p.set_defaults(func=run)
 
 
@@ -151,11 +161,15 @@ def _recorder(args: argparse.Namespace) -> RerunRecorder | None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan; exit 0 when solved, 1 for any other status, 2 for bad input or a failed save."""
+    replay = prepare_replay(args)  # --replay: the recorded world, planner, settings and seed
     world = load_world(args.world, require_free_endpoints=False)
     planner = get_planner(args.planner)
     # A drawn seed is still a seed: the result names it and a re-run reproduces it.
     seed = args.seed if args.seed is not None else secrets.randbits(32)
-    options = _options(args.planner, parse_params(args.param), args.preset)
+    if replay is not None:
+        options = replay_options(replay)
+    else:
+        options = _options(args.planner, parse_params(args.param), args.preset)
     failures: list[str] = []
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)  # the recording may go inside it
@@ -173,6 +187,7 @@ def run(args: argparse.Namespace) -> int:
         failures.append(f"recording not written: {exc}")
         recorder = None
         result = planner(world, seed=seed, max_iterations=args.max_iterations, **options)
+    result = with_provenance(result, args.world, world, options, args.max_iterations)
     # Everything is written and said before any serving starts: a served viewer runs
     # until the process is stopped, and a stop (Ctrl-C, SIGTERM) must lose nothing.
     if args.out is not None:
@@ -190,6 +205,8 @@ def run(args: argparse.Namespace) -> int:
         _serve_until_stopped(recorder)
     if failures:
         return 2
+    if replay is not None and not replay_verdict(replay, result):
+        return 1
     return 0 if result.solved else 1
 
 
