@@ -38,8 +38,9 @@ import numpy as np
 from pgpp_geo.baselines.common import check_int
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, validated_result
+from pgpp_geo.result import PlanResult, PlanStatus
 from pgpp_geo.world import World
 
 __all__ = ["PEERS_HINT", "ompl_available", "plan_ompl_bitstar", "plan_ompl_rrtconnect"]
@@ -103,91 +104,81 @@ def _plan(
     _check_options(time_limit, max_iterations)
     seed = secrets.randbits(32) if seed is None else seed
     ompl_seed = int(seed) % (2**32 - 1) + 1
-    recording = recorder is not None and recorder.enabled
-    if recording:
-        recorder.begin(world, name)
-    t0 = time.perf_counter()
-    status = endpoint_status(world)
-    if status is not None:
-        result = validated_result(
-            world, name, None, failure=status, iterations=0,
-            time_s=time.perf_counter() - t0, seed=seed,
-        )  # fmt: skip
-        if recording:
-            recorder.end(result)
-        return result
 
-    checker = checker_for(world)
-    checks = [0]
+    def search(active: Recorder | None) -> Outcome:
+        t0 = time.perf_counter()
+        checker = checker_for(world)
+        checks = [0]
 
-    class FclMotionValidator(ob.MotionValidator):
-        """A motion is valid when its straight segment is free (exact fcl test)."""
+        class FclMotionValidator(ob.MotionValidator):
+            """A motion is valid when its straight segment is free (exact fcl test)."""
 
-        def checkMotion(self, a: Any, b: Any, *last_valid: Any) -> bool:
-            checks[0] += 1
-            return checker.segment_free((a[0], a[1]), (b[0], b[1]))
+            def checkMotion(self, a: Any, b: Any, *last_valid: Any) -> bool:
+                checks[0] += 1
+                return checker.segment_free((a[0], a[1]), (b[0], b[1]))
 
-    previous_level = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_NONE)  # OMPL logs to stdout; it also warns on every re-seed
-    try:
-        ou.RNG.setSeed(ompl_seed)
-        space = ob.RealVectorStateSpace(2)
-        bounds = ob.RealVectorBounds(2)
-        xmin, ymin, xmax, ymax = world.bounds
-        bounds.setLow(0, xmin)
-        bounds.setLow(1, ymin)
-        bounds.setHigh(0, xmax)
-        bounds.setHigh(1, ymax)
-        space.setBounds(bounds)
-        ss = og.SimpleSetup(space)
-        si = ss.getSpaceInformation()
-        ss.setStateValidityChecker(lambda s: checker.point_free((s[0], s[1])))
-        # Built on a spare SpaceInformation: the validator keeps its constructor argument
-        # alive, and ``si`` keeps its validator, so passing ``si`` makes a cycle through C++
-        # that Python's collector cannot break (every plan would leak). It never reads it.
-        validator = FclMotionValidator(ob.SpaceInformation(space))
-        si.setMotionValidator(validator)
-        start, goal = space.allocState(), space.allocState()
-        start[0], start[1] = world.start
-        goal[0], goal[1] = world.goal
-        ss.setStartAndGoalStates(start, goal)
-        if optimise_length:
-            ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-        planner = make_planner(ob, og, si)
-        ss.setPlanner(planner)
-        ss.setup()
-        stop = ob.timedPlannerTerminationCondition(float(time_limit))
-        if max_iterations is not None:
-            budget = ob.PlannerTerminationCondition(
-                lambda: iteration_count(planner, checks[0]) >= max_iterations
-            )
-            stop = ob.plannerOrTerminationCondition(stop, budget)
-        ompl_status = ss.solve(stop)
-        solve_time = time.perf_counter() - t0
-        planner_checks = checks[0]
-        iterations = iteration_count(planner, planner_checks)
-        path = None
-        simplify_time = 0.0
-        if ss.haveExactSolutionPath():
-            if simplify:
-                t1 = time.perf_counter()
-                ss.simplifySolution()  # duration 0: simplify until no shortcut is left
-                simplify_time = time.perf_counter() - t1
-            solution = ss.getSolutionPath()
-            path = np.array(
-                [
-                    (s[0], s[1])
-                    for s in (solution.getState(i) for i in range(solution.getStateCount()))
-                ]
-            )
-        elapsed = time.perf_counter() - t0
-        tree = _tree_edges(ob, si, planner) if recording else []
-    finally:
-        ou.setLogLevel(previous_level)
-    result = validated_result(
-        world, name, path, failure=PlanStatus.ITERATION_LIMIT, iterations=int(iterations),
-        time_s=elapsed, seed=seed,
-        extra={
+        previous_level = ou.getLogLevel()
+        ou.setLogLevel(ou.LOG_NONE)  # OMPL logs to stdout; it also warns on every re-seed
+        try:
+            ou.RNG.setSeed(ompl_seed)
+            space = ob.RealVectorStateSpace(2)
+            bounds = ob.RealVectorBounds(2)
+            xmin, ymin, xmax, ymax = world.bounds
+            bounds.setLow(0, xmin)
+            bounds.setLow(1, ymin)
+            bounds.setHigh(0, xmax)
+            bounds.setHigh(1, ymax)
+            space.setBounds(bounds)
+            ss = og.SimpleSetup(space)
+            si = ss.getSpaceInformation()
+            ss.setStateValidityChecker(lambda s: checker.point_free((s[0], s[1])))
+            # Built on a spare SpaceInformation: the validator keeps its constructor argument
+            # alive, and ``si`` keeps its validator, so passing ``si`` makes a cycle through
+            # C++ that Python's collector cannot break (every plan would leak). It never
+            # reads it.
+            validator = FclMotionValidator(ob.SpaceInformation(space))
+            si.setMotionValidator(validator)
+            start, goal = space.allocState(), space.allocState()
+            start[0], start[1] = world.start
+            goal[0], goal[1] = world.goal
+            ss.setStartAndGoalStates(start, goal)
+            if optimise_length:
+                ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+            planner = make_planner(ob, og, si)
+            ss.setPlanner(planner)
+            ss.setup()
+            stop = ob.timedPlannerTerminationCondition(float(time_limit))
+            if max_iterations is not None:
+                budget = ob.PlannerTerminationCondition(
+                    lambda: iteration_count(planner, checks[0]) >= max_iterations
+                )
+                stop = ob.plannerOrTerminationCondition(stop, budget)
+            ompl_status = ss.solve(stop)
+            solve_time = time.perf_counter() - t0
+            planner_checks = checks[0]
+            iterations = iteration_count(planner, planner_checks)
+            path = None
+            simplify_time = 0.0
+            if ss.haveExactSolutionPath():
+                if simplify:
+                    t1 = time.perf_counter()
+                    ss.simplifySolution()  # duration 0: simplify until no shortcut is left
+                    simplify_time = time.perf_counter() - t1
+                solution = ss.getSolutionPath()
+                path = np.array(
+                    [
+                        (s[0], s[1])
+                        for s in (solution.getState(i) for i in range(solution.getStateCount()))
+                    ]
+                )
+            if active is not None:
+                tree = _tree_edges(ob, si, planner)
+                active.set_iteration(0)
+                active.lines(f"{name}/tree", tree)
+                active.scalars({"edges": float(len(tree)), "motion_checks": float(planner_checks)})
+        finally:
+            ou.setLogLevel(previous_level)
+        extra = {
             "ompl_status": str(ompl_status),
             "ompl_seed": ompl_seed,
             "time_limit": float(time_limit),
@@ -195,14 +186,10 @@ def _plan(
             "simplify_time_s": simplify_time,
             "simplified": bool(simplify and path is not None),
             "motion_checks": planner_checks,
-        },
-    )  # fmt: skip
-    if recording:
-        recorder.set_iteration(0)
-        recorder.lines(f"{name}/tree", tree)
-        recorder.scalars({"edges": float(len(tree)), "motion_checks": float(planner_checks)})
-        recorder.end(result)
-    return result
+        }
+        return Outcome(path, PlanStatus.ITERATION_LIMIT, int(iterations), {"extra": extra})
+
+    return run_plan(world, name, search, seed=seed, recorder=recorder)
 
 
 def _tree_edges(ob: Any, si: Any, planner: Any) -> list[np.ndarray]:

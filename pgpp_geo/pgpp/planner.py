@@ -5,13 +5,13 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-import time
 from typing import Any
 
 import numpy as np
 
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.pgpp import kernel
 from pgpp_geo.pgpp.growth import gravity_vector
 from pgpp_geo.pgpp.kernel import LightKernel, fparams_for
@@ -25,7 +25,7 @@ from pgpp_geo.pgpp.plant import Plant
 from pgpp_geo.pgpp.record import IterationRecorder, branch_lines
 from pgpp_geo.raster import auto_cell_size, raster_for
 from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, seeded_rng, validated_result
+from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.smoothing import shortcut_path, taut_path
 from pgpp_geo.world import World
 
@@ -77,8 +77,11 @@ def plan_pgpp(
         if unknown:
             raise ParameterError(f"pgpp: unknown parameter(s) {unknown}; known: {sorted(names)}")
         params = dataclasses.replace(params, **overrides)
-    recorder = recorder if recorder is not None and recorder.enabled else None
-    return _Growth(world, params, seeded_rng(seed), seed, recorder).run()
+    rng = seeded_rng(seed)
+    return run_plan(
+        world, NAME, lambda active: _Growth(world, params, rng, active).run(), seed=seed,
+        recorder=recorder,
+    )  # fmt: skip
 
 
 def resolve_cell_size(world: World, params: PGPPParams) -> float:
@@ -103,13 +106,11 @@ class _Growth:
         world: World,
         params: PGPPParams,
         rng: np.random.Generator,
-        seed: int | None,
         recorder: Recorder | None,
     ) -> None:
         self.world = world
         self.params = params
         self.rng = rng
-        self.seed = seed
         self.recorder = recorder
         self.goal = np.asarray(world.goal, dtype=float)
         self.start = np.asarray(world.start, dtype=float)
@@ -131,16 +132,14 @@ class _Growth:
 
     # -- step 1 --------------------------------------------------------------------------
 
-    def run(self) -> PlanResult:
-        t0 = time.perf_counter()
-        if self.recorder:
-            self.recorder.begin(self.world, NAME)
-        status = endpoint_status(self.world)
+    def run(self) -> Outcome:
+        """Steps 1-6 on a world whose start and goal are free (lifecycle.run_plan checks)."""
         path = None
-        seed_cell = self._seed_cell() if status is None else None
-        if status is None and seed_cell is None:
+        status = None
+        seed_cell = self._seed_cell()
+        if seed_cell is None:
             status = PlanStatus.NO_LIVE_BUDS  # no free cell in sight of the start: no seed
-        if seed_cell is not None:
+        else:
             goal_cell = self.raster.cell_of(self.goal)
             # Room for the first iterations' ranges and growths (a default growth moves at
             # most about 11 cells), so the kernel rarely asks for a bigger window.
@@ -160,30 +159,24 @@ class _Growth:
             status, reached = self._grow()
             if reached is not None:
                 path = self._path_to(reached)  # step 6
-        elapsed = time.perf_counter() - t0
         plant = self.plant
-        result = validated_result(
-            self.world,
-            NAME,
+        return Outcome(
             path,
-            failure=status or PlanStatus.NO_LIVE_BUDS,
-            iterations=self.iterations,
-            time_s=elapsed,
-            seed=self.seed,
-            cell_divisions=plant.divisions if plant is not None else 0,
-            buds=plant.n_buds if plant is not None else 0,
-            branches=self.branches,
-            extra={
-                "plant_cells": len(plant) if plant is not None else 0,
-                "cell_size": self.cell_size,
-                "preset": self.params.preset_name,
-                "params": dataclasses.asdict(self.params),
+            status or PlanStatus.NO_LIVE_BUDS,
+            self.iterations,
+            {
+                "cell_divisions": plant.divisions if plant is not None else 0,
+                "buds": plant.n_buds if plant is not None else 0,
+                "branches": self.branches,
+                "extra": {
+                    "plant_cells": len(plant) if plant is not None else 0,
+                    "cell_size": self.cell_size,
+                    "preset": self.params.preset_name,
+                    "params": dataclasses.asdict(self.params),
+                },
+                "explored": self._branches() if plant is not None else (),
             },
-            explored=self._branches() if plant is not None else (),
         )
-        if self.recorder:
-            self.recorder.end(result)
-        return result
 
     def _branches(self) -> tuple[np.ndarray, ...]:
         """Each bud's cells from its germination cell, as world polylines."""
