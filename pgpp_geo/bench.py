@@ -43,7 +43,7 @@ import numpy as np
 
 from pgpp_geo.errors import ParameterError, PGPPError
 from pgpp_geo.optimum import GraphTooLarge, shortest_path
-from pgpp_geo.planners import PLANNERS, check_options, get_planner
+from pgpp_geo.planners import check_options, get_planner, planner_names
 from pgpp_geo.result import PlanResult
 from pgpp_geo.world import World
 
@@ -559,10 +559,10 @@ def _check_planners(planners: Sequence[str]) -> list[str]:
     names = list(dict.fromkeys(planners))
     if not names:
         raise ParameterError("planners: expected at least one planner name, got none")
-    unknown = [n for n in names if n not in PLANNERS]
+    unknown = [n for n in names if n not in planner_names()]
     if unknown:
         raise ParameterError(
-            f"planners: unknown name(s) {unknown}; known: {', '.join(sorted(PLANNERS))}"
+            f"planners: unknown name(s) {unknown}; known: {', '.join(planner_names())}"
         )
     if any(n.startswith("ompl-") for n in names):
         from pgpp_geo.peers import PEERS_HINT, ompl_available

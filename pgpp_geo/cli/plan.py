@@ -21,7 +21,7 @@ from pgpp_geo.cli.replay import (
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.pathfile import save_path_csv, save_path_json
 from pgpp_geo.pgpp.params import PRESETS
-from pgpp_geo.planners import PLANNERS, check_options, get_planner
+from pgpp_geo.planners import check_options, get_planner, planner_names
 from pgpp_geo.result import PlanResult
 from pgpp_geo.worldfile import load_world
 
@@ -38,7 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "world", nargs="?", metavar="WORLD", help="TOML or JSON world file (--replay: optional)"
     )
-    p.add_argument("--planner", default="pgpp", choices=sorted(PLANNERS), help="default: pgpp")
+    p.add_argument("--planner", default="pgpp", choices=planner_names(), help="default: pgpp")
     p.add_argument("--seed", type=seed_value, default=None, help="seed (an int >= 0)")
     p.add_argument("--max-iterations", type=int, default=None, metavar="N")
     p.add_argument(
