@@ -12,7 +12,7 @@ from pgpp_geo.errors import PGPPError
 __all__ = ["main"]
 
 # Sub-command modules, in the order `pgpp --help` lists them.
-COMMANDS = ("world", "validate", "plan", "bench")
+COMMANDS = ("world", "validate", "plan", "bench", "sweep", "report")
 
 
 def build_parser() -> argparse.ArgumentParser:

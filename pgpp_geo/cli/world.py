@@ -8,6 +8,7 @@ from pathlib import Path
 
 import shapely
 
+from pgpp_geo.cli.world_random import register_random
 from pgpp_geo.errors import WorldFileError
 from pgpp_geo.geometry import Circle
 from pgpp_geo.world import World
@@ -17,8 +18,8 @@ __all__ = ["register"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``world`` with its ``check`` and ``show`` sub-commands."""
-    parser = subparsers.add_parser("world", help="check world files or show one")
+    """Add ``world`` with its ``check``, ``show`` and ``random`` sub-commands."""
+    parser = subparsers.add_parser("world", help="check world files, show one, make random ones")
     sub = parser.add_subparsers(dest="world_command", required=True, metavar="ACTION")
 
     check = sub.add_parser("check", help="validate world files (exit 1 if any is broken)")
@@ -35,6 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             action="store_true",
             help="accept a start or goal inside an obstacle",
         )
+    register_random(sub)  # `world random`: pgpp_geo/cli/world_random.py
 
 
 # What `world check` reads; anything else a shell glob brings along (a README) is skipped.

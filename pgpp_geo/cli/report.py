@@ -1,0 +1,62 @@
+"""``pgpp report RESULTS``: a sweep's (or a bench's) runs.csv as tables and figures."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pgpp_geo.report import DEFAULT_GROUPS, load_runs, write_report
+
+__all__ = ["register"]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``report``."""
+    p = subparsers.add_parser(
+        "report",
+        help="tables and figures of a sweep's results, grouped by any column",
+        description=(
+            "Summarise runs.csv files (a sweep's folder or the file): success rate, length / "
+            "exact optimum and time per group of --by columns (any runs.csv column, or any "
+            "planner setting such as branch_probability). With world among the columns it "
+            "also writes pgpp bench's tables (per world, Table 7, Table 8)."
+        ),
+    )
+    p.add_argument("results", nargs="+", metavar="RESULTS", help="sweep folders or runs.csv files")
+    p.add_argument(
+        "--by",
+        default=",".join(DEFAULT_GROUPS),
+        metavar="COLUMN,...",
+        help=f"grouping columns (default {','.join(DEFAULT_GROUPS)})",
+    )
+    p.add_argument(
+        "--reference",
+        default=None,
+        metavar="LABEL",
+        help="the group Table 8's time ratios divide by (default: the first pgpp group)",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: RESULTS/report for one sweep folder, else out/report)",
+    )
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--quiet", action="store_true", help="print only where the files went")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Write the report; print the grouped table; exit 0."""
+    records = load_runs(args.results)
+    by = [c.strip() for c in args.by.split(",") if c.strip()]
+    out = args.out
+    if out is None:
+        first = Path(args.results[0])
+        out = first / "report" if len(args.results) == 1 and first.is_dir() else Path("out/report")
+    files = write_report(records, out, by, reference=args.reference, figures=not args.no_figures)
+    if not args.quiet:
+        print(files["summary.md"].read_text(encoding="utf-8"), end="")
+    print(f"wrote {len(files)} files to {out}")
+    return 0

@@ -1,0 +1,269 @@
+"""``pgpp sweep``: a grid of worlds x planners x presets x parameters x seeds, on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from pgpp_geo.cli.bench import parse_options
+from pgpp_geo.cli.plan import parse_params, typed_value
+from pgpp_geo.errors import ParameterError
+from pgpp_geo.pgpp.params import PRESETS, PGPPParams
+from pgpp_geo.provenance import WorldSource
+from pgpp_geo.resources import FAMILIES, world_files
+from pgpp_geo.sweep import SweepInterrupted, run_sweep, sweep_specs
+
+__all__ = ["expand_values", "parse_seeds", "register"]
+
+# What a folder given as a world contributes: its world files (not recursive).
+_WORLD_SUFFIXES = (".toml", ".json")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``sweep``."""
+    p = subparsers.add_parser(
+        "sweep",
+        help="plan a grid of worlds, planners, presets, parameters and seeds on Dask",
+        description=(
+            "Plan every combination of the worlds, planners, PGPP presets, --param and "
+            "--option values and seeds, on a local Dask cluster (--jobs) or an existing one "
+            "(--scheduler). Each run's row is appended to OUT/runs.csv as it finishes; "
+            "--resume continues an interrupted sweep without planning a finished run again. "
+            "Rows carry the worker count: times measured in parallel say so. "
+            "`pgpp report OUT` makes the tables."
+        ),
+    )
+    p.add_argument(
+        "worlds",
+        nargs="*",
+        metavar="WORLD",
+        help="world files or folders of them (default: the five paper maps, unless "
+        "--family or --random is given)",
+    )
+    p.add_argument(
+        "--family",
+        action="append",
+        default=[],
+        choices=sorted(FAMILIES),
+        help="a family of worlds shipped with the package, repeatable",
+    )
+    p.add_argument(
+        "--random",
+        action="append",
+        default=[],
+        metavar="WxH:N:COUNT[:COVERAGE]",
+        help="a generated family: COUNT solvable random worlds (seeds 0..COUNT-1) of N "
+        "obstacles in W x H, written to OUT/worlds/ (pgpp world random makes them too)",
+    )
+    p.add_argument(
+        "--planners", default="pgpp", metavar="NAME,...", help="registry names (default pgpp)"
+    )
+    p.add_argument(
+        "--presets",
+        default="default",
+        metavar="NAME,...",
+        help=f"PGPP presets ({', '.join(PRESETS)}; default: default)",
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUES",
+        help="PGPP parameter values, repeatable: a list (0.1,0.2) or a range START:STOP:STEP "
+        "(STOP included)",
+    )
+    p.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="PLANNER.NAME=VALUES",
+        help="another planner's option values, repeatable (e.g. de.population=10,20)",
+    )
+    p.add_argument(
+        "--seeds",
+        type=parse_seeds,
+        default=parse_seeds("10"),
+        metavar="N|A-B|A,B,...",
+        help="seeds of the stochastic planners: 0..N-1, A..B or a list (default 10)",
+    )
+    p.add_argument("--max-iterations", type=int, default=None, metavar="N")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        metavar="N",
+        help="worker processes of the local Dask cluster; 1 plans in this process "
+        f"(default: the cores, {os.cpu_count() or 1})",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="an existing Dask scheduler, e.g. tcp://127.0.0.1:8786 (its workers need "
+        "pgpp_geo installed); --jobs is then ignored",
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("out/sweep"), metavar="DIR", help="default out/sweep"
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue OUT/runs.csv: plan only the runs not in it",
+    )
+    p.add_argument(
+        "--no-warmup",
+        action="store_true",
+        help="no discarded first plan per world and configuration in each worker",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"10"`` -> 0..9; ``"5-9"`` -> 5..9; ``"1,4,7"`` -> those."""
+    try:
+        if "," in text:
+            seeds = [int(t) for t in text.split(",") if t.strip()]
+        elif "-" in text.strip()[1:]:
+            a, b = text.split("-", 1)
+            seeds = list(range(int(a), int(b) + 1))
+        else:
+            seeds = list(range(int(text)))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected N, A-B or A,B,..., got {text!r}") from None
+    if not seeds or min(seeds) < 0:
+        raise argparse.ArgumentTypeError(f"expected seeds >= 0 (at least one), got {text!r}")
+    return seeds
+
+
+def expand_values(text: str) -> list[str]:
+    """``"a,b"`` -> ``["a", "b"]``; ``"0.1:0.3:0.1"`` -> ``["0.1", "0.2", "0.3"]``.
+
+    A range includes STOP when a step lands on it (to 12 significant digits).
+
+    Raises
+    ------
+    ParameterError
+        For a range that is not three numbers with a step > 0, or more than 10,000 values.
+    """
+    parts = text.split(":")
+    if len(parts) == 1:
+        return [v.strip() for v in text.split(",") if v.strip()]
+    try:
+        start, stop, step = (float(v) for v in parts)
+    except ValueError:
+        raise ParameterError(f"{text!r}: a range is START:STOP:STEP, three numbers") from None
+    if not step > 0 or stop < start:
+        raise ParameterError(f"{text!r}: a range needs STEP > 0 and STOP >= START")
+    count = int((stop - start) / step * (1 + 1e-12) + 1e-9) + 1
+    if count > 10_000:
+        raise ParameterError(f"{text!r}: {count} values; at most 10,000")
+    ints = all(float(v).is_integer() and "." not in v for v in parts)
+    values = [start + k * step for k in range(count)]
+    return [str(int(v)) if ints else f"{v:.12g}" for v in values]
+
+
+def _grid(values: dict[str, list[str]]) -> list[dict[str, str]]:
+    """Every combination of the named value lists."""
+    names = sorted(values)
+    axes = [values[n] for n in names]
+    return [dict(zip(names, combo, strict=True)) for combo in itertools.product(*axes)]
+
+
+def _configs(args: argparse.Namespace, planners: list[str]) -> dict[str, list[dict[str, Any]]]:
+    params = {name: expand_values(v) for name, v in parse_params(args.param).items()}
+    option_values: dict[str, dict[str, list[str]]] = {}
+    for item in args.option:
+        key, _, value = item.partition("=")
+        planner = key.partition(".")[0].strip()
+        parse_options([f"{key}=0"])  # the same PLANNER.NAME check as bench's --option
+        option_values.setdefault(planner, {})[key.partition(".")[2].strip()] = expand_values(value)
+    presets = [p.strip() for p in args.presets.split(",") if p.strip()]
+    if "pgpp" not in planners and (params or presets != ["default"]):
+        raise ParameterError("--param/--presets: for the pgpp planner, which does not run here")
+    stray = sorted(set(option_values) - set(planners))
+    if stray:
+        raise ParameterError(f"--option: for planner(s) {stray} that do not run here")
+    configs: dict[str, list[dict[str, Any]]] = {}
+    for planner in planners:
+        if planner == "pgpp":
+            configs[planner] = [
+                {"params": PGPPParams.from_strings(combo, PGPPParams.preset(preset))}
+                for preset in presets
+                for combo in _grid(params)
+            ]
+        else:
+            mine = option_values.get(planner, {})
+            configs[planner] = [
+                {name: typed_value(v) for name, v in combo.items()} for combo in _grid(mine)
+            ]
+    return configs
+
+
+def _world_sources(args: argparse.Namespace) -> list[WorldSource]:
+    files: list[Path] = []
+    for given in args.worlds:
+        p = Path(given)
+        if p.is_dir():
+            found = sorted(f for f in p.iterdir() if f.suffix.lower() in _WORLD_SUFFIXES)
+            if not found:
+                raise ParameterError(f"{p}: a folder with no .toml or .json world file")
+            files += found
+        else:
+            files.append(p)
+    for family in args.family:
+        files += world_files(family)
+    for spec in args.random:
+        from pgpp_geo.cli.world_random import parse_family, write_family
+
+        bounds, n, count, coverage = parse_family(spec)
+        files += write_family(args.out / "worlds", bounds, n, range(count), coverage=coverage)
+    if not files:
+        files = world_files("paper")
+    return [WorldSource.read(f) for f in dict.fromkeys(files)]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the sweep; exit 0, 1 when some run raised, 130 when interrupted."""
+    planners = [n.strip() for n in args.planners.split(",") if n.strip()]
+    if args.max_iterations is not None and args.max_iterations < 1:
+        raise ParameterError(f"--max-iterations: must be >= 1, got {args.max_iterations}")
+    configs = _configs(args, planners)
+    sources = _world_sources(args)
+    specs = sweep_specs(sources, configs, args.seeds, max_iterations=args.max_iterations)
+    describe = {
+        "worlds": [s.path for s in sources],
+        "planners": planners,
+        "presets": args.presets,
+        "param": args.param,
+        "option": args.option,
+        "seeds": args.seeds,
+        "max_iterations": args.max_iterations,
+    }
+    try:
+        result = run_sweep(
+            specs,
+            args.out,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            warmup=not args.no_warmup,
+            progress=not args.quiet and sys.stderr.isatty(),
+            describe=describe,
+        )
+    except SweepInterrupted as exc:
+        print(f"pgpp sweep: {exc}", file=sys.stderr)
+        return 130
+    where = "this process" if result.workers == 1 else f"{result.workers} workers"
+    print(
+        f"sweep: {result.total} runs, {len(result.new)} planned now on {where} in "
+        f"{result.elapsed_s:.1f} s, {result.skipped} already done; {result.unsolved} not "
+        f"solved ({result.errors} raised) -> {result.path}"
+    )
+    if not args.quiet:
+        print(f"tables: pgpp report {args.out}")
+    return 1 if result.errors else 0
