@@ -80,7 +80,8 @@ class SweepResult:
     new : list of RunRecord
         The rows this call appended, in the order they finished.
     workers : int
-        Plans that ran at once.
+        Plans that ran at once (an existing cluster: its threads when the sweep began;
+        each row has the count when its run was submitted).
     elapsed_s : float
     """
 
@@ -312,27 +313,26 @@ class _client:
 
 def _thread_count(client: Any) -> int:
     """Plans the cluster runs at once: the sum of its workers' threads."""
-    info = client.scheduler_info(n_workers=-1) if _takes_n_workers(client) else None
-    info = info or client.scheduler_info()
-    return max(1, sum(int(w.get("nthreads", 1)) for w in info.get("workers", {}).values()))
-
-
-def _takes_n_workers(client: Any) -> bool:
-    import inspect
-
-    return "n_workers" in inspect.signature(client.scheduler_info).parameters
+    return max(1, sum(int(n) for n in client.nthreads().values()))
 
 
 def _run_on_dask(
     client: Any, todo: Sequence[RunSpec], workers: int, warmup: bool
 ) -> Iterator[RunRecord]:
-    """Each spec's record, as it finishes; at most a few tasks per worker in flight."""
+    """Each spec's record, as it finishes; at most a few tasks per worker in flight.
+
+    A task carries the cluster's thread count when it is submitted (re-read at most once
+    a second: workers may join or leave an existing cluster), which its row records."""
     from dask.distributed import as_completed
 
     pending: dict[str, RunSpec] = {}
     specs = iter(todo)
+    counted = time.monotonic()
 
     def submit(spec: RunSpec) -> Any:
+        nonlocal workers, counted
+        if time.monotonic() - counted > 1.0:
+            workers, counted = _thread_count(client), time.monotonic()
         key = f"pgpp-run-{_spec_key_text(spec)}"
         pending[key] = spec
         # Positional: `workers=` would be Dask's own (which workers may run the task).
@@ -340,7 +340,6 @@ def _run_on_dask(
 
     window = max(2, _IN_FLIGHT_PER_WORKER * workers)
     finished = as_completed([submit(s) for s in islice(specs, window)])
-    futures_left = True
     for future in finished:
         spec = pending.pop(future.key)
         try:
@@ -349,12 +348,9 @@ def _run_on_dask(
             yield _error_record(spec, workers, exc)
         finally:
             future.release()
-        if futures_left:
-            nxt = next(specs, None)
-            if nxt is None:
-                futures_left = False
-            else:
-                finished.add(submit(nxt))
+        nxt = next(specs, None)
+        if nxt is not None:
+            finished.add(submit(nxt))
 
 
 def _task(spec: RunSpec, workers: int, warmup: bool) -> RunRecord:
