@@ -9,11 +9,7 @@ entity table and the layout (blueprint) the file carries.
 from __future__ import annotations
 
 import os
-import socket
-import subprocess
 import sys
-import tempfile
-import time
 import warnings
 from datetime import timedelta
 from pathlib import Path
@@ -27,7 +23,7 @@ import rerun.blueprint as rrb
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.geometry import Circle
 from pgpp_geo.recording import Layout
-from pgpp_geo.rerun_view import viewer_executable
+from pgpp_geo.rerun_view import ViewerProcess
 
 if TYPE_CHECKING:
     from pgpp_geo.result import PlanResult
@@ -95,9 +91,6 @@ TEXT_LEVELS = frozenset({"TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL"})
 FLUSH_TICK = timedelta(seconds=0.5)
 FLUSH_BYTES = 8 * 1024 * 1024
 
-# Time for a served viewer (``rerun --serve-web``) to start listening.
-SERVE_START_TIMEOUT_S = 20.0
-
 
 def _check_target(path: Path) -> None:
     """Raise :class:`RecordingError` unless ``path`` can be created or overwritten."""
@@ -131,59 +124,6 @@ def _draw_order(name: str) -> float:
         if order is not None:
             return order
     return DEFAULT_DRAW_ORDER
-
-
-def _listening(port: int) -> bool:
-    with socket.socket() as s:
-        s.settimeout(0.2)
-        return s.connect_ex(("127.0.0.1", port)) == 0
-
-
-class _WebServer:
-    """``rerun --serve-web --bind 127.0.0.1``: a gRPC proxy and the web viewer, loopback only.
-
-    rerun 0.41's ``rr.serve_web_viewer`` has no bind address and listens on 0.0.0.0; the
-    viewer executable's ``--bind`` applies to both of its servers, so the recorder runs
-    that (one child process, ended by :meth:`stop`).
-    """
-
-    def __init__(self, grpc_port: int, web_port: int) -> None:
-        exe = viewer_executable()
-        if exe is None:
-            raise RecordingError("cannot serve the web viewer: no rerun executable found")
-        for port in (grpc_port, web_port):
-            if _listening(port):
-                raise RecordingError(f"cannot serve the web viewer: port {port} is in use")
-        self.log = tempfile.TemporaryFile()
-        env = dict(os.environ, RUST_LOG=os.environ.get("RUST_LOG", "warn"))
-        self.process = subprocess.Popen(
-            [
-                exe, "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
-                "--web-viewer-port", str(web_port), "--hide-welcome-screen",
-            ],
-            stdin=subprocess.DEVNULL, stdout=self.log, stderr=self.log, env=env,
-        )  # fmt: skip
-        deadline = time.monotonic() + SERVE_START_TIMEOUT_S
-        while not (_listening(grpc_port) and _listening(web_port)):
-            if self.process.poll() is not None or time.monotonic() > deadline:
-                output = self._output()
-                self.stop()
-                raise RecordingError(f"cannot serve the web viewer: {output or 'no answer'}")
-            time.sleep(0.05)
-
-    def _output(self) -> str:
-        self.log.seek(0)
-        return self.log.read().decode(errors="replace").strip()[-2000:]
-
-    def stop(self) -> None:
-        if self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-        self.log.close()
 
 
 class RerunRecorder:
@@ -260,7 +200,7 @@ class RerunRecorder:
         self._iteration: int | None = None
         self._ended = False
         self._closed = False
-        self._server: _WebServer | None = None
+        self._viewer: ViewerProcess | None = None
         self._bounds: tuple[float, float, float, float] | None = None
         self._layout = Layout()
         self._layout_sent: Layout | None = None
@@ -277,20 +217,20 @@ class RerunRecorder:
         try:
             if self.path is not None:
                 sinks.append(rr.FileSink(self.path))
+            if spawn or serve:
+                self.grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
+                sinks.append(rr.GrpcSink(self.grpc_url))
             if spawn:
-                rr.spawn(
-                    port=grpc_port,
-                    connect=False,
-                    hide_welcome_screen=True,
-                    executable_path=viewer_executable(),
+                # A window that outlives the plan, like rr.spawn's, but on loopback only.
+                self._viewer = ViewerProcess(
+                    ["--port", str(grpc_port), "--expect-data-soon"], [grpc_port], detach=True
                 )
-                self.grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
                 self.viewer_url = self.grpc_url
-                sinks.append(rr.GrpcSink(self.grpc_url))
             if serve:
-                self._server = _WebServer(grpc_port, web_port)
-                self.grpc_url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
-                sinks.append(rr.GrpcSink(self.grpc_url))
+                self._viewer = ViewerProcess(
+                    ["--serve-web", "--port", str(grpc_port), "--web-viewer-port", str(web_port)],
+                    [grpc_port, web_port],
+                )
                 self.viewer_url = (
                     f"http://127.0.0.1:{web_port}/?url={quote(self.grpc_url, safe='')}"
                 )
@@ -300,12 +240,10 @@ class RerunRecorder:
                     webbrowser.open(self.viewer_url)
             self._rec.set_sinks(*sinks)
         except (RuntimeError, OSError) as exc:
-            if self._server is not None:
-                self._server.stop()
-            if isinstance(exc, RecordingError):
-                raise
-            target = self.path if self.path is not None else "the rerun viewer"
-            raise RecordingError(f"{target}: cannot start the recording: {exc}", path) from exc
+            if self.serving and self._viewer is not None:
+                self._viewer.stop()
+            what = "the web viewer" if serve else "the rerun viewer" if spawn else self.path
+            raise RecordingError(f"{what}: cannot start the recording: {exc}", path) from exc
 
     # -- protocol -------------------------------------------------------------------------
 
@@ -621,8 +559,9 @@ class RerunRecorder:
                 f"{self.path or 'rerun'}: cannot finish: {exc}", self.path
             ) from exc
         finally:
-            if self._server is not None:
-                self._server.stop()
+            # The web viewer's server ends with the recording; a spawned window stays.
+            if self.serving and self._viewer is not None:
+                self._viewer.stop()
         if self.path is not None:
             _verify_file(self.path)
 

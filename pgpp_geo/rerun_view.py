@@ -16,7 +16,9 @@ import importlib.util
 import os
 import shutil
 import socket
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,12 +27,22 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from rerun.experimental import ViewerClient
 
-__all__ = ["main", "open_at", "render_problem", "screenshots", "viewer_executable"]
+__all__ = [
+    "ViewerProcess",
+    "main",
+    "open_at",
+    "render_problem",
+    "screenshots",
+    "viewer_executable",
+]
 
 # Seconds to wait for a viewer to load a file, and after moving its time cursor before a
-# screenshot (the software rasteriser paints a 1920 x 1080 frame in about a second).
+# screenshot (the software rasteriser paints a 1920 x 1080 frame in about a second; the
+# viewer's start-up notices fade after about five).
 LOAD_TIMEOUT_S = 60.0
 SETTLE_S = 1.5
+# Seconds for a viewer process to start listening.
+START_TIMEOUT_S = 20.0
 
 # Where the Vulkan loader looks for drivers (ICD manifests) on Linux.
 _ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
@@ -75,6 +87,83 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def listening(port: int) -> bool:
+    """Something accepts TCP connections on ``127.0.0.1:port``."""
+    with socket.socket() as s:
+        s.settimeout(0.2)
+        return s.connect_ex(("127.0.0.1", port)) == 0
+
+
+class ViewerProcess:
+    """The rerun viewer executable run as a child, its servers bound to 127.0.0.1 only.
+
+    ``rr.spawn``, ``rr.serve_web_viewer`` and ``ViewerClient.spawn`` of rerun 0.41 all
+    listen on 0.0.0.0 and take no bind address; the executable's ``--bind`` applies to
+    every server it starts, so the recorder and the screenshots run it themselves.
+
+    Parameters
+    ----------
+    options : list of str
+        Viewer arguments besides ``--bind`` (e.g. ``["--serve-web", "--port", "9876"]``).
+    ports : list of int
+        The ports it must listen on before this returns; each must be free.
+    detach : bool
+        Start it in a session of its own, so that it outlives this process (a window).
+
+    Raises
+    ------
+    RuntimeError
+        No executable, a port in use, or it exits or stays silent for ``START_TIMEOUT_S``.
+    """
+
+    def __init__(self, options: Sequence[str], ports: Sequence[int], detach: bool = False):
+        exe = viewer_executable()
+        if exe is None:
+            raise RuntimeError("no rerun viewer executable found (pip install rerun-sdk)")
+        for port in ports:
+            if listening(port):
+                raise RuntimeError(f"port {port} is in use")
+        self.log = tempfile.TemporaryFile()
+        env = dict(os.environ, RUST_LOG=os.environ.get("RUST_LOG", "warn"))
+        self.process = subprocess.Popen(
+            [exe, "--bind", "127.0.0.1", "--hide-welcome-screen", *options],
+            stdin=subprocess.DEVNULL,
+            stdout=self.log,
+            stderr=self.log,
+            env=env,
+            start_new_session=detach,
+        )
+        deadline = time.monotonic() + START_TIMEOUT_S
+        while not all(listening(port) for port in ports):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                output = self.output()
+                self.stop()
+                raise RuntimeError(f"the rerun viewer did not start: {output or 'no answer'}")
+            time.sleep(0.05)
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def output(self) -> str:
+        """What it printed so far (the last 2,000 characters)."""
+        if self.log.closed:
+            return ""
+        self.log.seek(0)
+        return self.log.read().decode(errors="replace").strip()[-2000:]
+
+    def stop(self) -> None:
+        """End it (SIGTERM, then SIGKILL after 5 s); safe to repeat."""
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.log.close()
+
+
 def _wait_loaded(client: ViewerClient, timeout: float) -> int:
     """Wait until the active recording has an ``iteration`` timeline and nothing is loading.
 
@@ -92,7 +181,9 @@ def _wait_loaded(client: ViewerClient, timeout: float) -> int:
 
 
 def screenshots(
-    rrd: str | os.PathLike, shots: Sequence[tuple[int | None, str | os.PathLike]]
+    rrd: str | os.PathLike,
+    shots: Sequence[tuple[int | None, str | os.PathLike]],
+    settle: float = SETTLE_S,
 ) -> list[Path]:
     """Render ``rrd`` in a headless rerun viewer, one PNG (1920 x 1080) per ``(iteration, png)``.
 
@@ -102,6 +193,9 @@ def screenshots(
         The recording.
     shots : sequence of (int or None, path)
         The iteration to show (None: the last one, the final frame) and the PNG to write.
+    settle : float
+        Seconds between moving the time cursor and the screenshot (a screenshot waits for
+        a painted frame anyway; the wait lets plots finish and start-up notices fade).
 
     Returns
     -------
@@ -118,25 +212,24 @@ def screenshots(
     problem = render_problem()
     if problem is not None:
         raise RuntimeError(f"cannot render a recording here: {problem}")
-    client = ViewerClient.spawn(
-        headless=True,
-        port=_free_port(),
-        hide_welcome_screen=True,
-        executable_path=viewer_executable(),
-    )
+    port = _free_port()
+    viewer = ViewerProcess(["--headless", "--port", str(port)], [port])
     written = []
     try:
+        client = ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
         client.open(str(Path(rrd).resolve()))
         final = _wait_loaded(client, LOAD_TIMEOUT_S)
         for iteration, png in shots:
             at = final if iteration is None else int(iteration)
             client.set_time("iteration", sequence=at, play_state="paused")
-            time.sleep(SETTLE_S)
+            time.sleep(settle)
             target = Path(png).resolve()
             client.save_screenshot(str(target))
             written.append(target)
+    except RuntimeError as exc:
+        raise RuntimeError(f"{exc}\n{viewer.output()}") from exc
     finally:
-        client.quit()
+        viewer.stop()
     return written
 
 
@@ -154,14 +247,10 @@ def open_at(rrd: str | os.PathLike, iteration: int | None = None) -> None:
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
     ):
         raise RuntimeError("no DISPLAY or WAYLAND_DISPLAY: use --screenshot to render headless")
-    client = ViewerClient.spawn(
-        port=_free_port(),
-        hide_welcome_screen=True,
-        detach_process=True,
-        executable_path=viewer_executable(),
-    )
-    client.open(str(Path(rrd).resolve()))
+    port = _free_port()
+    ViewerProcess(["--port", str(port), str(Path(rrd).resolve())], [port], detach=True)
     if iteration is not None:
+        client = ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
         _wait_loaded(client, LOAD_TIMEOUT_S)
         client.set_time("iteration", sequence=int(iteration), play_state="paused")
 

@@ -259,7 +259,7 @@ def test_serve_hosts_web_viewer_and_grpc_until_close(world: World, tmp_path: Pat
     )
     with urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=10) as page:
         assert page.status == 200
-    assert listening_addresses(recorder._server.process.pid) == {
+    assert listening_addresses(recorder._viewer.process.pid) == {
         ("127.0.0.1", grpc_port),
         ("127.0.0.1", web_port),
     }, "both servers on loopback only"
@@ -270,7 +270,7 @@ def test_serve_hosts_web_viewer_and_grpc_until_close(world: World, tmp_path: Pat
     with socket.create_connection(("127.0.0.1", grpc_port), timeout=5):
         pass  # still served after end(), for a browser that connects late
     assert "/world/path" in temporal_rows(file), "the file is complete at end(), before close()"
-    server = recorder._server.process
+    server = recorder._viewer.process
     recorder.close()
     assert server.poll() is not None, "close() ends the server process"
     assert "/world/path" in temporal_rows(file)
