@@ -1,0 +1,115 @@
+"""docs/rerun.md's snippets run as written, and the pictures its screenshot snippet takes show
+what the page says (the growing plant and its light mid-plan, the path in the final frame).
+
+The snippets run in a scratch directory that holds a link to ``worlds/``, as from a fresh
+clone's root; ``.venv/bin/`` stands for this interpreter's ``bin/``. Lines that open a
+window or serve until stopped are left out (``tests/test_cli_rerun.py`` covers serving).
+Rendering needs a Vulkan driver: without one the pictures are not checked, and the test
+says why.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from pgpp_geo.pgpp.record import BEST_COLOR, BRANCH_COLOR
+from pgpp_geo.rerun_recorder import PATH_OK_COLOR
+from pgpp_geo.rerun_view import render_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "rerun.md"
+BIN = Path(sys.executable).parent
+PROBLEM = render_problem()
+# Shell lines that need a display, serve until stopped, or only render (the python
+# snippet renders already).
+UNATTENDED = ("--rerun-spawn", "--rerun-serve", "--web-viewer", "--screenshot")
+
+
+def blocks(language: str) -> list[str]:
+    return re.findall(rf"```{language}\n(.*?)```", DOC.read_text(), flags=re.S)
+
+
+def shell_lines() -> list[str]:
+    lines = []
+    for block in blocks("sh"):
+        for line in block.splitlines():
+            command = line.split("  #")[0].strip()
+            if not command or any(flag in command for flag in UNATTENDED):
+                continue
+            if command.startswith(".venv/bin/rerun ") and " rrd " not in command:
+                continue  # opens the viewer window
+            if "rerun_view" in command and "--screenshot" not in command:
+                continue  # opens the viewer window
+            lines.append(command)
+    return lines
+
+
+@pytest.fixture(scope="module")
+def scratch(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("docs")
+    (folder / "worlds").symlink_to(ROOT / "worlds")
+    (folder / "out").mkdir()
+    return folder
+
+
+def run(command: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, f"{command}\n{done.stdout}\n{done.stderr}"
+    return done
+
+
+def test_python_snippets_run_and_their_pictures_show_the_plan(scratch: Path) -> None:
+    snippets = blocks("python")
+    assert len(snippets) >= 3
+    # Each in a namespace of its own, all in one interpreter (imports are paid once).
+    each = "import sys\nfor code in sys.argv[1:]:\n    exec(compile(code, 'rerun.md', 'exec'), {})"
+    run([sys.executable, "-c", each, *snippets], scratch)
+    assert (scratch / "run.rrd").is_file() and (scratch / "shot.rrd").is_file()
+    if PROBLEM is not None:
+        pytest.skip(f"cannot render headless here: {PROBLEM}")
+    mid, final = (picture(scratch / name) for name in ("shot-20.png", "shot-final.png"))
+    # Mid-plan: the plant so far and the sector each growing bud follows, no path yet.
+    assert pixels_near(mid, BRANCH_COLOR) > 300
+    assert pixels_near(mid, BEST_COLOR) > 300
+    assert pixels_near(mid, PATH_OK_COLOR) < 50
+    # The final frame: the path, over the whole plant (more of it than mid-plan: the
+    # viewer shows every branch piece logged so far, not only the last iteration's), and
+    # none of the last iteration's sectors and labels.
+    assert pixels_near(final, PATH_OK_COLOR) > 1000
+    assert pixels_near(final, BRANCH_COLOR) > pixels_near(mid, BRANCH_COLOR) * 0.8
+    assert pixels_near(final, BEST_COLOR) < pixels_near(mid, BEST_COLOR) / 5
+
+
+def test_shell_lines_run(scratch: Path) -> None:
+    lines = shell_lines()
+    assert any(line.startswith(".venv/bin/pgpp plan") for line in lines)
+    assert any("rrd verify" in line for line in lines)
+    for line in lines:
+        words = shlex.split(line)
+        words[0] = str(BIN / words[0].removeprefix(".venv/bin/"))
+        run(words, scratch)
+
+
+def picture(png: Path) -> np.ndarray:
+    """The world view of a 1920 x 1080 viewer screenshot, (h, w, 3) float."""
+    image = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+    h, w = image.shape[:2]
+    assert h >= 600 and w >= 1000
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 50, f"{png.name} is blank"
+    # Left of the plots, below the menu bar (whose "Software rasterizer" notice is
+    # orange) and above the time panel.
+    return image[int(0.06 * h) : int(0.95 * h), : int(0.58 * w)]
+
+
+def pixels_near(image: np.ndarray, color: tuple[int, ...], tolerance: float = 40) -> int:
+    """Pixels of ``image`` (h, w, 3) within ``tolerance`` of ``color`` (RGB distance)."""
+    rgb = np.asarray(color[:3], dtype=float)
+    return int((np.linalg.norm(image - rgb, axis=2) < tolerance).sum())
