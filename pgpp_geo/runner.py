@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.errors import ParameterError, PGPPError
-from pgpp_geo.planners import PLANNERS, get_planner
+from pgpp_geo.planners import get_planner, planner_names
 from pgpp_geo.provenance import WorldSource, planner_call, settings_json, settings_key
 from pgpp_geo.result import PlanResult
 from pgpp_geo.runs import ERROR, REFUSED, RunRecord
@@ -110,10 +110,10 @@ def check_planners(planners: Sequence[str]) -> list[str]:
     names = list(dict.fromkeys(planners))
     if not names:
         raise ParameterError("planners: expected at least one planner name, got none")
-    unknown = [n for n in names if n not in PLANNERS]
+    unknown = [n for n in names if n not in planner_names()]  # installed planners too
     if unknown:
         raise ParameterError(
-            f"planners: unknown name(s) {unknown}; known: {', '.join(sorted(PLANNERS))}"
+            f"planners: unknown name(s) {unknown}; known: {', '.join(planner_names())}"
         )
     if any(n.startswith("ompl-") for n in names):
         from pgpp_geo.peers import PEERS_HINT, ompl_available
