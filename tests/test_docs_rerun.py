@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from rerun.chunk import RrdReader
 
 from pgpp_geo.pgpp.record import BEST_COLOR, BRANCH_COLOR
 from pgpp_geo.rerun_recorder import PATH_OK_COLOR
@@ -66,16 +67,25 @@ def run(command: list[str], cwd: Path) -> subprocess.CompletedProcess:
     return done
 
 
-def test_python_snippets_run_and_their_pictures_show_the_plan(scratch: Path) -> None:
+@pytest.fixture(scope="module")
+def snippets_ran(scratch: Path) -> Path:
+    """The page's Python snippets, run in order in ``scratch``."""
     snippets = blocks("python")
     assert len(snippets) >= 3
     # Each in a namespace of its own, all in one interpreter (imports are paid once).
     each = "import sys\nfor code in sys.argv[1:]:\n    exec(compile(code, 'rerun.md', 'exec'), {})"
     run([sys.executable, "-c", each, *snippets], scratch)
-    assert (scratch / "run.rrd").is_file() and (scratch / "shot.rrd").is_file()
-    if PROBLEM is not None:
-        pytest.skip(f"cannot render headless here: {PROBLEM}")
-    mid, final = (picture(scratch / name) for name in ("shot-20.png", "shot-final.png"))
+    return scratch
+
+
+def test_python_snippets_run(snippets_ran: Path) -> None:
+    for name in ("run.rrd", "shot.rrd"):
+        assert RrdReader(snippets_ran / name).recordings(), name
+
+
+@pytest.mark.skipif(PROBLEM is not None, reason=f"cannot render headless here: {PROBLEM}")
+def test_screenshot_snippet_pictures_show_the_plan(snippets_ran: Path) -> None:
+    mid, final = (picture(snippets_ran / name) for name in ("shot-20.png", "shot-final.png"))
     # Mid-plan: the plant so far and the sector each growing bud follows, no path yet.
     assert pixels_near(mid, BRANCH_COLOR) > 300
     assert pixels_near(mid, BEST_COLOR) > 300
@@ -86,6 +96,16 @@ def test_python_snippets_run_and_their_pictures_show_the_plan(scratch: Path) -> 
     assert pixels_near(final, PATH_OK_COLOR) > 1000
     assert pixels_near(final, BRANCH_COLOR) > pixels_near(mid, BRANCH_COLOR) * 0.8
     assert pixels_near(final, BEST_COLOR) < pixels_near(mid, BEST_COLOR) / 5
+
+
+def test_render_problem_names_what_is_missing(monkeypatch: pytest.MonkeyPatch) -> None:
+    import pgpp_geo.rerun_view as view
+
+    monkeypatch.setattr(view.sys, "platform", "linux")
+    monkeypatch.setattr(view.ctypes.util, "find_library", lambda name: None)
+    assert "mesa-vulkan-drivers" in view.render_problem()
+    monkeypatch.setattr(view, "viewer_executable", lambda: None)
+    assert "no rerun viewer executable" in view.render_problem()
 
 
 def test_shell_lines_run(scratch: Path) -> None:
@@ -99,11 +119,12 @@ def test_shell_lines_run(scratch: Path) -> None:
 
 
 def picture(png: Path) -> np.ndarray:
-    """The world view of a 1920 x 1080 viewer screenshot, (h, w, 3) float."""
-    image = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+    """The world view of a 1920 x 1080 viewer screenshot, (h, w, 3) int."""
+    image = np.asarray(Image.open(png).convert("RGB"), dtype=np.int32)
     h, w = image.shape[:2]
     assert h >= 600 and w >= 1000
-    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 50, f"{png.name} is blank"
+    packed = (image[..., 0] << 16) | (image[..., 1] << 8) | image[..., 2]
+    assert len(np.unique(packed)) > 50, f"{png.name} is blank"
     # Left of the plots, below the menu bar (whose "Software rasterizer" notice is
     # orange) and above the time panel.
     return image[int(0.06 * h) : int(0.95 * h), : int(0.58 * w)]
@@ -111,5 +132,5 @@ def picture(png: Path) -> np.ndarray:
 
 def pixels_near(image: np.ndarray, color: tuple[int, ...], tolerance: float = 40) -> int:
     """Pixels of ``image`` (h, w, 3) within ``tolerance`` of ``color`` (RGB distance)."""
-    rgb = np.asarray(color[:3], dtype=float)
-    return int((np.linalg.norm(image - rgb, axis=2) < tolerance).sum())
+    gaps = image - np.asarray(color[:3], dtype=np.int32)
+    return int(((gaps * gaps).sum(axis=2) < tolerance**2).sum())
