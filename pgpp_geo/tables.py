@@ -225,8 +225,8 @@ class BenchmarkResult:
             lines.append(f"| {w} | " + " | ".join(cells) + " |")
         rates = []
         for name in self.planners:
-            paper = paper_success(name, self.worlds)
-            extra = "" if paper is None else f" ({paper:.0%})"
+            paper_rate = paper_success(name, self.worlds)
+            extra = "" if paper_rate is None else f" ({paper_rate:.0%})"
             rates.append(f"{self.success_rate(name):.0%}{extra}")
         lines.append("| Success (valid) rate | " + " | ".join(rates) + " |")
         lines += ["", "In brackets: the paper's Table 7 verdict (one run per map)."]

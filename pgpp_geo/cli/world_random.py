@@ -137,7 +137,7 @@ def _random(args: argparse.Namespace) -> int:
     if out.suffix.lower() in (".toml", ".json"):
         if args.count != 1:
             raise ParameterError(f"{out}: one file holds one world; name a folder for --count")
-        world = random_world(args.size, args.obstacles, args.seed, **options)  # type: ignore[arg-type]
+        world = random_world(args.size, args.obstacles, args.seed, **options)
         out.parent.mkdir(parents=True, exist_ok=True)
         save_world(world, out)
         files = [out]
