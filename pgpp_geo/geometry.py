@@ -22,7 +22,7 @@ def _finite_pair(name: str, value: tuple[float, float]) -> tuple[float, float]:
     pair = tuple(float(v) for v in value)
     if len(pair) != 2 or not all(math.isfinite(v) for v in pair):
         raise GeometryError(f"{name}: must be two finite numbers, got {value!r}")
-    return pair  # type: ignore[return-value]
+    return pair[0], pair[1]
 
 
 @dataclass(frozen=True)
