@@ -103,7 +103,7 @@ def _bounds4(bounds: Sequence[float]) -> tuple[float, float, float, float]:
             f"bounds: must be (width, height) > 0 or (xmin, ymin, xmax, ymax) with "
             f"xmin < xmax and ymin < ymax, got {bounds!r}"
         )
-    return b  # type: ignore[return-value]
+    return b[0], b[1], b[2], b[3]
 
 
 def _positive(name: str, value: object, low: float = 0.0, strict: bool = True) -> float:
