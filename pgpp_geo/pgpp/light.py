@@ -11,6 +11,8 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from pgpp_geo.geometry import Circle
+
 if TYPE_CHECKING:
     from pgpp_geo.geometry import Obstacle
     from pgpp_geo.pgpp.params import PGPPParams
@@ -463,7 +465,7 @@ def segments_meet(obstacle: Obstacle, starts: np.ndarray, steps: np.ndarray) -> 
     -------
     (n,) bool
     """
-    if obstacle.kind == "circle":
+    if isinstance(obstacle, Circle):
         c = np.asarray(obstacle.center)
         dd = (steps * steps).sum(axis=1)
         t = np.divide(((c - starts) * steps).sum(axis=1), dd, out=np.zeros(len(dd)), where=dd > 0)
