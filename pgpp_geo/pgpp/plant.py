@@ -217,7 +217,7 @@ class Plant:
         i0, j0 = max(i0, -1), max(j0, -1)
         i1, j1 = min(i1, nx), min(j1, ny)
         occupied = self.raster.blocked_window(int(i0), int(j0), int(i1), int(j1)).view(np.int8)
-        index = np.full(occupied.shape, -1, dtype=np.int64)
+        index: np.ndarray = np.full(occupied.shape, -1, dtype=np.int64)
         if shape[0]:
             a, b = w0[0] - i0, w0[1] - j0
             index[a : a + shape[0], b : b + shape[1]] = self.index
