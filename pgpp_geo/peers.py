@@ -110,7 +110,8 @@ def _plan(
         checker = checker_for(world)
         checks = [0]
 
-        class FclMotionValidator(ob.MotionValidator):
+        # ompl's classes come from a runtime import: a base the checker cannot see.
+        class FclMotionValidator(ob.MotionValidator):  # type: ignore[name-defined]
             """A motion is valid when its straight segment is free (exact fcl test)."""
 
             def checkMotion(self, a: Any, b: Any, *last_valid: Any) -> bool:
