@@ -60,6 +60,7 @@ def plot_results(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle as CirclePatch
+    from matplotlib.patches import Patch
     from matplotlib.patches import Polygon as PolygonPatch
 
     if isinstance(results, PlanResult):
@@ -67,6 +68,7 @@ def plot_results(
     xmin, ymin, xmax, ymax = world.bounds
     fig, ax = plt.subplots(figsize=(8, 8 * (ymax - ymin) / (xmax - xmin) + 0.6))
     for oid, o in zip(world.obstacle_ids, world.obstacles, strict=True):
+        patch: Patch
         if isinstance(o, Circle):
             patch = CirclePatch(o.center, o.radius)
         else:
