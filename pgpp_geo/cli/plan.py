@@ -274,8 +274,8 @@ def _summary(world_file: str, result: PlanResult, args: argparse.Namespace) -> s
         f"{world_file}: {result.planner} {result.status.value}",
         f"  iterations {result.iterations}, time {result.time_s:.3f} s",
     ]
-    if len(result.path):
-        v = result.validation
+    v = result.validation
+    if len(result.path) and v is not None:  # a path always has its validation
         verdict = "valid" if result.valid else f"INVALID ({len(v.hits)} bad segment(s))"
         lines.append(
             f"  path: {len(result.path)} points, length {result.length:.2f}, {verdict}, "
