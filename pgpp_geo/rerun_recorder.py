@@ -232,7 +232,7 @@ class RerunRecorder:
                     [grpc_port, web_port],
                 )
                 self.viewer_url = (
-                    f"http://127.0.0.1:{web_port}/?url={quote(self.grpc_url, safe='')}"
+                    f"http://127.0.0.1:{web_port}/?url={quote(self.grpc_url or '', safe='')}"
                 )
                 if open_browser:
                     import webbrowser
@@ -476,7 +476,9 @@ class RerunRecorder:
                 rec.log(f"world/{name}", rr.Clear(recursive=False))
 
         path = np.asarray(result.path, dtype=float).reshape(-1, 2)
-        segments = np.stack([path[:-1], path[1:]], axis=1) if len(path) > 1 else np.empty((0, 2, 2))
+        segments: np.ndarray = (
+            np.stack([path[:-1], path[1:]], axis=1) if len(path) > 1 else np.empty((0, 2, 2))
+        )
         colors = np.tile(np.array(PATH_OK_COLOR, dtype=np.uint8), (len(segments), 1))
         hits = list(result.validation.hits) if result.validation is not None else []
         hit_segments = np.array([h.segment for h in hits], dtype=int)
@@ -519,6 +521,7 @@ class RerunRecorder:
             rec.set_sinks(rr.GrpcSink(self.grpc_url))
         except (RuntimeError, OSError) as exc:
             raise RecordingError(f"{self.path}: cannot finish: {exc}", self.path) from exc
+        assert self.path is not None  # only a recording with a file has a footer to write
         _verify_file(self.path)
 
     def open_at(self, iteration: int) -> None:
