@@ -236,6 +236,13 @@ def _write_figures(
 
     from pgpp_geo.plot import plot_results
 
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        why = "matplotlib is not installed (pip install 'pgpp_geo[plot]')"
+        bench.figure_errors.update(dict.fromkeys(bench.worlds, why))
+        print(f"pgpp bench: figures not written: {why}", file=sys.stderr)
+        return
     stems = file_stems(bench.worlds)
     for world, wname in zip(loaded, bench.worlds, strict=True):
         png = out / f"{stems[wname]}.png"
