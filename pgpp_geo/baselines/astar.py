@@ -145,6 +145,7 @@ class _Search:
         f = h0
 
         def flush() -> None:
+            assert recorder is not None  # flushed only when recording
             k = (self.expanded - 1) // record_every
             recorder.set_iteration(k)
             recorder.points(f"{name}/expanded/{k:05d}", np.array([self.position(n) for n in batch]))
@@ -160,7 +161,9 @@ class _Search:
             if node in closed:
                 continue
             if node == _GOAL:
-                outcome = (self.chain(self.parent[_GOAL]), PlanStatus.SOLVED, g[_GOAL])
+                parent = self.parent[_GOAL]
+                assert parent is not None  # the goal was pushed with its parent
+                outcome = (self.chain(parent), PlanStatus.SOLVED, g[_GOAL])
                 break
             if max_iterations is not None and self.expanded >= max_iterations:
                 outcome = (None, PlanStatus.ITERATION_LIMIT, math.inf)
