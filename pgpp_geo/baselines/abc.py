@@ -114,7 +114,7 @@ def plan_abc(
     n_sources = colony // 2
     name = "abc"
     recording = recorder is not None and recorder.enabled
-    if recording:
+    if recording and recorder is not None:
         recorder.begin(world, name)
     t0 = time.perf_counter()
     trivial = trivial_result(world, name, seed, recorder, t0)
@@ -162,7 +162,7 @@ def plan_abc(
             trials[worst] = 0
             evaluations += 1
             scouts += 1
-        if recording:
+        if recording and recorder is not None:
             recorder.set_iteration(generation)
             _, length, threat = problem.evaluate(best_x)
             recorder.lines("abc/best", [problem.decode(best_x)])
@@ -191,6 +191,6 @@ def plan_abc(
             "scouts": scouts,
         },
     )  # fmt: skip
-    if recording:
+    if recording and recorder is not None:
         recorder.end(result)
     return result
