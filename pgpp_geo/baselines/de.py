@@ -111,7 +111,7 @@ def plan_de(
         raise ParameterError(f"strategy: must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     name = "de"
     recording = recorder is not None and recorder.enabled
-    if recording:
+    if recording and recorder is not None:
         recorder.begin(world, name)
     t0 = time.perf_counter()
     trivial = trivial_result(world, name, seed, recorder, t0)
@@ -132,6 +132,7 @@ def plan_de(
     generation = [0]
 
     def callback(intermediate_result: OptimizeResult) -> None:
+        assert recorder is not None  # the callback is passed only when recording
         recorder.set_iteration(generation[0])
         generation[0] += 1
         cost, length, threat = problem.evaluate(intermediate_result.x)
@@ -175,6 +176,6 @@ def plan_de(
             "converged": bool(res.success),
         },
     )  # fmt: skip
-    if recording:
+    if recording and recorder is not None:
         recorder.end(result)
     return result
