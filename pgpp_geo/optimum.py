@@ -731,7 +731,7 @@ def plan_optimal(
     # Grow (and maybe refuse) before the recorder begins: a refused plan records nothing.
     prepared = _prepare(world, margin) if status is None else None
     before = time.perf_counter() - t0
-    if recording:
+    if recording and recorder is not None:
         recorder.begin(world, "optimal")
     t0 = time.perf_counter()
     if prepared is None:
@@ -739,7 +739,7 @@ def plan_optimal(
             world,
             "optimal",
             None,
-            failure=status,
+            failure=status if status is not None else PlanStatus.NO_PATH,  # status is set here
             iterations=0,
             time_s=before + time.perf_counter() - t0,
             seed=seed,
@@ -747,7 +747,7 @@ def plan_optimal(
     else:
         path, length, settled, graph, used_margin = _solve(world, *prepared, arc_tolerance)
         elapsed = before + time.perf_counter() - t0
-        if recording:
+        if recording and recorder is not None:
             recorder.set_iteration(0)
             recorder.points("optimal/nodes", graph.xy)
             segments = np.isnan(graph.edge_arc)
@@ -769,6 +769,6 @@ def plan_optimal(
                 "edges": graph.edge_count,
             },
         )
-    if recording:
+    if recording and recorder is not None:
         recorder.end(result)
     return result
