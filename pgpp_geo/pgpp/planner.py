@@ -154,7 +154,7 @@ class _Growth:
             )
             if self.recorder is not None:
                 self.recording = IterationRecorder(
-                    self.recorder, self.raster, self.light, self.params, self.gravity
+                    self.recorder, self.raster, self.lit, self.params, self.gravity
                 )
             status, reached = self._grow()
             if reached is not None:
@@ -178,9 +178,21 @@ class _Growth:
             },
         )
 
+    @property
+    def grown(self) -> Plant:
+        """The plant, for the steps after the seed has germinated."""
+        assert self.plant is not None, "the seed has not germinated"
+        return self.plant
+
+    @property
+    def lit(self) -> LightModel:
+        """The reference light model, made for the polygon and grid shadows and recordings."""
+        assert self.light is not None, "no reference light model for exact shadows"
+        return self.light
+
     def _branches(self) -> tuple[np.ndarray, ...]:
         """Each bud's cells from its germination cell, as world polylines."""
-        return branch_lines(self.plant, self.raster)
+        return branch_lines(self.grown, self.raster)
 
     def _seed_cell(self) -> tuple[int, int] | None:
         """Where the seed germinates: the nearest free cell whose centre the start sees.
@@ -227,9 +239,9 @@ class _Growth:
         return bool(((self.reach_cells == cell).all(axis=1)).any())
 
     def _grow(self) -> tuple[PlanStatus | None, int | None]:
-        if self._reaches(self.plant.seed_cell):
+        if self._reaches(self.grown.seed_cell):
             return None, 0
-        plant, p = self.plant, self.params
+        plant, p = self.grown, self.params
         light = LightKernel(self.world, self.raster, p)
         fparams = fparams_for(p, self.world, self.cell_size, self.gravity, self.tolerance)
         iparams = np.array(
@@ -283,9 +295,10 @@ class _Growth:
         Returns sums (n, 12), alpha (n,) and best (n,) (the order of the kernel's scratch),
         ties already broken by the generator.
         """
-        keys = np.sort(cell_keys(self.plant.cells))
-        cells = self.plant.bud_cell[self.plant.live_buds()]
-        fields = [self.light.field(c, keys, self.rng) for c in cells]
+        plant = self.grown
+        keys = np.sort(cell_keys(plant.cells))
+        cells = plant.bud_cell[plant.live_buds()]
+        fields = [self.lit.field(c, keys, self.rng) for c in cells]
         return (
             np.array([f.sums for f in fields]).reshape(-1, 12),
             np.array([f.alpha for f in fields]),
@@ -295,10 +308,11 @@ class _Growth:
     # -- step 6 --------------------------------------------------------------------------
 
     def _path_to(self, row: int) -> np.ndarray:
-        lineage = self.plant.lineage(row)
-        points = self.raster.cell_centers(self.plant.cells[lineage])
+        plant = self.grown
+        lineage = plant.lineage(row)
+        points = self.raster.cell_centers(plant.cells[lineage])
         if self.params.path_output in ("growth_points", "taut"):
-            points = self._chords(points, self.plant.knot[lineage].copy())
+            points = self._chords(points, plant.knot[lineage].copy())
         if not np.array_equal(points[0], self.start):
             points = np.vstack([self.start, points])
         if not np.array_equal(points[-1], self.goal):
