@@ -28,6 +28,7 @@ import numpy as np
 import shapely
 
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.geometry import Circle, Rectangle
 from pgpp_geo.world import World
 
 __all__ = [
@@ -167,14 +168,14 @@ class Raster:
 
     def _prepare_obstacles(self) -> None:
         """Arrays of circle and rectangle parameters, for tests broadcast over cells."""
-        circles = [o for o in self.world.obstacles if o.kind == "circle"]
-        rects = [o for o in self.world.obstacles if o.kind == "rectangle"]
-        self._circ_center = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
-        self._circ_r2 = np.array([c.radius**2 for c in circles], dtype=float)
-        self._circ_bounds = np.array([c.bounds for c in circles], dtype=float).reshape(-1, 4)
+        circles = [o for o in self.world.obstacles if isinstance(o, Circle)]
+        rects = [o for o in self.world.obstacles if isinstance(o, Rectangle)]
+        self._circ_center = np.array([c.center for c in circles], dtype=np.float64).reshape(-1, 2)
+        self._circ_r2 = np.array([c.radius**2 for c in circles], dtype=np.float64)
+        self._circ_bounds = np.array([c.bounds for c in circles], dtype=np.float64).reshape(-1, 4)
         # Rectangles as the same corner polygons shapely sees (to_shapely uses .corners):
         # counter-clockwise, so the inside is left of every edge.
-        corners = np.array([r.corners for r in rects], dtype=float).reshape(-1, 4, 2)
+        corners = np.array([r.corners for r in rects], dtype=np.float64).reshape(-1, 4, 2)
         self._rect_start = corners
         self._rect_edge = np.roll(corners, -1, axis=1) - corners
         # Largest growth of the edge cross product over a square of half side 1.
@@ -303,10 +304,10 @@ class Raster:
         if self._grid is not None:
             view = self._grid[a0 : a1 + 1, b0 : b1 + 1]
             if (view < 0).any():
-                ti, tj = np.meshgrid(
+                gi, gj = np.meshgrid(
                     np.arange(a0 // t, a1 // t + 1), np.arange(b0 // t, b1 // t + 1), indexing="ij"
                 )
-                self._fill_dense(np.stack([ti.ravel(), tj.ravel()], axis=1))
+                self._fill_dense(np.stack([gi.ravel(), gj.ravel()], axis=1))
             np.equal(view, 1, out=target)
             return out
         for ti in range(a0 // t, a1 // t + 1):
@@ -441,7 +442,7 @@ def obstacle_gaps(world: World) -> np.ndarray:
         return np.empty(0)
     shapes = [
         shapely.Point(o.center).buffer(o.radius, quad_segs=4)
-        if o.kind == "circle"
+        if isinstance(o, Circle)
         else o.to_shapely()
         for o in world.obstacles
     ]
@@ -506,7 +507,9 @@ def connects(raster: Raster, a: tuple[float, float], b: tuple[float, float]) -> 
     return bool(labels[ends[0, 0], ends[0, 1]] == labels[ends[1, 0], ends[1, 1]])
 
 
-def raster_for(world: World, cell_size: float, mode: str = "conservative") -> Raster:
+def raster_for(
+    world: World, cell_size: float, mode: Literal["conservative", "center"] = "conservative"
+) -> Raster:
     """The raster of ``world`` at this resolution, built once and cached on the world.
 
     Tiles once rasterised serve every later plan on the same world (as
