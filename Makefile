@@ -17,8 +17,10 @@ demo: $(STAMP)
 	$(BIN)/pgpp world check worlds/paper/*
 	$(BIN)/pgpp plan worlds/paper/circles-1.toml --seed 1 --out out/demo --rerun out/demo/plan.rrd
 
-# Lint, format check and the whole test suite.
+# Lint, format check, type check (mypy, configured in pyproject.toml) and the whole test
+# suite (the tests and the docstring examples).
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
