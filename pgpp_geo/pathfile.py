@@ -26,6 +26,8 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.errors import PathFileError
+from pgpp_geo.files import NotARegularFile, read_regular_file
+from pgpp_geo.text import shown
 
 __all__ = ["load_path", "save_path_csv", "save_path_json"]
 
@@ -48,15 +50,19 @@ def _parse_csv(file: str | os.PathLike[str], text: str) -> np.ndarray:
         seen_data = True
         where = f"line {number}"
         if len(fields) != 2:
-            raise _fail(file, where, f"expected 2 columns 'x,y', got {len(fields)}: {line!r}")
+            raise _fail(
+                file, where, f"expected 2 columns 'x,y', got {len(fields)}: {shown(repr(line))}"
+            )
         values = []
         for name, field in zip("xy", fields, strict=True):
             try:
                 value = float(field)
             except ValueError:
-                raise _fail(file, where, f"{name}: expected a number, got {field!r}") from None
+                raise _fail(
+                    file, where, f"{name}: expected a number, got {shown(repr(field))}"
+                ) from None
             if not math.isfinite(value):
-                raise _fail(file, where, f"{name}: must be finite, got {field!r}")
+                raise _fail(file, where, f"{name}: must be finite, got {shown(repr(field))}")
             values.append(value)
         rows.append((values[0], values[1]))
     if not rows:
@@ -64,15 +70,37 @@ def _parse_csv(file: str | os.PathLike[str], text: str) -> np.ndarray:
     return np.array(rows, dtype=float)
 
 
+def _reject_duplicates(file: str | os.PathLike[str]) -> Any:
+    # JSON keeps the last of two equal keys silently; the world loader rejects them: so here.
+    def hook(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in pairs:
+            if key in out:
+                raise _fail(file, shown(key), "duplicate key")
+            out[key] = value
+        return out
+
+    return hook
+
+
 def _parse_json(file: str | os.PathLike[str], text: str) -> np.ndarray:
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, object_pairs_hook=_reject_duplicates(file))
     except json.JSONDecodeError as exc:
         raise _fail(file, f"line {exc.lineno}", f"invalid JSON: {exc.msg}") from None
+    except RecursionError:
+        raise _fail(file, "", "JSON nested too deeply (a path file needs 3 levels)") from None
+    except ValueError as exc:  # an integer beyond Python's 4300-digit limit
+        if isinstance(exc, PathFileError):
+            raise
+        raise _fail(file, "", f"cannot parse: {exc}") from None
     key = "path"
     if isinstance(doc, dict):
         if "path" not in doc:
-            raise _fail(file, "", f"expected a 'path' key, got keys {sorted(doc)}")
+            keys = sorted(doc)
+            listed = ", ".join(shown(repr(k)) for k in keys[:10])
+            more = f" and {len(keys) - 10:,} more" if len(keys) > 10 else ""
+            raise _fail(file, "", f"expected a 'path' key, got keys [{listed}]{more}")
         points = doc["path"]
     else:
         key, points = "", doc
@@ -84,15 +112,35 @@ def _parse_json(file: str | os.PathLike[str], text: str) -> np.ndarray:
     for k, pair in enumerate(points):
         where = f"{key}[{k}]"
         if not isinstance(pair, list) or len(pair) != 2:
-            raise _fail(file, where, f"expected a pair [x, y], got {pair!r}")
+            raise _fail(file, where, f"expected a pair [x, y], got {_brief(pair)}")
+        values = []
         for j, value in enumerate(pair):
             # bool is an int subclass in Python; true/false in a path is a mistake.
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise _fail(file, f"{where}[{j}]", f"expected a number, got {value!r}")
-            if not math.isfinite(value):
+                raise _fail(file, f"{where}[{j}]", f"expected a number, got {_brief(value)}")
+            try:
+                x = float(value)
+            except OverflowError:  # an integer of hundreds of digits
+                digits = len(str(abs(value)))
+                raise _fail(
+                    file, f"{where}[{j}]", f"must be finite, got an integer of {digits} digits"
+                ) from None
+            if not math.isfinite(x):
                 raise _fail(file, f"{where}[{j}]", f"must be finite, got {value!r}")
-        rows.append((float(pair[0]), float(pair[1])))
+            values.append(x)
+        rows.append((values[0], values[1]))
     return np.array(rows, dtype=float)
+
+
+def _brief(value: Any) -> str:
+    """A JSON value for a message: short ones as written, long ones cut."""
+    if isinstance(value, list):
+        if len(value) <= 4 and not any(isinstance(v, list | dict) for v in value):
+            return shown(repr(value))
+        return f"a list of {len(value):,} item{'s' if len(value) != 1 else ''}"
+    if isinstance(value, dict):
+        return f"an object of {len(value):,} key{'s' if len(value) != 1 else ''}"
+    return shown(repr(value))
 
 
 def load_path(path: str | os.PathLike[str]) -> np.ndarray:
@@ -112,14 +160,20 @@ def load_path(path: str | os.PathLike[str]) -> np.ndarray:
     ------
     PathFileError
         Naming the file, the line (CSV) or key (JSON) and the problem: non-numeric or
-        non-finite value, wrong column count, no points, invalid JSON, not UTF-8.
+        non-finite value (an integer too large for a float included), wrong column count,
+        no points, invalid or too deeply nested JSON, a duplicate key, not UTF-8, not a
+        regular file (a FIFO or a device, refused before reading: it could block).
     OSError
         The file cannot be read.
     """
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = read_regular_file(path).decode("utf-8")
     except UnicodeDecodeError as exc:
         raise _fail(path, "", f"not UTF-8 text (byte {exc.start}): {exc.reason}") from None
+    except NotARegularFile as exc:
+        raise _fail(path, "", f"is {exc.kind}, not a regular file") from None
+    # A byte order mark is not part of the text (Windows editors write one).
+    text = text.removeprefix("\ufeff")
     suffix = Path(path).suffix.lower()
     if suffix == ".json" or (suffix != ".csv" and text.lstrip()[:1] in ("{", "[")):
         return _parse_json(path, text)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import itertools
 import math
 from dataclasses import dataclass
@@ -14,8 +15,9 @@ from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.geometry import Circle, Obstacle
+from pgpp_geo.limits import bounds_problem, coordinate_problem, extent_problem, world_size
 
-__all__ = ["BoxGrid", "World", "box_slack"]
+__all__ = ["BoxGrid", "World", "box_slack", "obstacle_range_problem"]
 
 # BoxGrid sizing: aim at no more than this many cells per item (so an empty world, or one of
 # tiny obstacles, still gets a small grid) ...
@@ -30,8 +32,28 @@ def box_slack(*scales: float) -> float:
 
     Corners, membership and closed-form distances are all within a few ulps (about 1e-16
     relative) of the truth; 1e-9 relative is far above that and far below any geometry here.
+    Relative to the largest scale only, so a world of any size (docs/worldfile.md, "Numeric
+    range") gets the same relative padding; never 0.
     """
-    return 1e-9 * (1.0 + max((abs(s) for s in scales), default=0.0))
+    return max(1e-9 * max((abs(s) for s in scales), default=0.0), 1e-300)
+
+
+def obstacle_range_problem(o: Obstacle, size: float) -> tuple[str, str] | None:
+    """``(field, message)`` when obstacle ``o`` lies outside the supported numeric range of a
+    world of size ``size`` (:mod:`pgpp_geo.limits`), else None; ``field`` is a key path
+    inside the obstacle such as ``center[0]`` or ``size[1]``."""
+    for k, v in enumerate(o.center):
+        problem = coordinate_problem(v, size)
+        if problem:
+            return f"center[{k}]", problem
+    if isinstance(o, Circle):
+        problem = extent_problem(o.radius, size)
+        return ("radius", problem) if problem else None
+    for k, v in enumerate(o.size):
+        problem = extent_problem(v, size)
+        if problem:
+            return f"size[{k}]", problem
+    return None
 
 
 class BoxGrid:
@@ -75,6 +97,8 @@ class BoxGrid:
         sizes = np.maximum(self.boxes[:, 2] - self.boxes[:, 0], self.boxes[:, 3] - self.boxes[:, 1])
         cell = float(np.median(sizes)) if m else max(width, height)
         cell = max(cell, math.sqrt(width * height / (CELLS_PER_ITEM * max(m, 1))))
+        # A long thin extent would still get ceil(width / cell) cells along it: bound that too.
+        cell = max(cell, max(width, height) / (CELLS_PER_ITEM * max(m, 1)))
         while True:
             self.cell = cell
             self.nx = max(1, math.ceil(width / cell))
@@ -321,16 +345,28 @@ class World:
             raise GeometryError(f"bounds: must be four finite numbers, got {self.bounds!r}")
         if not (b[0] < b[2] and b[1] < b[3]):
             raise GeometryError(f"bounds: need xmin < xmax and ymin < ymax, got {b!r}")
+        problem = bounds_problem(b)  # type: ignore[arg-type]
+        if problem:
+            raise GeometryError(f"bounds: {problem}")
         object.__setattr__(self, "bounds", b)
         for name in ("start", "goal"):
             p = tuple(float(v) for v in getattr(self, name))
             if len(p) != 2 or not all(math.isfinite(v) for v in p):
                 raise GeometryError(f"{name}: must be two finite numbers, got {p!r}")
+            for k, v in enumerate(p):
+                problem = coordinate_problem(v, world_size(b))  # type: ignore[arg-type]
+                if problem:
+                    raise GeometryError(f"{name}[{k}]: {problem}")
             object.__setattr__(self, name, p)
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        size = world_size(b)  # type: ignore[arg-type]
+        for k, o in enumerate(self.obstacles):
+            found = obstacle_range_problem(o, size)
+            if found:
+                raise GeometryError(f"obstacles[{k}].{found[0]}: {found[1]}")
         ids = self.obstacle_ids
         if len(set(ids)) != len(ids):
-            dup = sorted({i for i in ids if ids.count(i) > 1})
+            dup = sorted(i for i, n in collections.Counter(ids).items() if n > 1)
             raise GeometryError(f"obstacles: ids must be unique, repeated: {dup}")
 
     @property

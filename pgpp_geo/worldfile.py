@@ -36,8 +36,11 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.errors import GeometryError, WorldFileError
+from pgpp_geo.files import NotARegularFile, read_regular_file
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
-from pgpp_geo.world import World
+from pgpp_geo.limits import bounds_problem, world_size
+from pgpp_geo.text import SHOWN_LIMIT, printable
+from pgpp_geo.world import World, obstacle_range_problem
 
 __all__ = ["dumps_world", "load_world", "loads_world", "save_world"]
 
@@ -60,7 +63,7 @@ def _describe(value: Any) -> str:
     if isinstance(value, int | float):
         return repr(value)
     if isinstance(value, str):
-        return f"{json.dumps(value, ensure_ascii=False)} (a string)"
+        return f"{_quoted(value)} (a string)"
     if isinstance(value, list):
         return f"an array of {len(value)} item{'s' if len(value) != 1 else ''}"
     if isinstance(value, dict):
@@ -68,6 +71,21 @@ def _describe(value: Any) -> str:
     if value is None:
         return "null"
     return f"{value!r} (a {type(value).__name__})"
+
+
+def _quoted(text: str) -> str:
+    """A string from the file in double quotes, escaped and cut for a message."""
+    if len(text) <= SHOWN_LIMIT:
+        return printable(json.dumps(text, ensure_ascii=False))
+    head = printable(json.dumps(text[:SHOWN_LIMIT], ensure_ascii=False)[:-1])
+    return f'{head}..." ({len(text):,} characters)'
+
+
+def _key_name(key: str) -> str:
+    """A key from the file for a key path: as written when plain, else quoted and cut."""
+    if re.fullmatch(r"[A-Za-z0-9_-]{1,80}", key):
+        return key
+    return _quoted(key)
 
 
 def _fmt(x: float) -> str:
@@ -89,9 +107,13 @@ class _Reader:
     ) -> None:
         for key in table:
             if key not in allowed:
-                close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+                close = (
+                    difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+                    if len(key) <= SHOWN_LIMIT
+                    else []
+                )
                 hint = f"; did you mean {close[0]!r}?" if close else ""
-                path = f"{where}.{key}" if where else key
+                path = f"{where}.{_key_name(key)}" if where else _key_name(key)
                 raise self.fail(path, f"unknown key{what}{hint} (allowed: {', '.join(allowed)})")
 
     def number(self, value: Any, key: str) -> float:
@@ -163,12 +185,15 @@ class _Reader:
             raise self.fail(f"{key}.type", 'missing (expected "circle" or "rectangle")')
         kind = self.text(value["type"], f"{key}.type")
         if kind not in OBSTACLE_KEYS:
-            close = difflib.get_close_matches(kind, OBSTACLE_KEYS, n=1, cutoff=0.6)
+            close = (
+                difflib.get_close_matches(kind, OBSTACLE_KEYS, n=1, cutoff=0.6)
+                if len(kind) <= SHOWN_LIMIT
+                else []
+            )
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise self.fail(
                 f"{key}.type",
-                f'unknown obstacle type {json.dumps(kind)}{hint} (expected "circle" or '
-                f'"rectangle")',
+                f'unknown obstacle type {_quoted(kind)}{hint} (expected "circle" or "rectangle")',
             )
         self.check_keys(value, OBSTACLE_KEYS[kind], key, f" for a {kind}")
         for required in REQUIRED_OBSTACLE_KEYS[kind]:
@@ -204,6 +229,10 @@ class _Reader:
                 raise self.fail(required, "missing (required)")
         name = self.text(data["name"], "name") if "name" in data else default_name
         bounds = self.bounds(data["bounds"])
+        problem = bounds_problem(bounds)
+        if problem:
+            raise self.fail("bounds", problem)
+        size = world_size(bounds)
         start = self.point(data["start"], "start", bounds)
         goal = self.point(data["goal"], "goal", bounds)
         raw = data.get("obstacles", [])
@@ -212,6 +241,10 @@ class _Reader:
                 "obstacles", f"must be an array of tables ([[obstacles]]), got {_describe(raw)}"
             )
         obstacles = tuple(self.obstacle(o, f"obstacles[{k}]") for k, o in enumerate(raw))
+        for k, o in enumerate(obstacles):
+            found = obstacle_range_problem(o, size)
+            if found:
+                raise self.fail(f"obstacles[{k}].{found[0]}", found[1])
         seen: dict[str, int] = {}
         for k, o in enumerate(obstacles):
             oid = o.id if o.id is not None else str(k)
@@ -220,14 +253,14 @@ class _Reader:
                 if o.id is None:
                     raise self.fail(
                         f"obstacles[{k}]",
-                        f"has no id, and its index name {json.dumps(oid)} is already the id of "
+                        f"has no id, and its index name {_quoted(oid)} is already the id of "
                         f"obstacles[{j}]; give it an id",
                     )
                 how = (
                     "has the same id" if obstacles[j].id is not None else "is named so by its index"
                 )
                 raise self.fail(
-                    f"obstacles[{k}].id", f"duplicate id {json.dumps(oid)} (obstacles[{j}] {how})"
+                    f"obstacles[{k}].id", f"duplicate id {_quoted(oid)} (obstacles[{j}] {how})"
                 )
             seen[oid] = k
         try:
@@ -242,7 +275,7 @@ class _Reader:
                     raise self.fail(
                         key,
                         f"[{_fmt(p[0])}, {_fmt(p[1])}] lies inside or on the edge of obstacle "
-                        f"{json.dumps(inside[0])} (obstacles[{k}], a {world.obstacles[k].kind})",
+                        f"{_quoted(inside[0])} (obstacles[{k}], a {world.obstacles[k].kind})",
                     )
         return world
 
@@ -253,7 +286,7 @@ def _reject_duplicate_keys(source: str) -> Callable[[list[tuple[str, Any]]], dic
         out: dict[str, Any] = {}
         for key, value in pairs:
             if key in out:
-                raise WorldFileError(source, key, "duplicate key")
+                raise WorldFileError(source, _key_name(key), "duplicate key")
             out[key] = value
         return out
 
@@ -261,6 +294,17 @@ def _reject_duplicate_keys(source: str) -> Callable[[list[tuple[str, Any]]], dic
 
 
 def _parse(text: str, source: str, fmt: str) -> Any:
+    try:
+        return _parse_text(text, source, fmt)
+    except RecursionError:
+        # Both parsers recurse once per nesting level; a world file needs four (the document,
+        # the obstacles array, an obstacle, its centre).
+        raise WorldFileError(
+            source, "", f"{fmt.upper()} nested too deeply (a world file needs 4 levels)"
+        ) from None
+
+
+def _parse_text(text: str, source: str, fmt: str) -> Any:
     if fmt == "toml":
         try:
             return tomllib.loads(text)
@@ -332,6 +376,8 @@ def loads_world(
     >>> w.bounds, len(w.obstacles)
     ((0.0, 0.0, 10.0, 10.0), 0)
     """
+    # A byte order mark is not part of the document (Windows editors write one).
+    text = text.removeprefix("\ufeff")
     data = _parse(text, source, fmt)
     return _Reader(source).world(data, Path(source).stem, require_free_endpoints)
 
@@ -358,11 +404,13 @@ def load_world(path: str | Path, *, require_free_endpoints: bool = True) -> Worl
     source = str(path)
     p = Path(path)
     try:
-        raw = p.read_bytes()
+        raw = read_regular_file(p)
     except FileNotFoundError as exc:
         raise WorldFileError(source, "", "no such file") from exc
     except IsADirectoryError as exc:
         raise WorldFileError(source, "", "is a directory, not a world file") from exc
+    except NotARegularFile as exc:
+        raise WorldFileError(source, "", f"is {exc.kind}, not a regular file") from exc
     except OSError as exc:
         raise WorldFileError(source, "", f"cannot read: {exc.strerror or exc}") from exc
     try:

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from pgpp_geo.cli import main
 from pgpp_geo.errors import WorldFileError
 from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.world import World
+from pgpp_geo.world import World, obstacle_range_problem
 from pgpp_geo.worldfile import dumps_world, load_world, loads_world, save_world
 
 BROKEN = Path(__file__).parent / "broken_worlds"
@@ -292,6 +292,10 @@ ids = st.one_of(st.none(), st.text(min_size=1, max_size=8).filter(str.strip))
 def worlds(draw: st.DrawFn) -> World:
     x0, y0 = draw(finite), draw(finite)
     w, h = draw(positive), draw(positive)
+    # Inside the supported numeric range (pgpp_geo.limits): the aspect, and coordinates
+    # within 1e5 world sizes.
+    w, h = max(w, h * 2e-6), max(h, w * 2e-6)
+    x0, y0 = (max(-1e4 * max(w, h), min(1e4 * max(w, h), v)) for v in (x0, y0))
     # Keep xmax > xmin after rounding: widths tiny next to a huge xmin would vanish.
     x1, y1 = x0 + max(w, abs(x0) * 1e-9 + 1e-9), y0 + max(h, abs(y0) * 1e-9 + 1e-9)
 
@@ -308,11 +312,13 @@ def worlds(draw: st.DrawFn) -> World:
             continue
         used.add(name)
         if draw(st.booleans()):
-            obstacles.append(Circle((draw(finite), draw(finite)), draw(positive), id=oid))
+            o = Circle((draw(finite), draw(finite)), draw(positive), id=oid)
         else:
             angle = draw(st.floats(-720, 720))
             size = (draw(positive), draw(positive))
-            obstacles.append(Rectangle((draw(finite), draw(finite)), size, angle, id=oid))
+            o = Rectangle((draw(finite), draw(finite)), size, angle, id=oid)
+        if obstacle_range_problem(o, max(x1 - x0, y1 - y0)) is None:
+            obstacles.append(o)
     # An id-less obstacle is named by its index, so a later explicit id may not reuse it.
     names = [o.id if o.id is not None else str(k) for k, o in enumerate(obstacles)]
     if len(set(names)) != len(names):
@@ -341,14 +347,22 @@ def test_round_trip_files(tmp_path_factory: pytest.TempPathFactory, world: World
 
 
 def test_round_trip_keeps_negative_zero_and_large_values() -> None:
+    # The edges of the supported range (pgpp_geo.limits): world sizes near 1e100 and 1e-100.
     world = World(
-        (-0.0, -1e300, 1e300, 1e300),
+        (-0.0, -4e99, 5e99, 4e99),
         (-0.0, 0.0),
         (2.0**60, 0.5),
-        (Circle((5.0, -0.0), 5e-324, id="tiny"),),
+        (Circle((2e99, -3e99), 1e91, id="large"),),
+    )
+    small = World(
+        (-0.0, 0.0, 1e-90, 1e-90),
+        (-0.0, 0.0),
+        (1e-91, 5e-91),
+        (Circle((5e-91, -0.0), 1.5e-99, id="tiny"),),
     )
     for fmt in ("toml", "json"):
         back = loads_world(dumps_world(world, fmt), fmt=fmt)
         assert math.copysign(1.0, back.bounds[0]) == -1.0
         assert back.goal[0] == 2.0**60
         assert back == world
+        assert loads_world(dumps_world(small, fmt), fmt=fmt) == small

@@ -11,6 +11,7 @@ import shapely
 from pgpp_geo.cli.world_random import register_random
 from pgpp_geo.errors import WorldFileError
 from pgpp_geo.geometry import Circle
+from pgpp_geo.text import printable, shown
 from pgpp_geo.world import World
 from pgpp_geo.worldfile import load_world
 
@@ -48,17 +49,24 @@ def _check(args: argparse.Namespace) -> int:
     checked = 0
     for path in args.files:
         if Path(path).suffix.lower() not in WORLD_SUFFIXES:
-            print(f"SKIP  {path} (not a .toml or .json world file)")
+            print(f"SKIP  {printable(path)} (not a .toml or .json world file)")
             continue
         checked += 1
         try:
             world = load_world(path, require_free_endpoints=not args.allow_blocked_endpoints)
         except WorldFileError as exc:
             broken += 1
-            print(f"FAIL  {exc}")
+            print(f"FAIL  {printable(str(exc))}")
+            continue
+        except Exception as exc:  # one file's bug must not end the batch
+            broken += 1
+            print(
+                f"FAIL  {printable(path)}: internal error, please report it: "
+                f"{type(exc).__name__}: {shown(str(exc))}"
+            )
             continue
         n = len(world.obstacles)
-        print(f"OK  {path} ({world.name}: {n} obstacle{'s' if n != 1 else ''})")
+        print(f"OK  {printable(path)} ({shown(world.name)}: {n} obstacle{'s' if n != 1 else ''})")
     if checked > 1:
         print(f"{checked - broken} of {checked} files OK")
     if checked == 0:
@@ -88,7 +96,7 @@ def _show(args: argparse.Namespace) -> int:
     world = load_world(args.file, require_free_endpoints=not args.allow_blocked_endpoints)
     xmin, ymin, xmax, ymax = world.bounds
     (sx, sy), (gx, gy) = world.start, world.goal
-    print(f"world     {world.name}  ({args.file})")
+    print(f"world     {shown(world.name)}  ({printable(args.file)})")
     print(f"bounds    x {_num(xmin)} .. {_num(xmax)}, y {_num(ymin)} .. {_num(ymax)}")
     print(f"start     {_pair(world.start)}")
     print(f"goal      {_pair(world.goal)}")
@@ -98,6 +106,7 @@ def _show(args: argparse.Namespace) -> int:
     if world.obstacles:
         rows = [("id", "type", "centre", "radius / size", "angle")]
         for oid, o in zip(world.obstacle_ids, world.obstacles, strict=True):
+            oid = shown(oid)
             if isinstance(o, Circle):
                 rows.append((oid, o.kind, _pair(o.center), f"r {_num(o.radius)}", ""))
             else:

@@ -1,0 +1,120 @@
+"""The numeric range the package supports, and the checks that hold a world to it.
+
+Every exact test (point in shape, segment against shape, the optimum's visibility graph)
+works in double precision on absolute coordinates. Its rounding error is a few units in the
+last place of the largest coordinate involved, about ``1e-16 * |x|``. The verdicts the
+package promises (``validate`` agrees with exact geometry on every gap of at least
+:data:`GAP_RESOLUTION` times the world's size) therefore need the coordinates to stay within
+a fixed multiple of the world's size, and squares of lengths (closed-form distances square
+them) to stay far from overflow and underflow. The range below keeps the rounding at least
+50 times under the promised resolution and every square inside the normal doubles:
+
+- the world's size ``D`` (the longer side of the bounds) in ``[1e-100, 1e100]``;
+- the shorter side at least :data:`MIN_ASPECT` ``* D`` (grids stay about 2 million cells
+  along the longer side at most);
+- every coordinate and length (bounds, start, goal, obstacle centres, radii, sizes) at most
+  :data:`MAX_SPAN` ``* D`` in magnitude: ``1e5 * D * 2.2e-16`` is ``2e-11 * D``;
+- every obstacle extent (radius, both sides) at least :data:`MIN_FEATURE` ``* D``.
+
+The world file loader rejects a file outside this range with the key and the value
+(:mod:`pgpp_geo.worldfile`); :class:`~pgpp_geo.world.World` raises a GeometryError for one
+built in Python.
+
+Examples
+--------
+>>> world_size((0, 0, 130, 90))
+130.0
+>>> coordinate_problem(1e160, 130.0)
+'1e+160 is outside the supported range: |value| <= 1.3e+07 (1e5 times the world size 130)'
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "GAP_RESOLUTION",
+    "MAX_SPAN",
+    "MAX_WORLD_SIZE",
+    "MIN_ASPECT",
+    "MIN_FEATURE",
+    "MIN_WORLD_SIZE",
+    "bounds_problem",
+    "coordinate_problem",
+    "extent_problem",
+    "world_size",
+]
+
+# Smallest and largest world size D (the longer side of the bounds): squares of lengths down
+# to GAP_RESOLUTION * D (1e-218) and of coordinates up to MAX_SPAN * D (1e210) stay normal.
+MIN_WORLD_SIZE = 1e-100
+MAX_WORLD_SIZE = 1e100
+# Largest |coordinate| or length, in world sizes: rounding at 1e5 D is 2e-11 D, 50 times
+# under GAP_RESOLUTION.
+MAX_SPAN = 1e5
+# Smallest obstacle extent (radius, side), in world sizes: the promised resolution.
+MIN_FEATURE = 1e-9
+# Smallest ratio of the bounds' shorter side to the longer one.
+MIN_ASPECT = 1e-6
+# Gaps of at least this many world sizes get the exact verdict from `validate`.
+GAP_RESOLUTION = 1e-9
+
+
+def _g(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def world_size(bounds: tuple[float, float, float, float]) -> float:
+    """The world's size ``D``: the longer side of ``bounds`` (xmin, ymin, xmax, ymax)."""
+    xmin, ymin, xmax, ymax = bounds
+    return float(max(xmax - xmin, ymax - ymin))
+
+
+def bounds_problem(bounds: tuple[float, float, float, float]) -> str | None:
+    """What puts valid (finite, non-empty, ordered) ``bounds`` outside the range, or None."""
+    xmin, ymin, xmax, ymax = bounds
+    size = world_size(bounds)
+    if not math.isfinite(size):
+        return f"the world size (longer side) overflows: {_g(size)}"
+    if size < MIN_WORLD_SIZE:
+        return (
+            f"the world size (longer side) {_g(size)} is below the supported range "
+            f"(>= {MIN_WORLD_SIZE:g})"
+        )
+    if size > MAX_WORLD_SIZE:
+        return (
+            f"the world size (longer side) {_g(size)} is above the supported range "
+            f"(<= {MAX_WORLD_SIZE:g})"
+        )
+    short = min(xmax - xmin, ymax - ymin)
+    if short < MIN_ASPECT * size:
+        return (
+            f"the shorter side {_g(short)} is under {MIN_ASPECT:g} times the longer side "
+            f"{_g(size)}: outside the supported range"
+        )
+    for v in bounds:
+        problem = coordinate_problem(v, size)
+        if problem:
+            return problem
+    return None
+
+
+def coordinate_problem(value: float, size: float) -> str | None:
+    """Why coordinate ``value`` is outside the range of a world of size ``size``, or None."""
+    limit = MAX_SPAN * size
+    if abs(value) <= limit:
+        return None
+    return (
+        f"{_g(value)} is outside the supported range: |value| <= {_g(limit)} "
+        f"(1e5 times the world size {_g(size)})"
+    )
+
+
+def extent_problem(value: float, size: float) -> str | None:
+    """Why obstacle extent ``value`` (> 0) is outside the range for world size ``size``."""
+    if value < MIN_FEATURE * size:
+        return (
+            f"{value!r} is below the supported range: >= {_g(MIN_FEATURE * size)} "
+            f"(1e-9 times the world size {_g(size)})"
+        )
+    return coordinate_problem(value, size)
