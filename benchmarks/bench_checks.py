@@ -86,7 +86,7 @@ def brute_validate(checker: CollisionChecker, path: np.ndarray, clearance: float
     gaps, ts = checker._gaps(starts, ends - starts)
     hits, min_clear = [], math.inf
     for i, (a, b) in enumerate(zip(starts, ends, strict=True)):
-        colliding = checker._colliding(checker._segment_object(a, b))
+        colliding = checker._colliding(a, b)
         seg_hits, seg_clear = checker._segment_hits(
             i, a, b, clearance, colliding, columns, gaps[i], ts[i]
         )

@@ -42,6 +42,7 @@ import shapely
 
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
+from pgpp_geo.limits import MAX_SPAN, coordinate_problem, world_size
 from pgpp_geo.world import World, box_slack
 
 __all__ = [
@@ -52,9 +53,16 @@ __all__ = [
     "validate_path",
 ]
 
-# z-extent H shared by every prism. Any value works as long as all shapes share it (a
-# segment box thinner in z than an obstacle prism lets GJK stop at a z corner).
+# z-extent H shared by every prism, in world sizes. Any value works as long as all shapes
+# share it (a segment box thinner in z than an obstacle prism lets GJK stop at a z corner);
+# one world size keeps fcl's numbers of one magnitude at any world scale.
 PRISM_HEIGHT = 1.0
+# Thickness of the box that models a segment, in world sizes (docs/worldfile.md,
+# "Tolerances"): fcl reports every obstacle within half of it, a broad phase only; the exact
+# closed-form test then confirms or rejects each hit. 5e-9 world sizes is far above fcl's
+# rounding (about 1e-16 of the largest coordinate, at most 1e-11 world sizes in the supported
+# range) and costs no more exact tests than fcl's own hits.
+SEGMENT_EPS = 1e-8
 
 # Upper bound on contacts collected per query: box-box pairs give up to 4 each.
 MAX_CONTACTS = 10_000
@@ -153,27 +161,55 @@ class PathValidation:
         }
 
 
-def _stop_at_first_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, data: Any) -> bool:
-    # Broad-phase callback: narrow-phase one candidate pair, stop the traversal on a hit.
-    fcl.collide(o1, o2, data.request, data.result)
-    data.done = data.result.is_collision
-    return data.done
+class _FirstExactHit:
+    """Broad-phase state: the segment, and whether an fcl hit has been confirmed exactly."""
+
+    def __init__(self, checker: CollisionChecker, a: np.ndarray, d: np.ndarray) -> None:
+        self.checker = checker
+        self.a = a
+        self.d = d
+        self.hit = False
+        self.request = fcl.CollisionRequest(num_max_contacts=1)
+
+
+def _first_exact_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: Any) -> bool:
+    # Broad-phase callback: narrow-phase one candidate pair with fcl; confirm a hit with the
+    # exact test; stop the traversal at the first confirmed one. (python-fcl takes only a
+    # plain function here, and hands back geometries, not the registered objects.)
+    result = fcl.CollisionResult()
+    if fcl.collide(o1, o2, state.request, result) and result.contacts:
+        c = result.contacts[0]
+        ids = state.checker._id_of
+        k = ids.get(id(c.o1), ids.get(id(c.o2)))
+        if k is not None and state.checker._touches(k, state.a, state.d):
+            state.hit = True
+    return state.hit
 
 
 def _circle_entry(a: np.ndarray, d: np.ndarray, c: Circle, pad: float = 0.0) -> float | None:
-    """Smallest t in [0, 1] with ``a + t d`` in the closed disk grown by ``pad``, or None."""
-    f = a - np.asarray(c.center)
-    cc = f @ f - (c.radius + pad) ** 2
-    if cc <= 0:
+    """Smallest t in [0, 1] with ``a + t d`` in the closed disk grown by ``pad``, or None.
+
+    Decided by the distance from the centre to the segment's closest point, which rounds to
+    about 1e-16 of the segment's distance from the centre whatever the radius (the roots of
+    the quadratic would lose ``|a - centre|^2 / r`` to cancellation, far too much for a small
+    circle, and overflow at coordinates near 1e77); only squares of lengths are formed.
+    """
+    fx, fy = float(a[0]) - c.center[0], float(a[1]) - c.center[1]
+    r = c.radius + pad
+    if math.hypot(fx, fy) <= r:
         return 0.0
-    aa = d @ d
-    bb = f @ d
-    disc = bb * bb - aa * cc
-    if disc < 0 or bb >= 0:
+    dx, dy = float(d[0]), float(d[1])
+    dd = dx * dx + dy * dy
+    if dd == 0.0:
         return None
-    # Stable root of aa t^2 + 2 bb t + cc = 0 (bb < 0): the smaller one is cc / (-bb + sqrt).
-    t = cc / (-bb + math.sqrt(disc))
-    return t if t <= 1.0 else None
+    line_t = -(fx * dx + fy * dy) / dd  # the line's point nearest the centre
+    t = min(1.0, max(0.0, line_t))
+    if math.hypot(fx + t * dx, fy + t * dy) > r:
+        return None
+    # The line enters sqrt(r^2 - p^2) / |d| before its nearest point, p its distance.
+    p = math.hypot(fx + line_t * dx, fy + line_t * dy)
+    back = math.sqrt(max(0.0, (r - p) * (r + p)) / dd)
+    return min(1.0, max(0.0, line_t - back))
 
 
 def _rectangle_entry(a: np.ndarray, d: np.ndarray, r: Rectangle, pad: float = 0.0) -> float | None:
@@ -203,11 +239,12 @@ class CollisionChecker:
     Parameters
     ----------
     world : World
-    eps : float
-        Thickness of the box that models a segment; it is also ``eps`` longer than the
-        segment, so the segment is inflated by ``eps / 2`` on every side: a gap below
-        ``eps / 2`` counts as a contact, touching (gap 0) always does. Distances are exact
-        (closed form), not fcl's.
+    eps : float, optional
+        Thickness of the box that models a segment for fcl (default :data:`SEGMENT_EPS`
+        times the world's size); it is also ``eps`` longer than the segment, so fcl reports
+        every obstacle within ``eps / 2``. That is a broad phase only: each hit is confirmed
+        or rejected by the exact closed-form test (:meth:`_touches`), so the verdict does not
+        depend on ``eps``. Distances are exact (closed form), not fcl's.
 
     Notes
     -----
@@ -215,11 +252,15 @@ class CollisionChecker:
     tested as a point, exactly, without fcl.
     """
 
-    def __init__(self, world: World, eps: float = 1e-6) -> None:
-        if not (math.isfinite(eps) and eps > 0):
+    def __init__(self, world: World, eps: float | None = None) -> None:
+        size = world_size(world.bounds)
+        if eps is None:
+            eps = SEGMENT_EPS * size
+        if not (isinstance(eps, int | float) and math.isfinite(eps) and eps > 0):
             raise GeometryError(f"eps: must be a finite number > 0, got {eps!r}")
         self.world = world
         self.eps = float(eps)
+        self._height = PRISM_HEIGHT * size
         self._obstacles = world.obstacles
         self._ids = tuple(world.obstacle_ids)
         self._geoms = [self._geometry(o) for o in self._obstacles]
@@ -268,11 +309,10 @@ class CollisionChecker:
             shapely.box(boxes[:, 0] - pad, boxes[:, 1] - pad, boxes[:, 2] + pad, boxes[:, 3] + pad)
         )
 
-    @staticmethod
-    def _geometry(o: Obstacle) -> fcl.CollisionGeometry:
+    def _geometry(self, o: Obstacle) -> fcl.CollisionGeometry:
         if isinstance(o, Circle):
             return fcl.Sphere(o.radius)
-        return fcl.Box(o.size[0], o.size[1], PRISM_HEIGHT)
+        return fcl.Box(o.size[0], o.size[1], self._height)
 
     @staticmethod
     def _placement(o: Obstacle) -> fcl.Transform:
@@ -286,7 +326,7 @@ class CollisionChecker:
         d = b - a
         length = math.hypot(d[0], d[1])
         half = math.atan2(d[1], d[0]) / 2
-        box = fcl.Box(length + self.eps, self.eps, PRISM_HEIGHT)
+        box = fcl.Box(length + self.eps, self.eps, self._height)
         tf = fcl.Transform(
             np.array([math.cos(half), 0.0, 0.0, math.sin(half)]),
             np.array([(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, 0.0]),
@@ -331,12 +371,26 @@ class CollisionChecker:
             return self.point_free(a)
         if not self._geoms:
             return True
-        data = fcl.CollisionData(fcl.CollisionRequest(num_max_contacts=1), fcl.CollisionResult())
-        self._manager.collide(self._segment_object(a, b), data, _stop_at_first_hit)
-        return not data.result.is_collision
+        return not self._segment_touches(a, b)
 
-    def _colliding(self, seg: fcl.CollisionObject) -> list[int]:
-        """Indices, ascending, of the obstacles the segment object collides with."""
+    def _touches(self, k: int, a: np.ndarray, d: np.ndarray) -> bool:
+        """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets the
+        closed obstacle ``k`` (closed form: ray-circle, or slabs in the rectangle's frame)."""
+        o = self._obstacles[k]
+        entry_of = _circle_entry if isinstance(o, Circle) else _rectangle_entry
+        return entry_of(a, d, o) is not None
+
+    def _segment_touches(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the segment ``a -> b`` (``a != b``) meets any obstacle: fcl's hits, each
+        confirmed by :meth:`_touches`."""
+        state = _FirstExactHit(self, a, b - a)
+        self._manager.collide(self._segment_object(a, b), state, _first_exact_hit)
+        return state.hit
+
+    def _colliding(self, a: np.ndarray, b: np.ndarray) -> list[int]:
+        """Indices, ascending, of the obstacles the segment ``a -> b`` meets: every fcl hit
+        of its thin box (a broad phase), kept when the exact test confirms it."""
+        seg = self._segment_object(a, b)
         data = fcl.CollisionData(
             fcl.CollisionRequest(num_max_contacts=MAX_CONTACTS), fcl.CollisionResult()
         )
@@ -347,7 +401,8 @@ class CollisionChecker:
                 k = self._id_of.get(id(g))
                 if k is not None:
                     hit.add(k)
-        return sorted(hit)
+        d = b - a
+        return [k for k in sorted(hit) if self._touches(k, a, d)]
 
     def _gaps(
         self, starts: np.ndarray, steps: np.ndarray, obstacles: np.ndarray | None = None
@@ -546,19 +601,26 @@ class CollisionChecker:
         b = np.asarray(b, dtype=float).reshape(2)
         if not self._geoms:
             return math.inf
-        if not (a[0] == b[0] and a[1] == b[1]):
-            data = fcl.CollisionData(
-                fcl.CollisionRequest(num_max_contacts=1), fcl.CollisionResult()
-            )
-            self._manager.collide(self._segment_object(a, b), data, _stop_at_first_hit)
-            if data.result.is_collision:
-                return 0.0
+        if not (a[0] == b[0] and a[1] == b[1]) and self._segment_touches(a, b):
+            return 0.0
         if len(self._sites) < INDEX_MIN_SITES:
             return float(self._gaps(a[None], (b - a)[None])[0].min())
         (near,) = self._candidates(a[None], b[None], 0.0, [[]])
         return float(self._gaps(a[None], (b - a)[None], self._padded(set(near.tolist())))[0].min())
 
     # -- paths -------------------------------------------------------------------------------
+
+    def _check_range(self, p: np.ndarray) -> None:
+        """A GeometryError for a point outside the world's supported numeric range
+        (:mod:`pgpp_geo.limits`): the exact tests square coordinates, and fcl crashes on
+        coordinates near 1e155."""
+        size = world_size(self.world.bounds)
+        far = np.flatnonzero((np.abs(p) > MAX_SPAN * size).any(axis=1))
+        if far.size:
+            k = int(far[0])
+            j = int(np.argmax(np.abs(p[k])))
+            problem = coordinate_problem(float(p[k, j]), size)
+            raise GeometryError(f"path: point {k}[{j}]: {problem}")
 
     def _segment_hits(
         self,
@@ -590,14 +652,8 @@ class CollisionChecker:
             for k in colliding:
                 o = self._obstacles[k]
                 entry_of = _circle_entry if isinstance(o, Circle) else _rectangle_entry
-                entry = entry_of(a, d, o)
-                if entry is None:
-                    # fcl counts a gap below eps / 2 as a contact (and rounding can put a
-                    # touching segment a hair outside): first point within that gap.
-                    entry = entry_of(a, d, o, self.eps / 2)
-                if entry is None:
-                    entry = ts[np.searchsorted(columns, k)]
-                entries.append(entry)
+                entry = entry_of(a, d, o)  # not None: colliding holds confirmed hits only
+                entries.append(ts[np.searchsorted(columns, k)] if entry is None else entry)
             ids = tuple(self._ids[k] for k in colliding)
             hits.append(SegmentHit(i, ids, _xy(a + min(entries) * d)))
         if clearance > 0 and seg_clear < clearance:
@@ -647,6 +703,7 @@ class CollisionChecker:
             ``path`` is not (n, 2) with n >= 1 finite points, or ``clearance`` is negative.
         """
         p = _as_path(path)
+        self._check_range(p)
         clearance = float(clearance)
         if not (math.isfinite(clearance) and clearance >= 0):
             raise GeometryError(f"clearance: must be a finite number >= 0, got {clearance!r}")
@@ -664,7 +721,7 @@ class CollisionChecker:
             colliding = [
                 self.world.obstacles_at(a)
                 if a[0] == b[0] and a[1] == b[1]
-                else self._colliding(self._segment_object(a, b))
+                else self._colliding(a, b)
                 for a, b in zip(starts, ends, strict=True)
             ]
             if len(self._sites) < INDEX_MIN_SITES:

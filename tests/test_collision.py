@@ -663,7 +663,7 @@ def brute_validate(checker: CollisionChecker, path, clearance: float = 0.0) -> P
         elif a[0] == b[0] and a[1] == b[1]:
             colliding = [k for k, o in enumerate(obstacles) if o.contains_points(a[None])[0]]
         else:
-            colliding = checker._colliding(checker._segment_object(a, b))
+            colliding = checker._colliding(a, b)
         seg_hits, seg_clear = checker._segment_hits(
             i, a, b, clearance, colliding, columns, gaps[i], ts[i]
         )
@@ -721,7 +721,7 @@ def test_indexed_validate_equals_every_obstacle_at_once(seed, n, steps, clearanc
         collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES = saved
     assert got == brute_validate(checker, walk, clearance)
     brute = math.inf if not n else float(checker._gaps(a[None], (b - a)[None])[0].min())
-    if not checker._colliding(checker._segment_object(a, b)) or (a == b).all():
+    if not checker._colliding(a, b) or (a == b).all():
         assert clear == brute
 
 
