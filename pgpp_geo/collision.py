@@ -280,19 +280,21 @@ class CollisionChecker:
         rects = [k for k, o in enumerate(self._obstacles) if isinstance(o, Rectangle)]
         self._circle_idx = np.array(circles, dtype=int)
         self._rect_idx = np.array(rects, dtype=int)
-        sites = [self._obstacles[k].center for k in circles]
-        sites += [tuple(c) for k in rects for c in self._obstacles[k].corners]
+        circle_obs = [o for o in self._obstacles if isinstance(o, Circle)]  # order of circles
+        rect_obs = [o for o in self._obstacles if isinstance(o, Rectangle)]  # order of rects
+        sites = [o.center for o in circle_obs]
+        sites += [tuple(c) for o in rect_obs for c in o.corners]
         self._sites = np.array(sites, dtype=float).reshape(-1, 2)
         self._site_radii = np.concatenate(
-            [[self._obstacles[k].radius for k in circles], np.zeros(4 * len(rects))]
+            [[o.radius for o in circle_obs], np.zeros(4 * len(rects))]
         )
-        centres = np.array([self._obstacles[k].center for k in rects]).reshape(-1, 2)
-        axes = np.array([self._obstacles[k].axes for k in rects]).reshape(-1, 2, 2)
+        centres = np.array([o.center for o in rect_obs]).reshape(-1, 2)
+        axes = np.array([o.axes for o in rect_obs]).reshape(-1, 2, 2)
         # Local coordinate of p along a rectangle axis u: u . p - u . centre.
         self._rect_ux, self._rect_uy = axes[:, 0].copy(), axes[:, 1].copy()
         self._rect_cx = (self._rect_ux * centres).sum(axis=1)
         self._rect_cy = (self._rect_uy * centres).sum(axis=1)
-        self._rect_half = np.array([self._obstacles[k].size for k in rects]).reshape(-1, 2) / 2
+        self._rect_half = np.array([o.size for o in rect_obs]).reshape(-1, 2) / 2
         # Where each obstacle lives in those arrays: its position among the circles or among
         # the rectangles (rectangle j owns sites nc + 4 j .. nc + 4 j + 3).
         self._is_circle = np.array([isinstance(o, Circle) for o in self._obstacles], dtype=bool)
@@ -377,8 +379,8 @@ class CollisionChecker:
         """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets the
         closed obstacle ``k`` (closed form: ray-circle, or slabs in the rectangle's frame)."""
         o = self._obstacles[k]
-        entry_of = _circle_entry if isinstance(o, Circle) else _rectangle_entry
-        return entry_of(a, d, o) is not None
+        entry = _circle_entry(a, d, o) if isinstance(o, Circle) else _rectangle_entry(a, d, o)
+        return entry is not None
 
     def _segment_touches(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether the segment ``a -> b`` (``a != b``) meets any obstacle: fcl's hits, each
@@ -555,7 +557,8 @@ class CollisionChecker:
                 spans[-2:] = [(spans[-2][0], n)]
             return [(f, stop, candidates[0]) for f, stop in spans]
         blocks: list[tuple[int, int, set[int]]] = []
-        first, union, union_sites = 0, set(), 0
+        first, union_sites = 0, 0
+        union: set[int] = set()
         for i in range(n):
             new = set(candidates[i].tolist()) - union
             grown_sites = union_sites + int(sites[list(new)].sum())
@@ -651,8 +654,10 @@ class CollisionChecker:
             entries = []
             for k in colliding:
                 o = self._obstacles[k]
-                entry_of = _circle_entry if isinstance(o, Circle) else _rectangle_entry
-                entry = entry_of(a, d, o)  # not None: colliding holds confirmed hits only
+                # not None: colliding holds confirmed hits only
+                entry = (
+                    _circle_entry(a, d, o) if isinstance(o, Circle) else _rectangle_entry(a, d, o)
+                )
                 entries.append(ts[np.searchsorted(columns, k)] if entry is None else entry)
             ids = tuple(self._ids[k] for k in colliding)
             hits.append(SegmentHit(i, ids, _xy(a + min(entries) * d)))
