@@ -154,7 +154,8 @@ class BoxGrid:
         """
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         ix, iy = self._cells(p[:, 0], p[:, 1])
-        return self._cell_pairs(ix * self.ny + iy)
+        point, item = self._cell_pairs(ix * self.ny + iy)
+        return point, item
 
     def box_pairs(self, boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Candidate (query box, item) pairs: every item whose box meets the query box.
@@ -345,7 +346,7 @@ class World:
             raise GeometryError(f"bounds: must be four finite numbers, got {self.bounds!r}")
         if not (b[0] < b[2] and b[1] < b[3]):
             raise GeometryError(f"bounds: need xmin < xmax and ymin < ymax, got {b!r}")
-        problem = bounds_problem(b)  # type: ignore[arg-type]
+        problem = bounds_problem(b)
         if problem:
             raise GeometryError(f"bounds: {problem}")
         object.__setattr__(self, "bounds", b)
@@ -354,12 +355,12 @@ class World:
             if len(p) != 2 or not all(math.isfinite(v) for v in p):
                 raise GeometryError(f"{name}: must be two finite numbers, got {p!r}")
             for k, v in enumerate(p):
-                problem = coordinate_problem(v, world_size(b))  # type: ignore[arg-type]
+                problem = coordinate_problem(v, world_size(b))
                 if problem:
                     raise GeometryError(f"{name}[{k}]: {problem}")
             object.__setattr__(self, name, p)
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
-        size = world_size(b)  # type: ignore[arg-type]
+        size = world_size(b)
         for k, o in enumerate(self.obstacles):
             found = obstacle_range_problem(o, size)
             if found:
