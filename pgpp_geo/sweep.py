@@ -292,6 +292,14 @@ class _client:
                 ) from None
             if not self.client.scheduler_info().get("workers"):
                 self.client.wait_for_workers(1, timeout=_CONNECT_TIMEOUT_S)
+            versions = self.client.run(_worker_version)
+            other = {w: v for w, v in versions.items() if v != __version__}
+            if other:
+                self.client.close()
+                raise ParameterError(
+                    f"--scheduler {self.scheduler}: workers run other pgpp_geo versions "
+                    f"{other}, this is {__version__}: rows would not be comparable"
+                )
             return self.client
         self.cluster = LocalCluster(
             n_workers=self.jobs,
@@ -309,6 +317,13 @@ class _client:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+def _worker_version() -> str:
+    """The pgpp_geo version a worker imports (run on each worker)."""
+    import pgpp_geo
+
+    return pgpp_geo.__version__
 
 
 def _thread_count(client: Any) -> int:

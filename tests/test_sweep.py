@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import signal
 import socket
 import subprocess
@@ -99,17 +100,21 @@ def _free_port() -> int:
 def test_a_scheduler_started_apart_gives_the_same_rows(sequential, tmp_path):
     from dask.distributed import Client
 
+    import pgpp_geo
+
     port = _free_port()
     bin_dir = Path(sys.executable).parent
+    # The workers import the very pgpp_geo this test imports (not another install of it).
+    env = {**os.environ, "PYTHONPATH": str(Path(pgpp_geo.__file__).resolve().parents[1])}
     scheduler = subprocess.Popen(
         [str(bin_dir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
          "--no-dashboard"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
     )  # fmt: skip
     workers = subprocess.Popen(
         [str(bin_dir / "dask"), "worker", f"tcp://127.0.0.1:{port}", "--nworkers", "2",
          "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
     )  # fmt: skip
     try:
         with Client(f"tcp://127.0.0.1:{port}", timeout=30) as client:
