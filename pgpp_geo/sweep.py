@@ -306,7 +306,8 @@ class _client:
             threads_per_worker=1,  # one plan per process at a time: `workers` is honest
             processes=True,
             host="127.0.0.1",
-            dashboard_address=None,
+            # Its HTTP routes (health, metrics) on a free loopback port, never a fixed one.
+            dashboard_address="127.0.0.1:0",
             silence_logs=logging.ERROR,
         )
         self.client = Client(self.cluster)

@@ -108,7 +108,7 @@ def test_a_scheduler_started_apart_gives_the_same_rows(sequential, tmp_path):
     env = {**os.environ, "PYTHONPATH": str(Path(pgpp_geo.__file__).resolve().parents[1])}
     scheduler = subprocess.Popen(
         [str(bin_dir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-         "--no-dashboard"],
+         "--no-dashboard", "--dashboard-address", "127.0.0.1:0"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
     )  # fmt: skip
     workers = subprocess.Popen(
