@@ -9,7 +9,8 @@ a fixed multiple of the world's size, and squares of lengths (closed-form distan
 them) to stay far from overflow and underflow. The range below keeps the rounding at least
 50 times under the promised resolution and every square inside the normal doubles:
 
-- the world's size ``D`` (the longer side of the bounds) in ``[1e-100, 1e100]``;
+- the world's size ``D`` (the longer side of the bounds) in ``[1e-8, 1e100]`` (the lower
+  end is set by absolute constants in two planners, see :data:`MIN_WORLD_SIZE`);
 - the shorter side at least :data:`MIN_ASPECT` ``* D`` (grids stay about 2 million cells
   along the longer side at most);
 - every coordinate and length (bounds, start, goal, obstacle centres, radii, sizes) at most
@@ -45,10 +46,16 @@ __all__ = [
     "world_size",
 ]
 
-# Smallest and largest world size D (the longer side of the bounds): squares of lengths down
-# to GAP_RESOLUTION * D (1e-218) and of coordinates up to MAX_SPAN * D (1e210) stay normal.
-MIN_WORLD_SIZE = 1e-100
+# Largest world size D (the longer side of the bounds): squares of coordinates up to
+# MAX_SPAN * D (1e210) stay far from overflow; every planner was checked on the paper's
+# combination map scaled to 1e90.
 MAX_WORLD_SIZE = 1e100
+# Smallest world size. The exact checks alone would go to 1e-100, but two planners hold
+# absolute constants: PGPP's goal tolerance adds 1e-9 world units to a cell's diagonal
+# (pgpp/params.py, reach_tolerance: at D = 1e-10 it spans 1000 cells, at 1e-30 it crashes)
+# and OMPL refuses a longest valid segment under its machine epsilon (D below about 1e-13).
+# At D = 1e-8 every planner gives the same path as at D = 1 (checked down to 1.3e-10).
+MIN_WORLD_SIZE = 1e-8
 # Largest |coordinate| or length, in world sizes: rounding at 1e5 D is 2e-11 D, 50 times
 # under GAP_RESOLUTION.
 MAX_SPAN = 1e5

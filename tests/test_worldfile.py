@@ -294,6 +294,7 @@ def worlds(draw: st.DrawFn) -> World:
     w, h = draw(positive), draw(positive)
     # Inside the supported numeric range (pgpp_geo.limits): the aspect, and coordinates
     # within 1e5 world sizes.
+    w = max(w, 2e-8)  # the smallest world size is 1e-8
     w, h = max(w, h * 2e-6), max(h, w * 2e-6)
     x0, y0 = (max(-1e4 * max(w, h), min(1e4 * max(w, h), v)) for v in (x0, y0))
     # Keep xmax > xmin after rounding: widths tiny next to a huge xmin would vanish.
@@ -347,7 +348,7 @@ def test_round_trip_files(tmp_path_factory: pytest.TempPathFactory, world: World
 
 
 def test_round_trip_keeps_negative_zero_and_large_values() -> None:
-    # The edges of the supported range (pgpp_geo.limits): world sizes near 1e100 and 1e-100.
+    # The edges of the supported range (pgpp_geo.limits): world sizes near 1e100 and 1e-8.
     world = World(
         (-0.0, -4e99, 5e99, 4e99),
         (-0.0, 0.0),
@@ -355,10 +356,10 @@ def test_round_trip_keeps_negative_zero_and_large_values() -> None:
         (Circle((2e99, -3e99), 1e91, id="large"),),
     )
     small = World(
-        (-0.0, 0.0, 1e-90, 1e-90),
+        (-0.0, 0.0, 1e-8, 1e-8),
         (-0.0, 0.0),
-        (1e-91, 5e-91),
-        (Circle((5e-91, -0.0), 1.5e-99, id="tiny"),),
+        (1e-9, 5e-9),
+        (Circle((5e-9, -0.0), 1.5e-17, id="tiny"),),
     )
     for fmt in ("toml", "json"):
         back = loads_world(dumps_world(world, fmt), fmt=fmt)
