@@ -46,6 +46,7 @@ import numpy as np
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.limits import world_size
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, validated_result
 from pgpp_geo.world import BoxGrid, World, box_slack
@@ -53,6 +54,11 @@ from pgpp_geo.world import BoxGrid, World, box_slack
 __all__ = ["MAX_CANDIDATE_SEGMENTS", "GraphTooLarge", "candidate_segments", "plan_optimal",
            "shortest_path"]  # fmt: skip
 
+# Default growth of the obstacles and default arc tolerance, in world sizes (the longer side
+# of the bounds): 1.3e-4 on the paper's 130 x 90 maps, and the same relative path at any
+# scale (an absolute 1e-4 made the "optimum" of a world scaled by 1e-6 19 % too long).
+MARGIN_FRACTION = 1e-6
+ARC_TOLERANCE_FRACTION = 1e-6
 # How far a path may touch into a grown shape, relative to the margin: absorbs the rounding of
 # tangent constructions (about 1e-14 of the world size) while staying far below the margin.
 _TOUCH_FRACTION = 1e-3
@@ -182,7 +188,8 @@ class _Grown:
             s, r = seg[~on_circle], item[~on_circle] - nc
             d = b[s] - a[s]
             length = np.sqrt(length2[s])
-            degenerate = length < 1e-15
+            # Only a zero or subnormal length has no usable direction (d / length).
+            degenerate = length < 1e-290
             u = np.where(
                 degenerate[:, None], [1.0, 0.0], d / np.where(degenerate, 1.0, length)[:, None]
             )
@@ -343,14 +350,15 @@ def _free_points(g: _Grown, world: World) -> np.ndarray:
     return np.vstack([np.asarray(world.start, dtype=float), np.asarray(world.goal, float), corners])
 
 
-def candidate_segments(world: World, margin: float = 1e-4) -> int:
+def candidate_segments(world: World, margin: float | None = None) -> int:
     """How many candidate segments the visibility graph of ``world`` tests, at most, with
-    obstacles grown by ``margin``.
+    obstacles grown by ``margin`` (default :data:`MARGIN_FRACTION` world sizes).
 
     Start, goal and the free grown corners pairwise (``p (p - 1) / 2``), each of them to each
     grown circle's two tangent points (``2 p c``), and the four bitangents of every circle
     pair (``2 c (c - 1)``; fewer where circles overlap). Cheap: no candidate is built.
     """
+    margin, _ = _resolve(world, margin, None)
     return _candidate_count(world, _grow(world, margin))
 
 
@@ -612,11 +620,23 @@ def _polyline(
     return np.vstack([path[:1], path[1:][step > 0]]) if len(path) > 1 else path
 
 
-def _check_options(margin: float, arc_tolerance: float) -> None:
-    if not (math.isfinite(margin) and margin > 0):
-        raise ParameterError(f"margin: must be a finite number > 0, got {margin!r}")
-    if not (math.isfinite(arc_tolerance) and arc_tolerance > 0):
-        raise ParameterError(f"arc_tolerance: must be a finite number > 0, got {arc_tolerance!r}")
+def _resolve(
+    world: World, margin: float | None, arc_tolerance: float | None
+) -> tuple[float, float]:
+    """``margin`` and ``arc_tolerance`` checked, None replaced by the world-relative default."""
+    size = world_size(world.bounds)
+    margin = MARGIN_FRACTION * size if margin is None else margin
+    if arc_tolerance is None:
+        arc_tolerance = ARC_TOLERANCE_FRACTION * size
+    for name, value in (("margin", margin), ("arc_tolerance", arc_tolerance)):
+        if not (
+            isinstance(value, int | float)
+            and not isinstance(value, bool)
+            and math.isfinite(value)
+            and value > 0
+        ):
+            raise ParameterError(f"{name}: must be a finite number > 0, got {value!r}")
+    return float(margin), float(arc_tolerance)
 
 
 def _prepare(world: World, margin: float) -> tuple[_Grown, float]:
@@ -657,18 +677,20 @@ def _check_size(world: World, g: _Grown) -> None:
 
 
 def shortest_path(
-    world: World, *, margin: float = 1e-4, arc_tolerance: float = 1e-4
+    world: World, *, margin: float | None = None, arc_tolerance: float | None = None
 ) -> tuple[np.ndarray | None, float]:
     """The shortest collision-free path, on obstacles grown by ``margin``.
 
     Parameters
     ----------
     world : World
-    margin : float
+    margin : float, optional
         Growth of every obstacle (circle radius, rectangle half extents); reduced to half the
-        start's or goal's clearance when either is closer than that.
-    arc_tolerance : float
-        Largest excess length of the polyline over each arc it replaces.
+        start's or goal's clearance when either is closer than that. Default
+        :data:`MARGIN_FRACTION` times the world's size (the longer side of the bounds).
+    arc_tolerance : float, optional
+        Largest excess length of the polyline over each arc it replaces. Default
+        :data:`ARC_TOLERANCE_FRACTION` times the world's size.
 
     Returns
     -------
@@ -696,7 +718,7 @@ def shortest_path(
     >>> round(length, 2)  # 2 sqrt(10^2 - 5^2) + 5 (pi - 2 arccos(1/2)) = 22.5565
     22.56
     """
-    _check_options(margin, arc_tolerance)
+    margin, arc_tolerance = _resolve(world, margin, arc_tolerance)
     if endpoint_status(world) is not None:
         return None, math.inf
     path, length, *_ = _solve(world, *_prepare(world, margin), arc_tolerance)
@@ -709,22 +731,30 @@ def plan_optimal(
     seed: int | None = None,
     max_iterations: int | None = None,
     recorder: Recorder | None = None,
-    margin: float = 1e-4,
-    arc_tolerance: float = 1e-4,
+    margin: float | None = None,
+    arc_tolerance: float | None = None,
 ) -> PlanResult:
     """Planner wrapper around :func:`shortest_path` (deterministic; ``seed`` is only echoed).
 
     ``iterations`` counts the nodes Dijkstra settled. ``max_iterations`` is accepted for the
-    common signature and ignored: the search is complete and small. ``extra`` holds
-    ``exact_length`` (arcs as arcs), ``margin`` (as used), ``nodes`` and ``edges``.
+    common signature (an int >= 1, as for every planner) and ignored: the search is complete
+    and its size is bounded before it starts (:class:`GraphTooLarge`). ``extra`` holds
+    ``exact_length`` (arcs as arcs), ``margin`` (as used), ``nodes`` and ``edges``; with
+    ``NO_PATH``, ``reason``: what was searched (obstacles grown by the margin close gaps
+    narrower than twice it, so it is not a proof for the exact world).
 
     Raises
     ------
     GraphTooLarge
         As :func:`shortest_path`; before the recorder hears of the plan.
     """
-    del max_iterations
-    _check_options(margin, arc_tolerance)
+    if max_iterations is not None and (
+        isinstance(max_iterations, bool)
+        or not isinstance(max_iterations, int | np.integer)
+        or max_iterations < 1
+    ):
+        raise ParameterError(f"max_iterations: must be an int >= 1, got {max_iterations!r}")
+    margin, arc_tolerance = _resolve(world, margin, arc_tolerance)
     recording = recorder is not None and recorder.enabled
     t0 = time.perf_counter()
     status = endpoint_status(world)
@@ -767,6 +797,14 @@ def plan_optimal(
                 "margin": used_margin,
                 "nodes": len(graph.xy),
                 "edges": graph.edge_count,
+                **(
+                    {
+                        "reason": f"no path around the obstacles grown by the margin "
+                        f"{used_margin:.3g} (gaps narrower than {2 * used_margin:.3g} are closed)"
+                    }
+                    if path is None
+                    else {}
+                ),
             },
         )
     if recording and recorder is not None:

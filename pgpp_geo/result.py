@@ -31,7 +31,10 @@ class PlanStatus(enum.Enum):
     ITERATION_LIMIT = "iteration_limit"  # the iteration budget ran out first
     INVALID_START = "invalid_start"  # start outside the bounds or inside an obstacle
     INVALID_GOAL = "invalid_goal"  # goal outside the bounds or inside an obstacle
-    NO_PATH = "no_path"  # a complete planner proved there is none (A*, optimum)
+    # The planner's complete search found none at its own resolution: A* on its lattice or
+    # raster (a finer cell_size may find one), the optimum around obstacles grown by its
+    # margin. Not a proof that no path exists in the exact world (extra["reason"] says which).
+    NO_PATH = "no_path"
 
 
 def endpoint_status(world: World) -> PlanStatus | None:
@@ -173,8 +176,10 @@ def validated_result(
     Returns
     -------
     PlanResult
-        ``SOLVED`` only if the path passes :func:`pgpp_geo.collision.validate_path`;
-        ``INVALID_PATH`` (path kept, for inspection) if it does not.
+        ``SOLVED`` only if the path runs from exactly the start to exactly the goal and
+        passes :func:`pgpp_geo.collision.validate_path`; ``INVALID_PATH`` (path kept, for
+        inspection) if it does not (``extra["invalid_reason"]`` says so when the ends are
+        wrong).
     """
     from pgpp_geo.collision import validate_path
 
@@ -185,4 +190,15 @@ def validated_result(
     path = np.asarray(path, dtype=float).reshape(-1, 2)
     validation = validate_path(world, path)
     status = PlanStatus.SOLVED if validation.valid else PlanStatus.INVALID_PATH
+    ends = (tuple(path[0].tolist()), tuple(path[-1].tolist()))
+    if ends != (world.start, world.goal):
+        # A valid path that does not join the start to the goal is not a solution.
+        status = PlanStatus.INVALID_PATH
+        extra = dict(counts.get("extra") or {})
+        extra["invalid_reason"] = (
+            f"the path begins at {list(ends[0])}, not at the start {list(world.start)}"
+            if ends[0] != world.start
+            else f"the path ends at {list(ends[1])}, not at the goal {list(world.goal)}"
+        )
+        counts = {**counts, "extra": extra}
     return PlanResult(planner, status, path, iterations, time_s, validation, seed, **counts)

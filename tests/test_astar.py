@@ -99,7 +99,7 @@ def test_astar8_matches_independent_dijkstra(name: str, corner_cutting: bool) ->
 
 def test_astar8_empty_world_is_octile() -> None:
     world = World((0, 0, 30, 20), (2, 3), (27, 11))
-    result = plan_astar8(world)
+    result = plan_astar8(world, cell_size="unit")
     assert result.length == pytest.approx(25 - 8 + 8 * math.sqrt(2))
     steps = np.diff(result.path, axis=0)
     assert (steps[:, 0] >= 0).all() and (steps[:, 1] >= 0).all()  # never a step back
@@ -161,7 +161,7 @@ def test_invalid_endpoints(plan, start: tuple, goal: tuple, status: PlanStatus) 
 def test_astar8_blocked_start_cell_is_reported() -> None:
     # The start is free but its cell's square touches the circle.
     world = World((0, 0, 20, 20), (5, 7.2), (15, 15), (Circle((5, 5), 2.0),))
-    result = plan_astar8(world)
+    result = plan_astar8(world, cell_size="unit")
     assert result.status is PlanStatus.NO_PATH
     assert "start" in result.extra["reason"]
 

@@ -510,16 +510,23 @@ def test_validated_result_uses_the_exact_check():
     ok = validated_result(
         world,
         "test",
-        np.array([[1.0, 1.0], [9.0, 1.0]]),
+        np.array([[0.5, 0.5], [9.0, 1.0], [9.5, 9.5]]),
         failure=PlanStatus.ITERATION_LIMIT,
         iterations=1,
         time_s=0.0,
     )
     assert ok.status is PlanStatus.SOLVED and ok.valid
+    # A valid path that does not join the start to the goal is no solution.
+    short = validated_result(
+        world, "test", np.array([[1.0, 1.0], [9.0, 1.0]]), failure=PlanStatus.ITERATION_LIMIT,
+        iterations=1, time_s=0.0,
+    )  # fmt: skip
+    assert short.status is PlanStatus.INVALID_PATH and short.valid
+    assert "not at the start" in short.extra["invalid_reason"]
     bad = validated_result(
         world,
         "test",
-        np.array([[1.0, 5.0], [9.0, 5.0]]),
+        np.array([[0.5, 0.5], [1.0, 5.0], [9.0, 5.0], [9.5, 9.5]]),
         failure=PlanStatus.ITERATION_LIMIT,
         iterations=1,
         time_s=0.0,

@@ -40,12 +40,12 @@ import numpy as np
 from pgpp_geo.baselines.common import check_int
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.raster import Raster
+from pgpp_geo.raster import auto_cell_size, raster_for
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, validated_result
 from pgpp_geo.world import World
 
-__all__ = ["plan_astar", "plan_astar8"]
+__all__ = ["DEFAULT_MAX_EXPANSIONS", "plan_astar", "plan_astar8", "resolve_cell_size"]
 
 # The 8 moves, axis moves first.
 MOVES = np.array([[1, 0], [0, 1], [-1, 0], [0, -1], [1, 1], [-1, 1], [-1, -1], [1, -1]])
@@ -55,17 +55,51 @@ Node = tuple[int, int]
 _GOAL: Node = (2**62, 2**62)  # stands for the goal point itself in the search
 
 
-def _key(f: float) -> float:
-    """``f`` rounded so that sums of the same moves in another order tie exactly."""
-    return round(f, 9)
+# Expansion budget when the caller gives none: the lattice is finite, but a fine explicit
+# cell_size over a large world makes it astronomically large. A million expansions take
+# 20-60 s here; the automatic grid of any world (at most 4 million cells) rarely needs it.
+DEFAULT_MAX_EXPANSIONS = 1_000_000
+# Most lattice nodes or grid cells a plan may address: beyond it a cell_size is refused
+# (ParameterError) before the search, as the index arithmetic and the raster stop being sane.
+MAX_GRID_CELLS = 10**12
 
 
-def _check_common(max_iterations: int | None, record_every: int, cell_size: float) -> None:
-    if max_iterations is not None:
-        check_int("max_iterations", max_iterations, 1)
+def _key(f: float, unit: float) -> float:
+    """``f`` rounded (to 1e-9 of a cell ``unit``) so that sums of the same moves in another
+    order tie exactly, at any world scale."""
+    return round(f / unit, 9)
+
+
+def _check_common(max_iterations: int | None, record_every: int) -> int:
+    """The expansion budget (:data:`DEFAULT_MAX_EXPANSIONS` for None), options checked."""
     check_int("record_every", record_every, 1)
-    if not (isinstance(cell_size, int | float) and math.isfinite(cell_size) and cell_size > 0):
-        raise ParameterError(f"cell_size: must be a finite number > 0, got {cell_size!r}")
+    if max_iterations is None:
+        return DEFAULT_MAX_EXPANSIONS
+    return check_int("max_iterations", max_iterations, 1)
+
+
+def resolve_cell_size(world: World, cell_size: float | str) -> float:
+    """``cell_size`` in world units: ``"auto"`` the grid PGPP picks for ``world``
+    (:func:`pgpp_geo.raster.auto_cell_size`; the paper's maps get 1), ``"unit"`` 1, or a
+    number > 0. A grid of more than :data:`MAX_GRID_CELLS` cells is a ParameterError."""
+    if cell_size == "auto":
+        return auto_cell_size(world)
+    size = 1.0 if cell_size == "unit" else cell_size
+    if isinstance(size, bool) or not (
+        isinstance(size, int | float) and math.isfinite(size) and size > 0
+    ):
+        raise ParameterError(
+            f"cell_size: must be auto, unit or a finite number > 0, got {cell_size!r}"
+        )
+    xmin, ymin, xmax, ymax = world.bounds
+    cells = (math.floor((xmax - xmin) / size) + 1) * (math.floor((ymax - ymin) / size) + 1)
+    if cells > MAX_GRID_CELLS:
+        raise ParameterError(
+            f"cell_size: {size:g} makes a grid of {cells:.3g} cells over this "
+            f"{xmax - xmin:g} x {ymax - ymin:g} world (at most {MAX_GRID_CELLS:.0e}); "
+            f"use auto or >= {math.sqrt((xmax - xmin) * (ymax - ymin) / MAX_GRID_CELLS):.3g}"
+        )
+    return float(size)
 
 
 def _drop_collinear(path: np.ndarray) -> np.ndarray:
@@ -125,10 +159,11 @@ class _Search:
     def run(
         self,
         start: Node,
-        max_iterations: int | None,
+        max_iterations: int,
         recorder: Recorder | None,
         name: str,
         record_every: int,
+        unit: float,
     ) -> tuple[list[Node] | None, PlanStatus, float]:
         """Search from ``start``; returns (nodes to the goal or None, failure status, cost)."""
         recording = recorder is not None and recorder.enabled
@@ -139,7 +174,7 @@ class _Search:
         h0 = self.heuristic(start)
         # Entries (f, h, -push order, node): among equal f the node nearer the goal, then the
         # newest, so an open field is crossed without a breadth-first fan of equal-f nodes.
-        heap: list[tuple[float, float, int, Node]] = [(_key(h0), h0, counter, start)]
+        heap: list[tuple[float, float, int, Node]] = [(_key(h0, unit), h0, counter, start)]
         batch: list[Node] = []
         last: Node = start
         f = h0
@@ -165,7 +200,7 @@ class _Search:
                 assert parent is not None  # the goal was pushed with its parent
                 outcome = (self.chain(parent), PlanStatus.SOLVED, g[_GOAL])
                 break
-            if max_iterations is not None and self.expanded >= max_iterations:
+            if self.expanded >= max_iterations:
                 outcome = (None, PlanStatus.ITERATION_LIMIT, math.inf)
                 break
             closed.add(node)
@@ -176,7 +211,7 @@ class _Search:
                 g[_GOAL] = gn + link
                 self.parent[_GOAL] = node
                 counter -= 1
-                heapq.heappush(heap, (_key(gn + link), 0.0, counter, _GOAL))
+                heapq.heappush(heap, (_key(gn + link, unit), 0.0, counter, _GOAL))
             neighbours, costs = self.moves(node)
             for (i, j), cost in zip(neighbours.tolist(), costs.tolist(), strict=True):
                 nb = (i, j)
@@ -188,7 +223,7 @@ class _Search:
                     self.parent[nb] = node
                     h = self.heuristic(nb)
                     counter -= 1
-                    heapq.heappush(heap, (_key(gnew + h), h, counter, nb))
+                    heapq.heappush(heap, (_key(gnew + h, unit), h, counter, nb))
             if recording:
                 batch.append(node)
                 last = node
@@ -244,7 +279,7 @@ def plan_astar(
     max_iterations: int | None = None,
     recorder: Recorder | None = None,
     step: int = 4,
-    cell_size: float = 1.0,
+    cell_size: float | str = "auto",
     record_every: int = 50,
 ) -> PlanResult:
     """The paper's A*: moves of ``step`` cells in 8 directions, each checked exactly.
@@ -255,31 +290,37 @@ def plan_astar(
     seed : int, optional
         Echoed in the result; the search is deterministic.
     max_iterations : int, optional
-        Expansion budget; ITERATION_LIMIT when it runs out. None: until the lattice is done.
+        Expansion budget; ITERATION_LIMIT when it runs out. Default
+        :data:`DEFAULT_MAX_EXPANSIONS`.
     recorder : Recorder, optional
     step : int
         Cells per move, >= 1 (the paper: 4).
-    cell_size : float
-        Raster cell side (the paper's grid: 1).
+    cell_size : float or {"auto", "unit"}
+        Raster cell side: ``"auto"`` (default) the grid PGPP picks for the world, which is
+        the paper's grid of 1 on its maps and follows the world's scale elsewhere;
+        ``"unit"`` 1 (see :func:`resolve_cell_size`).
     record_every : int
         Expansions per recorded iteration.
 
     Returns
     -------
     PlanResult
-        ``iterations`` = expanded nodes; ``extra``: ``step``, ``cell_size``, ``cost``.
+        ``iterations`` = expanded nodes; ``extra``: ``step``, ``cell_size``, ``cost``; with
+        ``NO_PATH``, ``reason``: the lattice has no path at this resolution (a finer
+        ``cell_size`` may find one), which is not a proof that none exists.
     """
     step = check_int("step", step, 1)
-    _check_common(max_iterations, record_every, cell_size)
+    budget = _check_common(max_iterations, record_every)
     name = "astar"
+    status = endpoint_status(world)
+    cell_size = resolve_cell_size(world, cell_size) if status is None else 1.0
     if recorder is not None and recorder.enabled:
         recorder.begin(world, name)
     t0 = time.perf_counter()
     extra: dict = {"step": step, "cell_size": float(cell_size)}
-    status = endpoint_status(world)
     if status is not None:
         return _early(world, name, status, t0, seed, recorder, extra)
-    raster = Raster(world, cell_size=cell_size, mode="conservative")
+    raster = raster_for(world, cell_size)
     checker = checker_for(world)
     start = np.asarray(world.start, dtype=float)
     goal = np.asarray(world.goal, dtype=float)
@@ -307,8 +348,13 @@ def plan_astar(
         return None
 
     search = _Search(position, moves, heuristic, goal_link)
-    nodes, status, cost = search.run((0, 0), max_iterations, recorder, name, record_every)
+    nodes, status, cost = search.run((0, 0), budget, recorder, name, record_every, stride)
     extra["cost"] = cost if nodes is not None else None
+    if status is PlanStatus.NO_PATH:
+        extra["reason"] = (
+            f"no path on the lattice of step {step} x cell_size {cell_size:g} (each move checked "
+            "exactly); a finer cell_size may find one"
+        )
     return _finish(world, name, nodes, search, status, t0, seed, recorder, extra)
 
 
@@ -318,7 +364,7 @@ def plan_astar8(
     seed: int | None = None,
     max_iterations: int | None = None,
     recorder: Recorder | None = None,
-    cell_size: float = 1.0,
+    cell_size: float | str = "auto",
     corner_cutting: bool = True,
     record_every: int = 50,
 ) -> PlanResult:
@@ -330,10 +376,12 @@ def plan_astar8(
     seed : int, optional
         Echoed in the result; the search is deterministic.
     max_iterations : int, optional
-        Expansion budget; ITERATION_LIMIT when it runs out. None: until the grid is done.
+        Expansion budget; ITERATION_LIMIT when it runs out. Default
+        :data:`DEFAULT_MAX_EXPANSIONS`.
     recorder : Recorder, optional
-    cell_size : float
-        Raster cell side (the paper's grid: 1).
+    cell_size : float or {"auto", "unit"}
+        Raster cell side, as for :func:`plan_astar` (default ``"auto"``: 1 on the paper's
+        maps).
     corner_cutting : bool
         Allow a diagonal between two blocked side cells (safe on a conservative raster).
     record_every : int
@@ -342,26 +390,31 @@ def plan_astar8(
     Returns
     -------
     PlanResult
-        ``iterations`` = expanded cells; ``extra``: ``cell_size``, ``cost`` and, when an end's
-        cell is blocked, ``reason``.
+        ``iterations`` = expanded cells; ``extra``: ``cell_size``, ``cost`` and, with
+        ``NO_PATH``, ``reason``: an end's cell is blocked, or the conservative raster has no
+        path at this resolution (not a proof that none exists).
     """
-    _check_common(max_iterations, record_every, cell_size)
+    budget = _check_common(max_iterations, record_every)
     if not isinstance(corner_cutting, bool):
         raise ParameterError(f"corner_cutting: must be True or False, got {corner_cutting!r}")
     name = "astar8"
+    status = endpoint_status(world)
+    cell_size = resolve_cell_size(world, cell_size) if status is None else 1.0
     if recorder is not None and recorder.enabled:
         recorder.begin(world, name)
     t0 = time.perf_counter()
     extra: dict = {"cell_size": float(cell_size), "corner_cutting": corner_cutting}
-    status = endpoint_status(world)
     if status is not None:
         return _early(world, name, status, t0, seed, recorder, extra)
-    raster = Raster(world, cell_size=cell_size, mode="conservative")
+    raster = raster_for(world, cell_size)
     start_cell, goal_cell = raster.cell_of(np.array([world.start, world.goal]))
     ends_blocked = raster.blocked(np.array([start_cell, goal_cell]))
     if ends_blocked.any():
         which = "start" if ends_blocked[0] else "goal"
-        extra["reason"] = f"the {which}'s cell touches an obstacle in the conservative raster"
+        extra["reason"] = (
+            f"the {which}'s cell touches an obstacle in the conservative raster at cell_size "
+            f"{cell_size:g}; a finer cell_size may free it"
+        )
         return _early(world, name, PlanStatus.NO_PATH, t0, seed, recorder, extra)
     goal = np.asarray(world.goal, dtype=float)
     gi, gj = (int(v) for v in goal_cell)
@@ -392,6 +445,11 @@ def plan_astar8(
 
     search = _Search(position, moves, heuristic, goal_link)
     start = (int(start_cell[0]), int(start_cell[1]))
-    nodes, status, cost = search.run(start, max_iterations, recorder, name, record_every)
+    nodes, status, cost = search.run(start, budget, recorder, name, record_every, s)
     extra["cost"] = cost if nodes is not None else None
+    if status is PlanStatus.NO_PATH:
+        extra["reason"] = (
+            f"no path on the conservative raster at cell_size {cell_size:g}; a finer "
+            "cell_size may find one"
+        )
     return _finish(world, name, nodes, search, status, t0, seed, recorder, extra)

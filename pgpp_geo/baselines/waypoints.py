@@ -26,7 +26,7 @@ import numpy as np
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle
-from pgpp_geo.world import World
+from pgpp_geo.world import BoxGrid, World, box_slack
 
 __all__ = [
     "DEFAULT_OFFSET_FRACTION",
@@ -51,6 +51,11 @@ DEFAULT_OFFSET_FRACTION = 0.3
 # Samples per segment for the threat integral (segments are about 5 long on the paper's maps,
 # so samples are about 0.5 apart).
 DEFAULT_SAMPLES_PER_SEGMENT = 10
+# From this many obstacles on, each sample's depth is summed over the obstacles whose boxes
+# hold it (a BoxGrid) instead of over all: the cost of a generation no longer grows with the
+# obstacles (2,000 obstacles: 640 ms a DE generation over all of them). Below it the dense
+# sum is cheaper, and the paper's maps keep their exact arithmetic.
+INDEX_MIN_OBSTACLES = 64
 
 
 class WaypointProblem:
@@ -157,6 +162,17 @@ class WaypointProblem:
         self._rect_centers = np.array([r.center for r in rects], dtype=float).reshape(-1, 2)
         self._rect_axes = np.array([r.axes for r in rects], dtype=float).reshape(-1, 2, 2)
         self._rect_half = np.array([r.size for r in rects], dtype=float).reshape(-1, 2) / 2
+        self._grids: tuple[BoxGrid, BoxGrid] | None = None
+        if len(self.world.obstacles) >= INDEX_MIN_OBSTACLES:
+            b = self.world.bounds
+
+            def grid(shapes: list) -> BoxGrid:
+                boxes = np.array([o.bounds for o in shapes], dtype=float).reshape(-1, 4)
+                # A sample inside a shape lies in its box; pad for the corners' rounding.
+                pad = box_slack(*b, *boxes.ravel().tolist())
+                return BoxGrid(boxes + np.array([-pad, -pad, pad, pad]), b)
+
+            self._grids = (grid(circles), grid(rects))
 
     def clip(self, y: np.ndarray) -> np.ndarray:
         """``y`` (N,) or (P, N) clipped into :attr:`bounds`."""
@@ -218,6 +234,42 @@ class WaypointProblem:
         k = self.samples_per_segment
         t = (np.arange(k) + 0.5) / k
         samples = p[:, :-1, None, :] + t[None, None, :, None] * seg[:, :, None, :]  # (P, S, k, 2)
+        if self._grids is not None:
+            depth = self._indexed_depth(samples)
+        else:
+            depth = self._dense_depth(samples)
+        threat = (depth.sum(axis=2) * seg_len / k).sum(axis=1)
+        cost = length + self.threat_weight * threat
+        if single:
+            return cost[0], length[0], threat[0]
+        return cost, length, threat
+
+    def _indexed_depth(self, samples: np.ndarray) -> np.ndarray:
+        """:meth:`_dense_depth` over each sample's candidate obstacles only (the same terms:
+        an obstacle whose box does not hold a sample adds 0 to it)."""
+        assert self._grids is not None
+        pts = samples.reshape(-1, 2)
+        depth = np.zeros(len(pts))
+        circle_grid, rect_grid = self._grids
+        if len(self._circle_radii):
+            pt, ob = circle_grid.point_pairs(pts)
+            d = np.hypot(pts[pt, 0] - self._circle_centers[ob, 0],
+                         pts[pt, 1] - self._circle_centers[ob, 1])  # fmt: skip
+            inside = np.maximum(self._circle_radii[ob] - d, 0.0)
+            depth += np.bincount(pt, weights=inside, minlength=len(pts))
+        if len(self._rect_half):
+            pt, ob = rect_grid.point_pairs(pts)
+            rx = pts[pt, 0] - self._rect_centers[ob, 0]
+            ry = pts[pt, 1] - self._rect_centers[ob, 1]
+            ax = self._rect_axes[ob]
+            in_x = self._rect_half[ob, 0] - np.abs(rx * ax[:, 0, 0] + ry * ax[:, 0, 1])
+            in_y = self._rect_half[ob, 1] - np.abs(rx * ax[:, 1, 0] + ry * ax[:, 1, 1])
+            inside = np.maximum(np.minimum(in_x, in_y), 0.0)
+            depth += np.bincount(pt, weights=inside, minlength=len(pts))
+        return depth.reshape(samples.shape[:3])
+
+    def _dense_depth(self, samples: np.ndarray) -> np.ndarray:
+        """Summed penetration depth of every sample (P, S, k, 2) in every obstacle."""
         sx, sy = samples[..., 0, None], samples[..., 1, None]  # (P, S, k, 1) each
         depth = np.zeros(samples.shape[:3])
         if len(self._circle_radii):
@@ -230,11 +282,7 @@ class WaypointProblem:
             in_x = self._rect_half[:, 0] - np.abs(rx * ax[:, 0, 0] + ry * ax[:, 0, 1])
             in_y = self._rect_half[:, 1] - np.abs(rx * ax[:, 1, 0] + ry * ax[:, 1, 1])
             depth += np.maximum(np.minimum(in_x, in_y), 0.0).sum(axis=-1)
-        threat = (depth.sum(axis=2) * seg_len / k).sum(axis=1)
-        cost = length + self.threat_weight * threat
-        if single:
-            return cost[0], length[0], threat[0]
-        return cost, length, threat
+        return depth
 
     def cost(self, y: np.ndarray) -> np.ndarray:
         """``length + threat_weight * threat`` of ``y`` (N,) or (P, N): () or (P,) float."""

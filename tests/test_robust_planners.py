@@ -1,0 +1,130 @@
+"""Planners at any scale: tolerances relative to the world, budgets by default, honest no_path.
+
+Issue 10, classes 4 and 5: the optimum's absolute margin, A*'s absolute unit grid, DE and ABC
+whose objective cost grew with every obstacle, ``max_iterations`` checks.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from pgpp_geo.baselines.astar import plan_astar, plan_astar8
+from pgpp_geo.baselines.waypoints import WaypointProblem
+from pgpp_geo.errors import GeometryError, ParameterError
+from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.optimum import plan_optimal
+from pgpp_geo.planners import get_planner
+from pgpp_geo.result import PlanStatus
+from pgpp_geo.world import World
+from pgpp_geo.worldfile import load_world
+from pgpp_geo.worldgen import random_world
+
+PAPER = "worlds/paper/combination.toml"
+
+
+def scaled(world: World, s: float) -> World:
+    obstacles = [
+        Circle((o.center[0] * s, o.center[1] * s), o.radius * s, id=o.id)
+        if isinstance(o, Circle)
+        else Rectangle(
+            (o.center[0] * s, o.center[1] * s), (o.size[0] * s, o.size[1] * s), o.angle, id=o.id
+        )
+        for o in world.obstacles
+    ]
+    return World(
+        tuple(v * s for v in world.bounds),
+        (world.start[0] * s, world.start[1] * s),
+        (world.goal[0] * s, world.goal[1] * s),
+        tuple(obstacles),
+    )
+
+
+@pytest.mark.parametrize("exponent", [-9, -6, 0, 6, 20])
+def test_the_optimum_has_the_same_shape_at_every_scale(exponent: int) -> None:
+    """An absolute margin of 1e-4 made the optimum 19 % long at 1e-6 and invalid at 1e-9."""
+    base = plan_optimal(load_world(PAPER))
+    s = 10.0**exponent
+    result = plan_optimal(scaled(load_world(PAPER), s))
+    assert result.status is PlanStatus.SOLVED and result.valid
+    assert result.length / s == pytest.approx(base.length, rel=1e-6)
+    assert result.extra["margin"] == pytest.approx(base.extra["margin"] * s)
+
+
+def test_a_subnormal_world_is_refused_not_solved_with_one_point() -> None:
+    """It used to report `solved` with a one-point path that missed the goal."""
+    with pytest.raises(GeometryError, match="below the supported range"):
+        World((0, 0, 5e-320, 5e-320), (1e-320, 1e-320), (4e-320, 4e-320))
+
+
+@pytest.mark.parametrize("plan", [plan_astar, plan_astar8])
+def test_astar_on_a_tiny_world_finds_the_detour(plan) -> None:
+    """A 0.001-wide world: the unit grid had one cell, so astar said `no_path`."""
+    world = scaled(load_world(PAPER), 0.001 / 130)
+    result = plan(world)
+    assert result.status is PlanStatus.SOLVED and result.valid
+    # The grid follows the scale (126.5 on the unit grid of the 130-wide map): within 10 % of
+    # the exact optimum, 118.9.
+    assert 118.9 < result.length / (0.001 / 130) < 1.1 * 118.9
+
+
+@pytest.mark.parametrize("plan", [plan_astar, plan_astar8])
+def test_astar_on_a_huge_world_ends_fast(plan) -> None:
+    """A 1e6-wide world on a unit grid (1e12 cells) ran without end."""
+    t0 = time.monotonic()
+    result = plan(scaled(load_world(PAPER), 1e6 / 130))
+    assert time.monotonic() - t0 < 20
+    assert result.solved
+
+
+def test_no_path_says_what_was_searched() -> None:
+    walled = World(
+        (0, 0, 20, 20),
+        (2, 2),
+        (10, 10),
+        (
+            Rectangle((10, 6), (10, 2)), Rectangle((10, 14), (10, 2)),
+            Rectangle((6, 10), (2, 10)), Rectangle((14, 10), (2, 10)),
+        ),
+    )  # fmt: skip
+    for plan in (plan_astar, plan_astar8, plan_optimal):
+        result = plan(walled)
+        assert result.status is PlanStatus.NO_PATH
+        reason = result.extra["reason"]
+        assert "cell_size" in reason or "margin" in reason, reason
+
+
+def test_a_fine_explicit_grid_is_refused_or_bounded() -> None:
+    world = load_world("worlds/paper/circles-1.toml")
+    with pytest.raises(ParameterError, match="cell_size: 1e-09 makes a grid of"):
+        plan_astar8(world, cell_size=1e-9)
+    result = plan_astar8(world, cell_size=0.01, max_iterations=500)
+    assert result.status is PlanStatus.ITERATION_LIMIT and result.iterations == 500
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True])
+def test_optimal_checks_max_iterations_like_the_others(bad) -> None:
+    world = load_world("worlds/paper/circles-1.toml")
+    for name in ("optimal", "astar8", "de"):
+        with pytest.raises(ParameterError, match="max_iterations"):
+            get_planner(name)(world, max_iterations=bad)
+
+
+def test_the_waypoint_objective_is_indexed_for_many_obstacles() -> None:
+    """DE at 2,000 obstacles: 640 ms a generation over every obstacle; now the same costs
+    from each sample's candidates, in a fraction of the time."""
+    world = random_world((0, 0, 1000, 1000), 2000, seed=1)
+    problem = WaypointProblem(world)
+    y = problem.sample(np.random.default_rng(0), 20)
+    indexed = problem.evaluate(y)
+    assert problem._grids is not None
+    problem._grids = None
+    dense = problem.evaluate(y)
+    for a, b in zip(indexed, dense, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12)
+    t0 = time.monotonic()
+    result = get_planner("de")(world, seed=1, max_iterations=20)
+    assert time.monotonic() - t0 < 10
+    assert result.iterations == 20
