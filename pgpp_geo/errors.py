@@ -9,6 +9,7 @@ __all__ = [
     "PGPPError",
     "ParameterError",
     "PathFileError",
+    "PlotError",
     "RecordingError",
     "WorldFileError",
 ]
@@ -52,6 +53,10 @@ class WorldFileError(PGPPError, ValueError):
 
 class PathFileError(PGPPError, ValueError):
     """A path file (CSV or JSON polyline) that cannot be read."""
+
+
+class PlotError(PGPPError, RuntimeError):
+    """A picture that cannot be drawn or written; the plan it shows is not affected."""
 
 
 class RecordingError(PGPPError, OSError):

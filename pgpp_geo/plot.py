@@ -7,12 +7,22 @@ from pathlib import Path
 
 import numpy as np
 
-from pgpp_geo.errors import PGPPError
+from pgpp_geo.errors import PlotError
 from pgpp_geo.geometry import Circle
 from pgpp_geo.result import PlanResult
+from pgpp_geo.text import shown
 from pgpp_geo.world import World
 
 __all__ = ["plot_results"]
+
+# Obstacle ids drawn at most (the rest are drawn without a label), and characters of each.
+MAX_LABELS = 200
+LABEL_CHARS = 12
+# Characters of the title kept (world names come from files).
+TITLE_CHARS = 120
+# Bounds on each side of the figure, inches (the aspect of the bounds within them).
+MIN_INCHES = 3.0
+MAX_INCHES = 14.0
 
 # Line colour and style per planner, as in the paper's figures where it has one.
 STYLES = {
@@ -27,6 +37,22 @@ STYLES = {
 }
 
 
+def _figure_size(world: World) -> tuple[float, float]:
+    """Inches (width, height): the bounds' aspect, each side within [MIN_INCHES, MAX_INCHES]
+    (a 1 x 10000 world asked for 80,000 inches and the image failed)."""
+    xmin, ymin, xmax, ymax = world.bounds
+    aspect = (ymax - ymin) / (xmax - xmin)
+    width, height = 8.0, 8.0 * aspect
+    if height > MAX_INCHES:
+        width, height = max(MIN_INCHES, MAX_INCHES / aspect), MAX_INCHES
+    return width, max(MIN_INCHES, height) + 0.6
+
+
+def _meets_view(box: tuple[float, float, float, float], world: World) -> bool:
+    xmin, ymin, xmax, ymax = world.bounds
+    return box[0] <= xmax and box[2] >= xmin and box[1] <= ymax and box[3] >= ymin
+
+
 def plot_results(
     world: World,
     results: PlanResult | Sequence[PlanResult],
@@ -36,6 +62,11 @@ def plot_results(
     show_explored: bool = True,
 ) -> Path:
     """Draw ``world`` with each result's path (and the first one's explored tree) to a PNG.
+
+    The cost follows what is visible: obstacles outside the bounds are not drawn, at most
+    :data:`MAX_LABELS` obstacles get their id (cut to :data:`LABEL_CHARS` characters), and
+    lines are drawn as collections. Text from the world (name, ids) is drawn as plain text,
+    never as mathtext.
 
     Parameters
     ----------
@@ -51,60 +82,88 @@ def plot_results(
     -------
     Path
         The file written.
+
+    Raises
+    ------
+    PlotError
+        matplotlib is missing, or it could not draw or write the picture (the reason is in
+        the message; the plan itself is not affected).
     """
     try:
-        import matplotlib
+        import matplotlib  # noqa: F401 (only whether it is installed)
     except ImportError:
-        raise PGPPError("plot: matplotlib is not installed; pip install -e '.[plot]'") from None
+        raise PlotError("plot: matplotlib is not installed; pip install -e '.[plot]'") from None
+    out = Path(path)
+    try:
+        _draw(world, [results] if isinstance(results, PlanResult) else list(results), out,
+              title, show_explored)  # fmt: skip
+    except PlotError:
+        raise
+    except (ValueError, OverflowError, MemoryError, RuntimeError, OSError) as exc:
+        raise PlotError(f"plot: {out}: cannot draw the picture: {shown(str(exc))}") from exc
+    return out
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def _draw(
+    world: World,
+    results: list[PlanResult],
+    out: Path,
+    title: str | None,
+    show_explored: bool,
+) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.figure import Figure
     from matplotlib.patches import Circle as CirclePatch
     from matplotlib.patches import Patch
     from matplotlib.patches import Polygon as PolygonPatch
 
-    if isinstance(results, PlanResult):
-        results = [results]
     xmin, ymin, xmax, ymax = world.bounds
-    fig, ax = plt.subplots(figsize=(8, 8 * (ymax - ymin) / (xmax - xmin) + 0.6))
+    # The object API, not pyplot: no global figure state, and no GUI backend is touched.
+    fig = Figure(figsize=_figure_size(world))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    patches: list[Patch] = []
+    labels = 0
     for oid, o in zip(world.obstacle_ids, world.obstacles, strict=True):
-        patch: Patch
+        if not _meets_view(o.bounds, world):
+            continue  # outside the bounds: invisible (100k of them took minutes)
         if isinstance(o, Circle):
-            patch = CirclePatch(o.center, o.radius)
+            patches.append(CirclePatch(o.center, o.radius))
         else:
-            patch = PolygonPatch(o.corners, closed=True)
-        patch.set(facecolor="0.35", edgecolor="black", alpha=0.85)
-        ax.add_patch(patch)
-        ax.annotate(oid, o.center, color="white", ha="center", va="center", fontsize=8)
+            patches.append(PolygonPatch(o.corners, closed=True))
+        cx, cy = o.center
+        if labels < MAX_LABELS and xmin <= cx <= xmax and ymin <= cy <= ymax:
+            labels += 1
+            ax.annotate(shown(oid, LABEL_CHARS), o.center, color="white", ha="center",
+                        va="center", fontsize=8, parse_math=False)  # fmt: skip
+    if patches:
+        ax.add_collection(PatchCollection(patches, facecolor="0.35", edgecolor="black", alpha=0.85))
     if show_explored and results and results[0].explored:
-        for k, strip in enumerate(results[0].explored):
-            ax.plot(
-                *np.asarray(strip).T,
-                color="tab:green",
-                lw=0.7,
-                alpha=0.6,
-                label="plant" if k == 0 else None,
-            )
+        strips = [np.asarray(strip, dtype=float).reshape(-1, 2) for strip in results[0].explored]
+        ax.add_collection(
+            LineCollection(strips, colors="tab:green", linewidths=0.7, alpha=0.6, label="plant")
+        )
     for r in results:
         if not len(r.path):
             continue
         colour, style = STYLES.get(r.planner, ("tab:orange", "-"))
-        label = f"{r.planner}: {r.length:.1f} ({'valid' if r.valid else 'INVALID'})"
+        label = f"{r.planner}: {r.length:.4g} ({'valid' if r.valid else 'INVALID'})"
         ax.plot(*r.path.T, style, color=colour, lw=2, label=label)
-        if r.validation is not None:
-            for hit in r.validation.hits:
-                seg = r.path[hit.segment : hit.segment + 2]
-                ax.plot(*seg.T, color="magenta", lw=3.5, alpha=0.7)
-                ax.plot(*hit.contact, "x", color="magenta", ms=9, mew=2)
+        if r.validation is not None and r.validation.hits:
+            hits = r.validation.hits
+            bad = sorted({h.segment for h in hits})
+            segs = [r.path[i : i + 2] for i in bad if i + 1 < len(r.path)]
+            if segs:
+                ax.add_collection(LineCollection(segs, colors="magenta", linewidths=3.5, alpha=0.7))
+            contacts = np.array([h.contact for h in hits], dtype=float)
+            ax.plot(contacts[:, 0], contacts[:, 1], "x", color="magenta", ms=9, mew=2)
     ax.plot(*world.start, "o", color="tab:blue", ms=8, label="start")
     ax.plot(*world.goal, "*", color="gold", mec="black", ms=16, label="light (goal)")
     ax.set_xlim(xmin, xmax)
     ax.set_ylim(ymin, ymax)
     ax.set_aspect("equal")
     ax.grid(alpha=0.2)
-    ax.set_title(title or world.name)
+    ax.set_title(shown(title or world.name, TITLE_CHARS), parse_math=False)
     ax.legend(loc="best", fontsize=8, framealpha=0.8)
-    out = Path(path)
     fig.savefig(out, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return out

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+import threading
 
 from pgpp_geo._version import __version__
 from pgpp_geo.errors import PGPPError
+from pgpp_geo.text import printable
 
-__all__ = ["main"]
+__all__ = ["EXIT_INTERRUPTED", "Interrupted", "main"]
 
 # Sub-command modules, in the order `pgpp --help` lists them.
 COMMANDS = ("world", "validate", "plan", "bench", "sweep", "report")
@@ -29,14 +32,38 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# Exit code of a run stopped by Ctrl-C or SIGTERM (the shell's 128 + SIGINT).
+EXIT_INTERRUPTED = 130
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM, raised where the program is (as Ctrl-C raises KeyboardInterrupt)."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Interrupted
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 ok, 1 a negative verdict, 2 bad input)."""
+    """Entry point; returns the exit code (0 ok, 1 a negative verdict, 2 bad input, 130
+    stopped by Ctrl-C or SIGTERM, with one line on stderr and no traceback)."""
     args = build_parser().parse_args(argv)
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
     try:
         return int(args.func(args))
     except PGPPError as exc:
-        print(f"pgpp: error: {exc}", file=sys.stderr)
+        print(f"pgpp: error: {printable(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f"pgpp: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        where = printable(str(exc.filename)) if exc.filename else ""
+        print(f"pgpp: error: {where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as exc:
+        what = "terminated (SIGTERM)" if isinstance(exc, Interrupted) else "interrupted"
+        note = getattr(exc, "note", "")
+        print(f"pgpp: {what}{'; ' + note if note else ''}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)

@@ -10,9 +10,13 @@ import numpy as np
 
 from pgpp_geo.collision import PathValidation, SegmentHit, validate_path
 from pgpp_geo.pathfile import load_path
+from pgpp_geo.text import printable, shown
 from pgpp_geo.worldfile import load_world
 
 __all__ = ["register", "report"]
+
+# Obstacle ids listed per hit in the text report (``--json`` lists them all).
+MAX_IDS_SHOWN = 10
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -43,7 +47,9 @@ def _pt(p: tuple[float, float] | np.ndarray) -> str:
 
 
 def _describe(hit: SegmentHit) -> str:
-    ids = ", ".join(hit.obstacle_ids)
+    ids = ", ".join(shown(i) for i in hit.obstacle_ids[:MAX_IDS_SHOWN])
+    if len(hit.obstacle_ids) > MAX_IDS_SHOWN:
+        ids += f" and {len(hit.obstacle_ids) - MAX_IDS_SHOWN:,} more"
     if hit.kind == "bounds":
         return f"leaves the bounds at {_pt(hit.contact)}"
     if hit.kind == "clearance":
@@ -59,12 +65,17 @@ def report(v: PathValidation, path: np.ndarray, title: str) -> str:
         f"  segments: {v.segments}   min clearance: {clear}"
         + (f" (required {_num(v.clearance_required)})" if v.clearance_required > 0 else ""),
     ]
-    for i in v.invalid_segments:
-        if v.segments == 0:
-            lines.append(f"  point {_pt(path[0])}")
-        else:
-            lines.append(f"  segment {i}: {_pt(path[i])} -> {_pt(path[i + 1])}")
-        lines.extend(f"    {_describe(h)}" for h in v.hits if h.segment == i)
+    # One pass over the hits (ordered by segment): the report is linear in the path.
+    current = None
+    for h in v.hits:
+        if h.segment != current:
+            current = h.segment
+            if v.segments == 0:
+                lines.append(f"  point {_pt(path[0])}")
+            else:
+                lines.append(f"  segment {current}: {_pt(path[current])} -> "
+                             f"{_pt(path[current + 1])}")  # fmt: skip
+        lines.append(f"    {_describe(h)}")
     return "\n".join(lines)
 
 
@@ -78,5 +89,6 @@ def run(args: argparse.Namespace) -> int:
         doc = {"world": args.world, "world_name": world.name, "path": args.path, **v.to_dict()}
         print(json.dumps(doc))
     else:
-        print(report(v, path, f"{args.path} on {world.name or args.world} ({args.world})"))
+        title = f"{args.path} on {shown(world.name) or args.world} ({args.world})"
+        print(report(v, path, printable(title)))
     return 0 if v.valid else 1

@@ -1,0 +1,57 @@
+"""Pictures of hostile worlds: extreme aspect, huge ids, mathtext in names, far obstacles."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pgpp_geo.errors import PlotError
+from pgpp_geo.geometry import Circle
+from pgpp_geo.plot import plot_results
+from pgpp_geo.result import PlanStatus, validated_result
+from pgpp_geo.world import World
+
+pytest.importorskip("matplotlib")
+
+
+def straight(world: World):
+    return validated_result(
+        world, "astar8", np.array([world.start, world.goal]), failure=PlanStatus.NO_PATH,
+        iterations=1, time_s=0.0,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("bounds", [(0, 0, 1, 10000), (0, 0, 10000, 1), (0, 0, 1e-8, 1e-8)])
+def test_extreme_aspect_and_scale_draw_a_bounded_image(tmp_path: Path, bounds) -> None:
+    """1 x 10000 asked for an 80,000-inch figure ("image size too large")."""
+    w, h = bounds[2], bounds[3]
+    world = World(bounds, (0.1 * w, 0.1 * h), (0.9 * w, 0.9 * h))
+    out = plot_results(world, straight(world), tmp_path / "p.png")
+    from PIL import Image
+
+    with Image.open(out) as image:
+        assert max(image.size) <= 2000
+
+
+def test_huge_ids_mathtext_names_and_far_obstacles_are_cheap(tmp_path: Path) -> None:
+    """A 10 MB id took minutes and 4.9 GB; 100k obstacles outside the bounds, 210 s."""
+    far = tuple(Circle((100.0 + k % 300, 100.0 + k // 300), 0.4) for k in range(100_000))
+    world = World(
+        (0, 0, 10, 10),
+        (1, 1),
+        (9, 9),
+        (Circle((5, 5), 1, id="x" * 10_000_000), Circle((2, 8), 1, id="$\\frac{a}{"), *far),
+        name="$^{unbalanced",
+    )
+    t0 = time.monotonic()
+    plot_results(world, straight(world), tmp_path / "p.png", title="$x_{")
+    assert time.monotonic() - t0 < 30
+
+
+def test_a_failure_to_draw_is_a_plot_error(tmp_path: Path) -> None:
+    world = World((0, 0, 10, 10), (1, 1), (9, 9))
+    with pytest.raises(PlotError, match="cannot draw the picture"):
+        plot_results(world, straight(world), tmp_path / "missing" / "p.png")
