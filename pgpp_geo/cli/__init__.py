@@ -47,10 +47,12 @@ def _terminate(signum: int, frame: object) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 1 a negative verdict, 2 bad input, 130
     stopped by Ctrl-C or SIGTERM, with one line on stderr and no traceback)."""
-    args = build_parser().parse_args(argv)
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
     try:
+        # Inside the try: building the parser imports every sub-command (numpy, numba...),
+        # long enough for a Ctrl-C to land there.
+        args = build_parser().parse_args(argv)
         return int(args.func(args))
     except PGPPError as exc:
         print(f"pgpp: error: {printable(str(exc))}", file=sys.stderr)

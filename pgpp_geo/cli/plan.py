@@ -23,6 +23,7 @@ from pgpp_geo.pathfile import save_path_csv, save_path_json
 from pgpp_geo.pgpp.params import PRESETS
 from pgpp_geo.planners import check_options, get_planner, planner_names
 from pgpp_geo.result import PlanResult
+from pgpp_geo.rundir import RunOutputs, out_dir_value
 from pgpp_geo.worldfile import load_world
 
 if TYPE_CHECKING:
@@ -56,10 +57,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--out",
-        type=Path,
+        type=out_dir_value,
         default=None,
         metavar="DIR",
-        help="write path.csv, path.json, result.json and plan.png here",
+        help="write path.csv, path.json, result.json and plan.png here (all or none: staged, "
+        "then committed whole; files of an earlier run that this one does not make removed)",
     )
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument(
@@ -145,13 +147,14 @@ def _options(planner: str, raw: dict[str, str], preset: str | None = None) -> di
     return options
 
 
-def _recorder(args: argparse.Namespace) -> RerunRecorder | None:
+def _recorder(args: argparse.Namespace, partial: Path | None = None) -> RerunRecorder | None:
+    """The recorder of ``args``; it writes ``partial`` (renamed to ``--rerun`` at commit)."""
     if not (args.rerun or args.rerun_spawn or args.rerun_serve):
         return None
     from pgpp_geo.rerun_recorder import RerunRecorder
 
     return RerunRecorder(
-        args.rerun,
+        partial or args.rerun,
         spawn=args.rerun_spawn,
         serve=args.rerun_serve,
         grpc_port=args.rerun_grpc_port,
@@ -160,7 +163,36 @@ def _recorder(args: argparse.Namespace) -> RerunRecorder | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Plan; exit 0 when solved, 1 for any other status, 2 for bad input or a failed save."""
+    """Plan; exit 0 when solved, 1 for any other status, 2 for bad input or a failed save.
+
+    ``--out`` and ``--rerun`` files are staged and committed whole (:mod:`pgpp_geo.rundir`):
+    an interrupt or an error before the commit leaves the previous run's files untouched
+    (Ctrl-C and SIGTERM end with one line and exit 130, from :func:`pgpp_geo.cli.main`).
+    """
+    staged: list[RunOutputs] = []
+    try:
+        return _run(args, staged)
+    except BaseException as exc:
+        for outputs in staged:
+            _abandon(outputs, exc, args)
+        raise
+
+
+def _abandon(outputs: RunOutputs, exc: BaseException, args: argparse.Namespace) -> None:
+    """Discard an uncommitted run; tell an interrupt what the folder holds."""
+    inside = args.out is not None and args.rerun is not None and args.rerun.parent == args.out
+    where = " and ".join(str(p) for p in (args.out, None if inside else args.rerun) if p)
+    if not outputs.committed:
+        outputs.discard()
+        keep = "keep" if " and " in where else "keeps"
+        note = f"nothing written: {where} {keep} the previous run"
+    else:
+        note = f"this run was written to {where}"
+    if isinstance(exc, KeyboardInterrupt):
+        exc.note = note  # type: ignore[attr-defined]  # printed by pgpp_geo.cli.main
+
+
+def _run(args: argparse.Namespace, staged: list[RunOutputs]) -> int:
     replay = prepare_replay(args)  # --replay: the recorded world, planner, settings and seed
     world = load_world(args.world, require_free_endpoints=False)
     planner = get_planner(args.planner)
@@ -171,31 +203,42 @@ def run(args: argparse.Namespace) -> int:
     else:
         options = _options(args.planner, parse_params(args.param), args.preset)
     failures: list[str] = []
-    if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)  # the recording may go inside it
+    if args.out is not None or args.rerun is not None:
+        # Created now: an unwritable --out or --rerun folder fails before any planning.
+        staged.append(RunOutputs(args.out, args.rerun))
+    partial = staged[0].recording_target if staged else None
     try:
-        recorder = _recorder(args)
+        recorder = _recorder(args, partial)
     except RecordingError as exc:
-        failures.append(f"recording not written: {exc}")
+        failures.append(f"recording not written: {_named(exc, partial, args.rerun)}")
         recorder = None
+        if staged:
+            staged[0].drop_recording()
     try:
         result = planner(
             world, seed=seed, max_iterations=args.max_iterations, recorder=recorder, **options
         )
     except RecordingError as exc:
         # The recording failed mid-run: plan again without it, so the result is not lost.
-        failures.append(f"recording not written: {exc}")
+        failures.append(f"recording not written: {_named(exc, partial, args.rerun)}")
         recorder = None
+        if staged:
+            staged[0].drop_recording()
         result = planner(world, seed=seed, max_iterations=args.max_iterations, **options)
     result = with_provenance(result, args.world, world, options, args.max_iterations)
     # Everything is written and said before any serving starts: a served viewer runs
     # until the process is stopped, and a stop (Ctrl-C, SIGTERM) must lose nothing.
-    if args.out is not None:
-        _save(args.out, world, result)
+    written: list[str] = []
+    if staged:
+        if args.out is not None:
+            written = _save(staged[0], world, result)
+        staged[0].commit()
+        if recorder is not None and partial is not None and staged[0].recording_target:
+            recorder.path = args.rerun  # renamed: a later close() verifies the final file
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
-        print(_summary(args.world, result, args))
+        print(_summary(args.world, result, args, written))
     if recorder is not None:
         _open_at(recorder, args)
     for message in failures:
@@ -258,18 +301,37 @@ def _serve_until_stopped(recorder: RerunRecorder) -> None:
         recorder.close()
 
 
-def _save(out: Path, world: World, result: PlanResult) -> None:
+def _named(exc: Exception, partial: Path | None, target: Path | None) -> str:
+    """The message of ``exc`` with the recording's temporary name replaced by its target."""
+    text = str(exc)
+    return text.replace(str(partial), str(target)) if partial is not None else text
+
+
+def _save(outputs: RunOutputs, world: World, result: PlanResult) -> list[str]:
+    """Stage the run's files; returns their names. A picture that fails is a warning only:
+    the plan's status and exit code do not depend on it."""
+    from pgpp_geo.errors import PlotError
     from pgpp_geo.plot import plot_results
 
+    written = []
     if len(result.path):
-        save_path_csv(out / "path.csv", result.path)
-        save_path_json(out / "path.json", result.path, planner=result.planner)
-    (out / "result.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+        save_path_csv(outputs.path("path.csv"), result.path)
+        save_path_json(outputs.path("path.json"), result.path, planner=result.planner)
+        written += ["path.csv", "path.json"]
+    outputs.path("result.json").write_text(json.dumps(result.to_dict(), indent=2) + "\n")
+    written.append("result.json")
     title = f"{world.name}: {result.planner}, {result.status.value}"
-    plot_results(world, result, out / "plan.png", title=title)
+    try:
+        plot_results(world, result, outputs.path("plan.png"), title=title)
+        written.append("plan.png")
+    except PlotError as exc:
+        print(f"pgpp: warning: plan.png not written: {exc}", file=sys.stderr)
+    return written
 
 
-def _summary(world_file: str, result: PlanResult, args: argparse.Namespace) -> str:
+def _summary(
+    world_file: str, result: PlanResult, args: argparse.Namespace, written: list[str]
+) -> str:
     lines = [
         f"{world_file}: {result.planner} {result.status.value}",
         f"  iterations {result.iterations}, time {result.time_s:.3f} s",
@@ -287,7 +349,7 @@ def _summary(world_file: str, result: PlanResult, args: argparse.Namespace) -> s
             f"{result.branches} branches"
         )
     if args.out is not None:
-        lines.append(f"  wrote {args.out}/ (path.csv, path.json, result.json, plan.png)")
+        lines.append(f"  wrote {args.out}/ ({', '.join(written)})")
     if args.rerun is not None:
         lines.append(f"  recording: {args.rerun}")
     return "\n".join(lines)
