@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
@@ -369,6 +370,15 @@ class World:
         if len(set(ids)) != len(ids):
             dup = sorted(i for i, n in collections.Counter(ids).items() if n > 1)
             raise GeometryError(f"obstacles: ids must be unique, repeated: {dup}")
+
+    def __getstate__(self) -> dict[str, object]:
+        # The fields only: the caches (fcl tree, rasters, indexes) are rebuilt on first use
+        # in the receiving process, so a World that has planned ships to Dask workers.
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
 
     @property
     def obstacle_ids(self) -> list[str]:

@@ -380,3 +380,14 @@ def test_no_preset_reports_an_invalid_path_as_solved(preset):
             assert np.array_equal(result.path[-1], world.goal)
         else:
             assert result.status is not PlanStatus.INVALID_PATH, (k, preset)
+
+
+def test_a_world_that_has_planned_pickles_without_its_caches():
+    # Sweeps ship worlds to worker processes: the caches (fcl tree, rasters) stay behind.
+    import pickle
+
+    world = load_world("worlds/paper/circles-1.toml")
+    first = plan_pgpp(world, seed=2)
+    copy = pickle.loads(pickle.dumps(world))
+    assert copy == world and "_collision_checker" not in copy.__dict__
+    np.testing.assert_array_equal(plan_pgpp(copy, seed=2).path, first.path)
