@@ -136,13 +136,13 @@ def test_growth_vector_weights():
 
 
 def test_growth_vector_other_weights():
-    # K_n1 = 1, K_n2 = 0.5, K_n3 = 2: 1 * 3 * (0.6, 0.8) + 0.5 * (1, 0) + 2 * (0, 1)
-    # = (1.8 + 0.5, 2.4 + 2) = (2.3, 4.4).
-    p = PGPPParams(light_weight=1.0, gravity_weight=0.5, last_weight=2.0)
+    # K_n1 = 1, K_n2 = 0.5, K_n3 = 0.75 (< 1, or steps compound): 1 * 3 * (0.6, 0.8)
+    # + 0.5 * (1, 0) + 0.75 * (0, 1) = (1.8 + 0.5, 2.4 + 0.75) = (2.3, 3.15).
+    p = PGPPParams(light_weight=1.0, gravity_weight=0.5, last_weight=0.75)
     got = growth_vector(
         np.array([[0.6, 0.8]]), np.array([3.0]), np.array([1.0, 0.0]), np.array([[0.0, 1.0]]), p
     )
-    np.testing.assert_allclose(got, [[2.3, 4.4]], atol=1e-14)
+    np.testing.assert_allclose(got, [[2.3, 3.15]], atol=1e-14)
 
 
 # --- Eq. 16 -------------------------------------------------------------------------------

@@ -128,3 +128,21 @@ def test_the_waypoint_objective_is_indexed_for_many_obstacles() -> None:
     result = get_planner("de")(world, seed=1, max_iterations=20)
     assert time.monotonic() - t0 < 10
     assert result.iterations == 20
+
+
+@pytest.mark.parametrize(
+    ("param", "says"),
+    [
+        ("cell_size=1e-9", "param cell_size: 1e-09 makes a grid of 1.17e+22 cells"),
+        ("reference_radius=1e308", "reference_radius: must be <= 1000 (cells)"),
+        ("goal_tolerance=1e308", "param goal_tolerance: 1e+308 spans"),
+        ("light_weight=1e9", "growth step: up to 3.33e+09 cells an iteration"),
+        ("last_weight=1", "last_weight: must be < 1"),
+    ],
+)
+def test_pgpp_parameters_too_large_for_memory_are_refused(param: str, says: str, capsys) -> None:
+    """MemoryError, 'Maximum allowed size exceeded', 169 GiB asked: now a usage error."""
+    from pgpp_geo.cli import main
+
+    assert main(["plan", "worlds/paper/circles-1.toml", "--param", param]) == 2
+    assert says in capsys.readouterr().err

@@ -94,6 +94,9 @@ class PGPPParams:
         positive = ("reference_radius", "light_coefficient", "best_auxin")
         for name in positive:
             self._check(name, getattr(self, name) > 0, "must be > 0")
+        # The half disk is a (2R + 1)^2 stencil of cells: R = 1000 takes 2.7 s and 360 MB for
+        # 50 iterations on circles-1; 1e20 or 1e308 ended in "Maximum allowed size exceeded".
+        self._check("reference_radius", self.reference_radius <= 1000, "must be <= 1000 (cells)")
         nonneg = (
             "auxin_light_coefficient",
             "auxin_transport_coefficient",
@@ -157,6 +160,23 @@ class PGPPParams:
             self.raster_mode in ("conservative", "center"),
             "must be conservative or center",
         )
+        # One growth (Eq. 12) lays its cells one by one: a step of 1e9 cells asked for 169 GiB.
+        # |G_New| <= K_n1 G_rmax + K_n2 |G_R| + K_n3 |G_Last|, so with K_n3 < 1 every step is
+        # at most (K_n1 G_rmax + K_n2 |G_R|) / (1 - K_n3) cells (|G_R|: 1 for unit, R for
+        # radius, and taken as 1e4 for raw, the start-goal distance in cells of a large grid).
+        max_step = 1e5  # cells
+        self._check("last_weight", self.last_weight < 1, "must be < 1 (above, steps compound)")
+        rate = max(self.rate_rise_slope * self.best_auxin + self.rate_rise_intercept,
+                   self.growth_rate_max)  # fmt: skip
+        gravity = {"unit": 1.0, "radius": self.reference_radius, "raw": 1e4}[self.gravity_length]
+        step = (self.light_weight * rate + self.gravity_weight * gravity) / (1 - self.last_weight)
+        if not (math.isfinite(step) and step <= max_step):
+            raise ParameterError(
+                f"growth step: up to {step:.3g} cells an iteration ((light_weight * G_rmax + "
+                f"gravity_weight * |G_R|) / (1 - last_weight), G_rmax = {rate:.3g}); at most "
+                f"{max_step:.0e}: lower light_weight, gravity_weight, the growth rate "
+                "(rate_rise_slope, rate_rise_intercept, best_auxin, max_growth_rate) or last_weight"
+            )
 
     def _check(self, name: str, ok: bool, message: str) -> None:
         value = getattr(self, name)
