@@ -26,10 +26,11 @@ MAX_GOAL_TOLERANCE_CELLS = 100
 def check_pgpp_options(world: World, options: dict[str, object]) -> None:
     """Raise a ParameterError, naming the option and the world, when PGPP's grid or goal
     tolerance is too fine or too large for ``world``."""
+    from pgpp_geo.pgpp.params import PGPPParams
     from pgpp_geo.pgpp.planner import resolve_cell_size
 
     params = options.get("params")
-    if params is None:
+    if not isinstance(params, PGPPParams):
         return
     xmin, ymin, xmax, ymax = world.bounds
     width, height = xmax - xmin, ymax - ymin
