@@ -25,11 +25,9 @@ best path (``abc/best``), the food sources' paths (``abc/sources``) and ``best_c
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int, trivial_result
+from pgpp_geo.baselines.common import check_int, trivial_outcome
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
     DEFAULT_THREAT_WEIGHT,
@@ -37,8 +35,9 @@ from pgpp_geo.baselines.waypoints import (
     WaypointProblem,
 )
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng, validated_result
+from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_ABC_GENERATIONS", "plan_abc"]
@@ -113,84 +112,80 @@ def plan_abc(
     )
     n_sources = colony // 2
     name = "abc"
-    recording = recorder is not None and recorder.enabled
-    if recording and recorder is not None:
-        recorder.begin(world, name)
-    t0 = time.perf_counter()
-    trivial = trivial_result(world, name, seed, recorder, t0)
-    if trivial is not None:
-        return trivial
-    problem = WaypointProblem(world, n_waypoints, threat_weight, samples_per_segment, max_offset)
-    limit = check_int("limit", n_sources * problem.n_waypoints if limit is None else limit, 1)
-    rng = seeded_rng(seed)
 
-    x = problem.sample(rng, n_sources)
-    cost = problem.cost(x)
-    trials = np.zeros(n_sources, dtype=int)
-    best = int(np.argmin(cost))
-    best_x, best_cost = x[best].copy(), float(cost[best])
-    evaluations = n_sources
-    scouts = 0
-    all_sources = np.arange(n_sources)
+    def search(recorder: Recorder | None) -> Outcome:
+        trivial = trivial_outcome(world)
+        if trivial is not None:
+            return trivial
+        problem = WaypointProblem(
+            world, n_waypoints, threat_weight, samples_per_segment, max_offset
+        )
+        sources_limit = n_sources * problem.n_waypoints if limit is None else limit
+        exhausted = check_int("limit", sources_limit, 1)
+        rng = seeded_rng(seed)
 
-    for generation in range(generations):
-        # Employed bees: one try per source, greedy.
-        v = _neighbours(rng, x, all_sources, problem)
-        cv = problem.cost(v)
-        better = cv < cost
-        x[better], cost[better] = v[better], cv[better]
-        trials = np.where(better, 0, trials + 1)
-        # Onlookers: sources by roulette on fitness, tries evaluated together, applied in turn.
-        fit = _fitness(cost)
-        chosen = rng.choice(n_sources, size=n_sources, p=fit / fit.sum())
-        v = _neighbours(rng, x, chosen, problem)
-        cv = problem.cost(v)
-        for i, vi, ci in zip(chosen.tolist(), v, cv.tolist(), strict=True):
-            if ci < cost[i]:
-                x[i], cost[i], trials[i] = vi, ci, 0
-            else:
-                trials[i] += 1
-        evaluations += 2 * n_sources
-        k = int(np.argmin(cost))
-        if cost[k] < best_cost:
-            best_x, best_cost = x[k].copy(), float(cost[k])
-        # Scout: the most-tried source, if exhausted, is replaced by a random one.
-        worst = int(np.argmax(trials))
-        if trials[worst] > limit:
-            x[worst] = problem.sample(rng, 1)[0]
-            cost[worst] = problem.cost(x[worst])
-            trials[worst] = 0
-            evaluations += 1
-            scouts += 1
-        if recording and recorder is not None:
-            recorder.set_iteration(generation)
-            _, length, threat = problem.evaluate(best_x)
-            recorder.lines("abc/best", [problem.decode(best_x)])
-            recorder.lines("abc/sources", list(problem.decode(x)))
-            recorder.scalars(
-                {
-                    "best_cost": best_cost,
-                    "best_length": float(length),
-                    "best_threat": float(threat),
-                    "population_mean_cost": float(cost.mean()),
-                }
-            )
+        x = problem.sample(rng, n_sources)
+        cost = problem.cost(x)
+        trials = np.zeros(n_sources, dtype=int)
+        best = int(np.argmin(cost))
+        best_x, best_cost = x[best].copy(), float(cost[best])
+        evaluations = n_sources
+        scouts = 0
+        all_sources = np.arange(n_sources)
 
-    path = problem.decode(best_x)
-    elapsed = time.perf_counter() - t0
-    _, _, threat = problem.evaluate(best_x)
-    result = validated_result(
-        world, name, path, failure=PlanStatus.INVALID_PATH, iterations=generations,
-        time_s=elapsed, seed=seed,
-        extra={
+        for generation in range(generations):
+            # Employed bees: one try per source, greedy.
+            v = _neighbours(rng, x, all_sources, problem)
+            cv = problem.cost(v)
+            better = cv < cost
+            x[better], cost[better] = v[better], cv[better]
+            trials = np.where(better, 0, trials + 1)
+            # Onlookers: sources by roulette on fitness, tries evaluated together, applied in turn.
+            fit = _fitness(cost)
+            chosen = rng.choice(n_sources, size=n_sources, p=fit / fit.sum())
+            v = _neighbours(rng, x, chosen, problem)
+            cv = problem.cost(v)
+            for i, vi, ci in zip(chosen.tolist(), v, cv.tolist(), strict=True):
+                if ci < cost[i]:
+                    x[i], cost[i], trials[i] = vi, ci, 0
+                else:
+                    trials[i] += 1
+            evaluations += 2 * n_sources
+            k = int(np.argmin(cost))
+            if cost[k] < best_cost:
+                best_x, best_cost = x[k].copy(), float(cost[k])
+            # Scout: the most-tried source, if exhausted, is replaced by a random one.
+            worst = int(np.argmax(trials))
+            if trials[worst] > exhausted:
+                x[worst] = problem.sample(rng, 1)[0]
+                cost[worst] = problem.cost(x[worst])
+                trials[worst] = 0
+                evaluations += 1
+                scouts += 1
+            if recorder is not None:
+                recorder.set_iteration(generation)
+                _, length, threat = problem.evaluate(best_x)
+                recorder.lines("abc/best", [problem.decode(best_x)])
+                recorder.lines("abc/sources", list(problem.decode(x)))
+                recorder.scalars(
+                    {
+                        "best_cost": best_cost,
+                        "best_length": float(length),
+                        "best_threat": float(threat),
+                        "population_mean_cost": float(cost.mean()),
+                    }
+                )
+
+        path = problem.decode(best_x)
+        _, _, threat = problem.evaluate(best_x)
+        extra = {
             "cost": best_cost,
             "threat": float(threat),
             "threat_weight": problem.threat_weight,
-            "limit": limit,
+            "limit": exhausted,
             "evaluations": evaluations,
             "scouts": scouts,
-        },
-    )  # fmt: skip
-    if recording and recorder is not None:
-        recorder.end(result)
-    return result
+        }
+        return Outcome(path, PlanStatus.INVALID_PATH, generations, {"extra": extra})
+
+    return run_plan(world, name, search, seed=seed, recorder=recorder)

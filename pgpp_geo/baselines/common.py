@@ -1,18 +1,17 @@
-"""What the comparators share: option checks and the plan with nothing to search."""
+"""What the comparators share: option checks and the outcome with nothing to search."""
 
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, validated_result
+from pgpp_geo.lifecycle import Outcome
+from pgpp_geo.result import PlanStatus
 from pgpp_geo.world import World
 
-__all__ = ["check_int", "check_number", "trivial_result"]
+__all__ = ["check_int", "check_number", "trivial_outcome"]
 
 
 def check_int(name: str, value: object, low: int) -> int:
@@ -34,23 +33,12 @@ def check_number(name: str, value: object, low: float, high: float) -> float:
     return float(value)
 
 
-def trivial_result(
-    world: World, name: str, seed: int | None, recorder: Recorder | None, t0: float
-) -> PlanResult | None:
-    """The result when there is nothing to search, else None.
+def trivial_outcome(world: World) -> Outcome | None:
+    """The outcome when there is nothing to search (start == goal), else None.
 
-    A start or goal that is not free ends with its status; start == goal is solved by the
-    two-point path from start to goal. ``recorder`` (enabled, already begun)
-    gets the result too.
+    The two-point path from start to goal; :func:`pgpp_geo.lifecycle.run_plan` has already
+    ended a plan whose start or goal is not free.
     """
-    status = endpoint_status(world)
-    if status is None and world.start != world.goal:
+    if world.start != world.goal:
         return None
-    path = None if status is not None else np.array([world.start, world.goal])
-    result = validated_result(
-        world, name, path, failure=status or PlanStatus.SOLVED, iterations=0,
-        time_s=time.perf_counter() - t0, seed=seed,
-    )  # fmt: skip
-    if recorder is not None and recorder.enabled:
-        recorder.end(result)
-    return result
+    return Outcome(np.array([world.start, world.goal]), PlanStatus.SOLVED, 0)

@@ -24,12 +24,11 @@ and ``population_mean_cost`` (of the trial vectors evaluated in that generation)
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 from scipy.optimize import OptimizeResult, differential_evolution
 
-from pgpp_geo.baselines.common import check_int, check_number, trivial_result
+from pgpp_geo.baselines.common import check_int, check_number, trivial_outcome
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
     DEFAULT_THREAT_WEIGHT,
@@ -37,8 +36,9 @@ from pgpp_geo.baselines.waypoints import (
     WaypointProblem,
 )
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng, validated_result
+from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_DE_GENERATIONS", "plan_de"]
@@ -110,72 +110,67 @@ def plan_de(
     if strategy not in STRATEGIES:
         raise ParameterError(f"strategy: must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
     name = "de"
-    recording = recorder is not None and recorder.enabled
-    if recording and recorder is not None:
-        recorder.begin(world, name)
-    t0 = time.perf_counter()
-    trivial = trivial_result(world, name, seed, recorder, t0)
-    if trivial is not None:
-        return trivial
-    problem = WaypointProblem(world, n_waypoints, threat_weight, samples_per_segment, max_offset)
-    rng = seeded_rng(seed)
-    init = problem.sample(rng, population)
-    last_mean = [math.nan]
 
-    def objective(x: np.ndarray) -> np.ndarray:
-        # scipy passes the trial vectors as columns, (N, S).
-        costs = problem.cost(x.T)
-        if recording:
-            last_mean[0] = float(costs.mean())
-        return costs
-
-    generation = [0]
-
-    def callback(intermediate_result: OptimizeResult) -> None:
-        assert recorder is not None  # the callback is passed only when recording
-        recorder.set_iteration(generation[0])
-        generation[0] += 1
-        cost, length, threat = problem.evaluate(intermediate_result.x)
-        recorder.lines("de/best", [problem.decode(intermediate_result.x)])
-        recorder.scalars(
-            {
-                "best_cost": float(cost),
-                "best_length": float(length),
-                "best_threat": float(threat),
-                "population_mean_cost": last_mean[0],
-            }
+    def search(recorder: Recorder | None) -> Outcome:
+        trivial = trivial_outcome(world)
+        if trivial is not None:
+            return trivial
+        problem = WaypointProblem(
+            world, n_waypoints, threat_weight, samples_per_segment, max_offset
         )
+        rng = seeded_rng(seed)
+        init = problem.sample(rng, population)
+        last_mean = [math.nan]
 
-    res = differential_evolution(
-        objective,
-        bounds=problem.bounds,
-        strategy=strategy,
-        maxiter=generations,
-        tol=tol,
-        mutation=mutation,
-        recombination=recombination,
-        rng=rng,
-        callback=callback if recording else None,
-        polish=False,
-        init=init,
-        vectorized=True,
-        updating="deferred",
-    )
-    path = problem.decode(res.x)
-    elapsed = time.perf_counter() - t0
-    cost, _, threat = problem.evaluate(res.x)
-    result = validated_result(
-        world, name, path, failure=PlanStatus.INVALID_PATH, iterations=int(res.nit),
-        time_s=elapsed, seed=seed,
-        extra={
+        def objective(x: np.ndarray) -> np.ndarray:
+            # scipy passes the trial vectors as columns, (N, S).
+            costs = problem.cost(x.T)
+            if recorder is not None:
+                last_mean[0] = float(costs.mean())
+            return costs
+
+        generation = [0]
+
+        def callback(intermediate_result: OptimizeResult) -> None:
+            assert recorder is not None  # the callback is passed only when recording
+            recorder.set_iteration(generation[0])
+            generation[0] += 1
+            cost, length, threat = problem.evaluate(intermediate_result.x)
+            recorder.lines("de/best", [problem.decode(intermediate_result.x)])
+            recorder.scalars(
+                {
+                    "best_cost": float(cost),
+                    "best_length": float(length),
+                    "best_threat": float(threat),
+                    "population_mean_cost": last_mean[0],
+                }
+            )
+
+        res = differential_evolution(
+            objective,
+            bounds=problem.bounds,
+            strategy=strategy,
+            maxiter=generations,
+            tol=tol,
+            mutation=mutation,
+            recombination=recombination,
+            rng=rng,
+            callback=callback if recorder is not None else None,
+            polish=False,
+            init=init,
+            vectorized=True,
+            updating="deferred",
+        )
+        path = problem.decode(res.x)
+        cost, _, threat = problem.evaluate(res.x)
+        extra = {
             "cost": float(cost),
             "threat": float(threat),
             "threat_weight": problem.threat_weight,
             "strategy": strategy,
             "evaluations": int(res.nfev),
             "converged": bool(res.success),
-        },
-    )  # fmt: skip
-    if recording and recorder is not None:
-        recorder.end(result)
-    return result
+        }
+        return Outcome(path, PlanStatus.INVALID_PATH, int(res.nit), {"extra": extra})
+
+    return run_plan(world, name, search, seed=seed, recorder=recorder)
