@@ -59,6 +59,9 @@ __all__ = ["MAX_CANDIDATE_SEGMENTS", "GraphTooLarge", "candidate_segments", "pla
 # scale (an absolute 1e-4 made the "optimum" of a world scaled by 1e-6 19 % too long).
 MARGIN_FRACTION = 1e-6
 ARC_TOLERANCE_FRACTION = 1e-6
+# Smallest margin or arc tolerance accepted, in world sizes: near the rounding of coordinates
+# (up to 1e5 world sizes: 2e-11), where a smaller one changes nothing.
+MIN_TOLERANCE_FRACTION = 1e-10
 # How far a path may touch into a grown shape, relative to the margin: absorbs the rounding of
 # tangent constructions (about 1e-14 of the world size) while staying far below the margin.
 _TOUCH_FRACTION = 1e-3
@@ -636,6 +639,13 @@ def _resolve(
             and value > 0
         ):
             raise ParameterError(f"{name}: must be a finite number > 0, got {value!r}")
+        # Below rounding nothing is gained, and an arc tolerance of 5e-324 asked for 1e162
+        # polyline pieces.
+        if value < MIN_TOLERANCE_FRACTION * size:
+            raise ParameterError(
+                f"{name}: must be >= {MIN_TOLERANCE_FRACTION:g} world sizes "
+                f"({MIN_TOLERANCE_FRACTION * size:.3g} here), got {value!r}"
+            )
     return float(margin), float(arc_tolerance)
 
 

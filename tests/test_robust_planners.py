@@ -134,7 +134,8 @@ def test_the_waypoint_objective_is_indexed_for_many_obstacles() -> None:
     ("param", "says"),
     [
         ("cell_size=1e-9", "param cell_size: 1e-09 makes a grid of 1.17e+22 cells"),
-        ("reference_radius=1e308", "reference_radius: must be <= 1000 (cells)"),
+        ("reference_radius=1e308", "reference_radius: must be in [1, 1000] (cells)"),
+        ("reference_radius=1e-9", "reference_radius: must be in [1, 1000] (cells)"),
         ("goal_tolerance=1e308", "param goal_tolerance: 1e+308 spans"),
         ("light_weight=1e9", "growth step: up to 3.33e+09 cells an iteration"),
         ("last_weight=1", "last_weight: must be < 1"),

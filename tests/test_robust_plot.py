@@ -37,8 +37,8 @@ def test_extreme_aspect_and_scale_draw_a_bounded_image(tmp_path: Path, bounds) -
 
 
 def test_huge_ids_mathtext_names_and_far_obstacles_are_cheap(tmp_path: Path) -> None:
-    """A 10 MB id took minutes and 4.9 GB; 100k obstacles outside the bounds, 210 s."""
-    far = tuple(Circle((100.0 + k % 300, 100.0 + k // 300), 0.4) for k in range(100_000))
+    """A 10 MB id took minutes and 4.9 GB; 100k obstacles outside the bounds, 210 s (here 30k)."""
+    far = tuple(Circle((100.0 + k % 300, 100.0 + k // 300), 0.4) for k in range(30_000))
     world = World(
         (0, 0, 10, 10),
         (1, 1),

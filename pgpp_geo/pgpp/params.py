@@ -96,7 +96,11 @@ class PGPPParams:
             self._check(name, getattr(self, name) > 0, "must be > 0")
         # The half disk is a (2R + 1)^2 stencil of cells: R = 1000 takes 2.7 s and 360 MB for
         # 50 iterations on circles-1; 1e20 or 1e308 ended in "Maximum allowed size exceeded".
-        self._check("reference_radius", self.reference_radius <= 1000, "must be <= 1000 (cells)")
+        # Below one cell it holds no cell, and the kernel's buckets of width R overflowed
+        # (1e-6: 3.9 PiB asked; 1e-9: "negative dimensions").
+        self._check(
+            "reference_radius", 1 <= self.reference_radius <= 1000, "must be in [1, 1000] (cells)"
+        )
         nonneg = (
             "auxin_light_coefficient",
             "auxin_transport_coefficient",
