@@ -1,0 +1,453 @@
+"""Fuzz every command with hostile files and arguments (issue 10).
+
+Hypothesis mutates valid world files (numbers at the edges of float range and of the
+supported range, wrong types, deleted and unknown keys, deep nesting, huge and control-laden
+strings, many obstacles, scaled worlds, torn or non-UTF-8 text, odd files: a FIFO, a folder,
+a device), path files (the same, plus duplicate keys and 400-digit integers) and the
+arguments of ``plan`` and ``validate``, then runs ``world check``, ``world show``,
+``validate`` and ``plan`` (every paper planner, small budgets, sometimes ``--out``) on them
+in this process. Every case must end with exit code 0, 1 or 2 (argparse's usage errors are
+2), with no exception escaping ``main`` (a traceback), no file written outside ``--out``,
+no input file changed, and within a time bound.
+
+CI (``CI=true``, the derandomised "ci" profile of tests/conftest.py) runs 1,200
+generated cases here; ``FUZZ_SCALE=10`` runs ten times as many.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import io
+import json
+import math
+import os
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from tempfile import TemporaryDirectory
+from typing import Any
+
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from pgpp_geo.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SCALE = int(os.environ.get("FUZZ_SCALE", "1"))
+LOG = os.environ.get("FUZZ_LOG")
+# Wall-clock bound of one command (a plan has budgets of a few iterations here); generous
+# for a loaded 2-core machine, far below a hang.
+COMMAND_SECONDS = 30.0
+SETTINGS = {
+    "deadline": None,
+    "suppress_health_check": [
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.filter_too_much,
+    ],
+}
+
+BASES: list[dict[str, Any]] = [
+    tomllib.loads((ROOT / "worlds" / "paper" / "circles-1.toml").read_text()),
+    {
+        "name": "small",
+        "bounds": [0, 0, 20, 10],
+        "start": [1, 1],
+        "goal": [19, 9],
+        "obstacles": [
+            {"type": "circle", "id": "c", "center": [8, 5], "radius": 2},
+            {"type": "rectangle", "id": "r", "center": [14, 4], "size": [2, 5], "angle": 30},
+        ],
+    },
+    {"bounds": [-1, -1, 1, 1], "start": [-0.5, -0.5], "goal": [0.5, 0.5], "obstacles": []},
+]
+
+EDGE_NUMBERS: list[Any] = [
+    0, -0.0, 1, -1, 0.5, 3, 1e-9, 1e-12, 5e-324, 2.2250738585072014e-308, 1e-100, 1e-8,
+    1e5, 1e6, 1e20, 1e100, 1e155, 1e160, 1e200, 1e308, -1e308, 1.7976931348623157e308,
+    2**53 + 1, 2**63, 10**30, 10**400, math.inf, -math.inf, math.nan,
+]  # fmt: skip
+HUGE = "k" * 200_000
+WEIRD_TEXT = ["", " ", "\x1b[31mred", "a\nOK  forged", "\u202eevil", "$x^{", HUGE, "\x00", "é"]
+WEIRD_VALUES: list[Any] = [True, False, "5", [], [1], [1, 2, 3], {}, {"a": 1}, *WEIRD_TEXT]
+
+
+@dataclass
+class Nested:
+    """A value wrapped in ``depth`` arrays, serialised without recursion."""
+
+    depth: int
+    inner: Any
+
+
+# -- serialising (our own writers: they must write what a hostile user could) ---------------
+
+
+def _toml(v: Any) -> str:
+    if isinstance(v, Nested):
+        return "[" * v.depth + _toml(v.inner) + "]" * v.depth
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return (
+            "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf") if math.isinf(v) else repr(v)
+        )
+    if isinstance(v, str):
+        return json.dumps(v).replace("\x7f", "\\u007f")
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{json.dumps(k)} = {_toml(x)}" for k, x in v.items()) + "}"
+    return '"?"'  # None has no TOML form
+
+
+def to_toml(doc: Any) -> str:
+    if not isinstance(doc, dict):
+        return f"x = {_toml(doc)}\n"
+    lines, tables = [], []
+    for key, value in doc.items():
+        if (
+            key == "obstacles"
+            and isinstance(value, list)
+            and all(isinstance(o, dict) for o in value)
+        ):
+            tables = value
+        else:
+            lines.append(f"{json.dumps(key)} = {_toml(value)}")
+    for table in tables:
+        lines += ["", "[[obstacles]]", *(f"{json.dumps(k)} = {_toml(v)}" for k, v in table.items())]
+    return "\n".join(lines) + "\n"
+
+
+def _json(v: Any) -> str:
+    if isinstance(v, Nested):
+        return "[" * v.depth + _json(v.inner) + "]" * v.depth
+    if isinstance(v, list):
+        return "[" + ", ".join(_json(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{json.dumps(k)}: {_json(x)}" for k, x in v.items()) + "}"
+    return json.dumps(v)  # NaN and Infinity as Python writes them
+
+
+# -- strategies -----------------------------------------------------------------------------
+
+
+def _slots(doc: Any, depth: int = 0) -> list[tuple[Any, Any]]:
+    """Every (container, key) in ``doc``: dict keys and list indices."""
+    out: list[tuple[Any, Any]] = []
+    if depth > 6:
+        return out
+    items = (
+        doc.items() if isinstance(doc, dict) else enumerate(doc) if isinstance(doc, list) else []
+    )
+    for key, value in items:
+        out.append((doc, key))
+        out += _slots(value, depth + 1)
+    return out
+
+
+numbers = st.one_of(
+    st.sampled_from(EDGE_NUMBERS),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(10**6), 10**6),
+    st.floats(-50, 150),
+)
+# Copied: a drawn list or table is mutated later, and must not change the shared ones.
+values = st.one_of(numbers, st.sampled_from(WEIRD_VALUES).map(copy.deepcopy), st.text(max_size=20))
+
+
+keys = st.one_of(
+    st.sampled_from(["radious", "size", "id", "angle", "x", HUGE, "\x1b]0;t\x07"]),
+    st.text(max_size=10),
+)
+
+
+@st.composite
+def obstacles(draw: st.DrawFn, k: int) -> dict[str, Any]:
+    """A random obstacle in or near the paper's 130 x 90 field (circles at odd k)."""
+    centre = [draw(st.floats(-20, 150)), draw(st.floats(-20, 100))]
+    if k % 2:
+        return {"type": "circle", "center": centre, "radius": draw(st.floats(0.01, 20))}
+    size = [draw(st.floats(0.01, 30)), draw(st.floats(0.01, 30))]
+    return {
+        "type": "rectangle",
+        "center": centre,
+        "size": size,
+        "angle": draw(st.floats(-720, 720)),
+    }
+
+
+def _scaled(v: Any, s: float) -> Any:
+    """Every length in ``v`` times ``s`` (angles kept)."""
+    if isinstance(v, bool | Nested):
+        return v
+    if isinstance(v, int | float):
+        return v * s if abs(v) < 1e300 else v
+    if isinstance(v, list):
+        return [_scaled(x, s) for x in v]
+    if isinstance(v, dict):
+        return {k: (x if k == "angle" else _scaled(x, s)) for k, x in v.items()}
+    return v
+
+
+@st.composite
+def world_docs(draw: st.DrawFn) -> Any:
+    doc = copy.deepcopy(draw(st.sampled_from(BASES)))
+    for _ in range(draw(st.integers(0, 3))):
+        op = draw(st.sampled_from(["number", "value", "delete", "add", "nest", "obstacles",
+                                   "scale", "name"]))  # fmt: skip
+        slots = _slots(doc)
+        if op == "number":
+            numeric = [(c, k) for c, k in slots if isinstance(c[k], int | float)]
+            if numeric:
+                c, k = draw(st.sampled_from(numeric))
+                c[k] = draw(numbers)
+        elif op == "value" and slots:
+            c, k = draw(st.sampled_from(slots))
+            c[k] = draw(values)
+        elif op == "delete" and slots:
+            c, k = draw(st.sampled_from(slots))
+            del c[k]
+        elif op == "add":
+            tables = [doc] + [c[k] for c, k in slots if isinstance(c[k], dict)]
+            table = draw(st.sampled_from(tables))
+            table[draw(keys)] = draw(values)
+        elif op == "nest" and slots:
+            c, k = draw(st.sampled_from(slots))
+            c[k] = Nested(draw(st.sampled_from([1, 2, 50, 3000])), c[k])
+        elif op == "obstacles" and isinstance(doc, dict):
+            doc["obstacles"] = [draw(obstacles(k)) for k in range(draw(st.integers(0, 40)))]
+        elif op == "scale" and isinstance(doc, dict):
+            doc = _scaled(doc, 10.0 ** draw(st.sampled_from([-12, -9, -6, 3, 9, 20, 60, 120])))
+        elif op == "name" and isinstance(doc, dict):
+            doc["name"] = draw(st.sampled_from(WEIRD_TEXT))
+    return doc
+
+
+@st.composite
+def world_files(draw: st.DrawFn) -> tuple[str, bytes | str]:
+    """``(file name, content)``; content "FIFO", "DIR", "MISSING" or "DEVNULL" for odd files."""
+    odd = draw(st.sampled_from(["", "", "", "", "", "", "", "", "FIFO", "DIR", "MISSING",
+                                "DEVNULL", "EMPTY"]))  # fmt: skip
+    if odd and odd != "EMPTY":
+        return "w.toml", odd
+    doc = draw(world_docs())
+    fmt = draw(st.sampled_from(["toml", "json"]))
+    text = "" if odd == "EMPTY" else to_toml(doc) if fmt == "toml" else _json(doc)
+    raw = text.encode("utf-8")
+    tear = draw(st.sampled_from(["", "", "", "", "truncate", "garbage", "bom", "crlf", "latin1"]))
+    if tear == "truncate" and raw:
+        raw = raw[: draw(st.integers(0, len(raw) - 1))]
+    elif tear == "garbage":
+        at = draw(st.integers(0, len(raw)))
+        raw = raw[:at] + draw(st.binary(min_size=1, max_size=8)) + raw[at:]
+    elif tear == "bom":
+        raw = b"\xef\xbb\xbf" + raw
+    elif tear == "crlf":
+        raw = raw.replace(b"\n", b"\r\n")
+    elif tear == "latin1":
+        raw = raw + b"\n# caf\xe9\n"
+    suffix = draw(st.sampled_from([f".{fmt}", f".{fmt}", f".{fmt}", ".txt", ".TOML"]))
+    return f"w{suffix}", raw
+
+
+path_numbers = st.one_of(
+    st.sampled_from(EDGE_NUMBERS), st.floats(-20, 150), st.floats(allow_nan=True)
+)
+
+
+@st.composite
+def path_files(draw: st.DrawFn) -> tuple[str, bytes | str]:
+    odd = draw(st.sampled_from(["", "", "", "", "", "", "FIFO", "DIR", "MISSING", "EMPTY"]))
+    if odd and odd != "EMPTY":
+        return "p.csv", odd
+    n = draw(st.integers(0, 12))
+    points = [[draw(st.floats(0, 130)), draw(st.floats(0, 90))] for _ in range(n)]
+    for _ in range(draw(st.integers(0, 2))):
+        if points:
+            points[draw(st.integers(0, len(points) - 1))][draw(st.integers(0, 1))] = draw(
+                path_numbers
+            )
+    if odd == "EMPTY":
+        return "p.csv", b""
+    fmt = draw(st.sampled_from(["csv", "json", "json-bare", "json-dup", "json-deep", "json-odd"]))
+    if fmt == "csv":
+        rows = ["x,y", *(f"{x!r},{y!r}" for x, y in points)]
+        extra = draw(st.sampled_from(["", "", "1,2,3", "a,b", "# note", HUGE, "1e400,1", ",,"]))
+        if extra:
+            rows.insert(draw(st.integers(0, len(rows))), extra)
+        return "p.csv", "\n".join(rows).encode()
+    if fmt == "json":
+        return "p.json", _json({"path": points}).encode()
+    if fmt == "json-bare":
+        return "p.json", _json(points).encode()
+    if fmt == "json-dup":
+        return "p.json", f'{{"path": {_json(points)}, "path": [[0, 0]]}}'.encode()
+    if fmt == "json-deep":
+        return "p.json", ('{"path": ' + "[" * 50_000 + "]" * 50_000 + "}").encode()
+    odd_value = draw(st.sampled_from([10**400, True, "1", None, {"x": 1}, [1, 2, 3], HUGE]))
+    return "p.json", _json({"path": [*points, [odd_value, 1]]}).encode()
+
+
+# -- running --------------------------------------------------------------------------------
+
+
+def _place(folder: Path, name: str, content: bytes | str) -> str:
+    """Put an input file (or an odd file) into ``folder``; returns its path."""
+    target = folder / name
+    if content == "FIFO":
+        os.mkfifo(target)
+    elif content == "DIR":
+        target.mkdir()
+    elif content == "DEVNULL":
+        return "/dev/null"
+    elif content == "MISSING":
+        pass
+    else:
+        assert isinstance(content, bytes)
+        target.write_bytes(content)
+    return str(target)
+
+
+def _snapshot(folder: Path) -> dict[str, int]:
+    return {
+        str(p.relative_to(folder)): (p.stat().st_size if p.is_file() else -1)
+        for p in folder.rglob("*")
+    }
+
+
+def run(argv: list[str], allowed: tuple[int, ...] = (0, 1, 2)) -> tuple[int, str, str]:
+    """``main(argv)`` in this process: exit code, stdout, stderr; fails on a traceback."""
+    if LOG:  # FUZZ_LOG=file: every command and its inputs, flushed, to find a crash
+        with open(LOG, "a") as log:
+            log.write(json.dumps(argv) + "\n")
+            for a in argv:
+                if a.startswith(str(Path.cwd())) and Path(a).is_file():
+                    log.write(Path(a).read_bytes()[:20000].decode("utf-8", "replace") + "\n")
+    out, err = io.StringIO(), io.StringIO()
+    t0 = time.monotonic()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse: --help 0, a usage error 2
+            code = exc.code if isinstance(exc.code, int) else 2
+    elapsed = time.monotonic() - t0
+    assert code in allowed, (argv[:8], code, err.getvalue()[-2000:])
+    assert elapsed < COMMAND_SECONDS, (argv[:8], elapsed)
+    assert "Traceback" not in err.getvalue(), (argv[:8], err.getvalue()[-2000:])
+    return code, out.getvalue(), err.getvalue()
+
+
+class Sandbox:
+    """A temporary folder as the working directory: inputs in ``in/``, outputs in ``out/``;
+    on exit nothing else may exist and no input may have changed."""
+
+    def __enter__(self) -> Sandbox:
+        self._tmp = TemporaryDirectory(prefix="pgpp-fuzz-")
+        self.root = Path(self._tmp.name)
+        self.inputs = self.root / "in"
+        self.inputs.mkdir()
+        self._cwd = os.getcwd()
+        os.chdir(self.root)
+        return self
+
+    def seal(self) -> None:
+        self._inputs = _snapshot(self.inputs)
+
+    def __exit__(self, *exc: object) -> None:
+        try:
+            if exc[0] is None:
+                outside = [p.name for p in self.root.iterdir() if p.name not in ("in", "out")]
+                assert not outside, f"written outside --out: {outside}"
+                assert _snapshot(self.inputs) == self._inputs, "an input file changed"
+        finally:
+            os.chdir(self._cwd)
+            self._tmp.cleanup()
+
+
+PLANNERS = ["pgpp", "astar", "astar8", "de", "abc", "optimal"]
+
+
+@settings(max_examples=600 * SCALE, **SETTINGS)
+@given(world=world_files(), path=path_files(), data=st.data())
+def test_fuzz_world_and_path_files(world, path, data) -> None:
+    """world check, world show and validate on a hostile world and path; plan when it loads."""
+    with Sandbox() as box:
+        w = _place(box.inputs, *world)
+        p = _place(box.inputs, *path)
+        box.seal()
+        flags = ["--allow-blocked-endpoints"] if data.draw(st.booleans()) else []
+        code, out, _ = run(["world", "check", w, *flags])
+        event(f"world check exit {code}")
+        assert "\x1b" not in out and "\u202e" not in out
+        run(["world", "show", w, *flags], allowed=(0, 2))
+        clearance = data.draw(st.sampled_from([[], [], ["--clearance", "0.5"], ["--json"]]))
+        run(["validate", w, p, *clearance])
+        if code == 0 and w.endswith((".toml", ".json")):
+            planner = data.draw(st.sampled_from(PLANNERS))
+            argv = ["plan", w, "--planner", planner, "--seed", "1", "--max-iterations", "3"]
+            if data.draw(st.integers(0, 9)) == 0:
+                argv += ["--out", "out"]
+            event(f"plan {planner} exit {run(argv)[0]}")
+
+
+param_names = st.sampled_from([
+    "cell_size", "reference_radius", "goal_tolerance", "light_weight", "last_weight",
+    "branch_probability", "shadow_model", "path_output", "max_growth_rate", "best_auxin",
+    "step", "margin", "arc_tolerance", "population", "mutation", "tol", "threat_weight",
+    "max_offset", "colony", "limit", "corner_cutting", "record_every", "nonsense", "",
+])  # fmt: skip
+param_values = st.sampled_from([
+    "0", "-1", "1", "2.5", "1e-9", "1e9", "1e308", "-1e308", "nan", "inf", "-inf", "5e-324",
+    "x", "", "true", "1e400", "auto", "unit", "grid", "taut", HUGE[:1000],
+])  # fmt: skip
+
+
+@settings(max_examples=300 * SCALE, **SETTINGS)
+@given(data=st.data())
+def test_fuzz_plan_arguments(data) -> None:
+    """plan with hostile flags on the paper's and small worlds, sometimes with --out."""
+    with Sandbox() as box:
+        name, content = "w.toml", to_toml(data.draw(st.sampled_from(BASES))).encode()
+        w = _place(box.inputs, name, content)
+        box.seal()
+        argv = ["plan", w]
+        planner = data.draw(st.sampled_from([*PLANNERS, "nope"]))
+        argv += ["--planner", planner]
+        seeds = ["0", "1", "7", str(2**70), "-1", "x", ""]
+        argv += ["--seed", data.draw(st.sampled_from(seeds))]
+        budgets = ["1", "2", "3", "5", "3", "0", "-1", "x"]
+        argv += ["--max-iterations", data.draw(st.sampled_from(budgets))]
+        for _ in range(data.draw(st.integers(0, 2))):
+            argv += ["--param", f"{data.draw(param_names)}={data.draw(param_values)}"]
+        if data.draw(st.integers(0, 7)) == 0:
+            argv += ["--preset", data.draw(st.sampled_from(["paper", "extended", "default"]))]
+        if data.draw(st.integers(0, 5)) == 0:
+            argv += ["--out", data.draw(st.sampled_from(["out", "out/a/b", "", "in/w.toml/x"]))]
+        if data.draw(st.booleans()):
+            argv.append("--json")
+        code, out, _ = run(argv)
+        event(f"plan exit {code}")
+        if code == 0 and "--json" in argv:
+            assert json.loads(out)["status"] == "solved"
+
+
+@settings(max_examples=300 * SCALE, **SETTINGS)
+@given(path=path_files(), data=st.data())
+def test_fuzz_validate_arguments(path, data) -> None:
+    """validate with hostile path files and --clearance values on a valid world."""
+    with Sandbox() as box:
+        w = _place(box.inputs, "w.toml", to_toml(data.draw(st.sampled_from(BASES))).encode())
+        p = _place(box.inputs, *path)
+        box.seal()
+        clearance = data.draw(
+            st.sampled_from(["0", "0.5", "-1", "nan", "inf", "1e308", "5e-324", "x", ""])
+        )
+        code, out, _ = run(["validate", w, p, "--clearance", clearance, "--json"])
+        event(f"validate exit {code}")
+        if code in (0, 1):
+            assert json.loads(out)["valid"] == (code == 0)
