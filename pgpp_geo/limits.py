@@ -54,7 +54,9 @@ MAX_WORLD_SIZE = 1e100
 # absolute constants: PGPP's goal tolerance adds 1e-9 world units to a cell's diagonal
 # (pgpp/params.py, reach_tolerance: at D = 1e-10 it spans 1000 cells, at 1e-30 it crashes)
 # and OMPL refuses a longest valid segment under its machine epsilon (D below about 1e-13).
-# At D = 1e-8 every planner gives the same path as at D = 1 (checked down to 1.3e-10).
+# From D = 1e-8 up every planner ends as at D = 1 (the combination map scaled by 1e-9: the
+# same statuses, and the deterministic planners the same lengths); at D = 1.3e-10 PGPP took
+# 13 s instead of 0.4 s, at 1.3e-28 it and OMPL crashed.
 MIN_WORLD_SIZE = 1e-8
 # Largest |coordinate| or length, in world sizes: rounding at 1e5 D is 2e-11 D, 50 times
 # under GAP_RESOLUTION.
