@@ -87,7 +87,7 @@ def bounds_problem(bounds: tuple[float, float, float, float]) -> str | None:
         return f"the world size (longer side) overflows: {_g(size)}"
     if size < MIN_WORLD_SIZE:
         return (
-            f"the world size (longer side) {_g(size)} is below the supported range "
+            f"the world size (longer side) {size!r} is below the supported range "
             f"(>= {MIN_WORLD_SIZE:g})"
         )
     if size > MAX_WORLD_SIZE:

@@ -73,7 +73,7 @@ def _meets(a, b, o, pad: Fraction) -> bool:
 @st.composite
 def cases(draw: st.DrawFn):
     """A world of size D at any scale and offset, one obstacle, a segment at gap g from it."""
-    size = 10.0 ** draw(st.floats(-8, 90))
+    size = 10.0 ** draw(st.floats(-7.9, 90))  # 1e-8 itself rounds below the range with offsets
     offset = draw(st.sampled_from([0.0, 1.0, -30.0, 1e3, -1e4])) * size
     x0, y0 = offset, -offset / 2
     cx, cy = x0 + size / 2, y0 + size / 2

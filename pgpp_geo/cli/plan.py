@@ -343,8 +343,9 @@ def _summary(
     if len(result.path) and v is not None:  # a path always has its validation
         verdict = "valid" if result.valid else f"INVALID ({len(v.hits)} bad segment(s))"
         lines.append(
-            f"  path: {len(result.path)} points, length {result.length:.2f}, {verdict}, "
-            f"min clearance {v.min_clearance:.3f}"
+            # Significant digits, not decimals: a world 1e-6 wide is not all zeros.
+            f"  path: {len(result.path)} points, length {result.length:.6g}, {verdict}, "
+            f"min clearance {v.min_clearance:.4g}"
         )
     if result.planner == "pgpp":
         lines.append(
