@@ -31,7 +31,7 @@ import numpy as np
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
-from pgpp_geo.raster import Raster
+from pgpp_geo.raster import Raster, connects
 from pgpp_geo.world import World
 from pgpp_geo.worldfile import save_world
 
@@ -173,16 +173,9 @@ def free_path_proved(
     -------
     bool
     """
-    from scipy import ndimage
-
     size = proof_cell_size(world.bounds, max_cells) if cell_size is None else cell_size
     raster = Raster(world, size, "conservative", tile_size=_PROOF_TILE)
-    ends = raster.cell_of(np.array([world.start, world.goal]))
-    if not raster.in_grid(ends).all() or raster.blocked(ends).any():
-        return False
-    labels, _ = ndimage.label(~raster.dense(), structure=np.ones((3, 3), dtype=bool))
-    a, b = labels[ends[0, 0], ends[0, 1]], labels[ends[1, 0], ends[1, 1]]
-    return bool(a != 0 and a == b)
+    return connects(raster, world.start, world.goal)
 
 
 def _gaps(

@@ -1,4 +1,9 @@
-"""Steps 3-5 (paper Sects. 3.2-3.4): branching, auxin, growth vector and cell division."""
+"""Steps 3-5 (paper Sects. 3.2-3.4): branching, auxin, growth vector and cell division.
+
+Written per bud, for reading: the compiled kernel (:mod:`pgpp_geo.pgpp.kernel`) runs the same
+steps for all buds at once and is held to these functions by ``tests/test_pgpp_kernel.py``;
+the planner calls :func:`gravity_vector` itself.
+"""
 
 from __future__ import annotations
 
