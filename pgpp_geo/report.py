@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 import math
-import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -36,6 +35,8 @@ from pgpp_geo.tables import (
     Stats,
     file_stems,
     prepare_out_dir,
+    stats_of,
+    stats_text,
     summarise,
     write_csv,
     write_text,
@@ -89,12 +90,6 @@ def _params(record: RunRecord) -> dict[str, Any]:
     if record.params not in _PARAMS_CACHE:
         _PARAMS_CACHE[record.params] = json.loads(record.params) if record.params else {}
     return _PARAMS_CACHE[record.params]
-
-
-def _stats(values: Sequence[float]) -> Stats:
-    if not values:
-        return (math.nan, math.nan, math.nan)
-    return (float(statistics.median(values)), float(min(values)), float(max(values)))
 
 
 @dataclass(frozen=True)
@@ -174,22 +169,13 @@ def group_summary(records: Sequence[RunRecord], by: Sequence[str]) -> list[Group
                 solved=sum(r.status == "solved" for r in rows),
                 valid=sum(r.valid for r in rows),
                 errors=sum(r.status == ERROR for r in rows),
-                length=_stats([r.length for r in rows if not math.isnan(r.length)]),
-                ratio=_stats(ratios),
-                time_s=_stats([r.time_s for r in rows if not math.isnan(r.time_s)]),
+                length=stats_of([r.length for r in rows if not math.isnan(r.length)]),
+                ratio=stats_of(ratios),
+                time_s=stats_of([r.time_s for r in rows if not math.isnan(r.time_s)]),
                 workers=tuple(sorted({r.workers for r in rows})),
             )
         )
     return out
-
-
-def _fmt(stats: Stats, fmt: str) -> str:
-    median, low, high = stats
-    if math.isnan(median):
-        return "–"
-    if low == high:
-        return format(median, fmt)
-    return f"{median:{fmt}} [{low:{fmt}}-{high:{fmt}}]"
 
 
 def _text(value: Any) -> str:
@@ -208,7 +194,8 @@ def summary_markdown(summaries: Sequence[GroupSummary], by: Sequence[str]) -> st
         keys = " | ".join(_text(v) for v in g.key)
         lines.append(
             f"| {keys} | {g.runs} | {g.solved} | {g.valid} | {g.success_rate:.0%} | "
-            f"{_fmt(g.length, '.1f')} | {_fmt(g.ratio, '.3f')} | {_fmt(g.time_s, '.4f')} | "
+            f"{stats_text(g.length, '.1f')} | {stats_text(g.ratio, '.3f')} | "
+            f"{stats_text(g.time_s, '.4f')} | "
             f"{','.join(map(str, g.workers))} | {g.errors} |"
         )
     return "\n".join(lines)

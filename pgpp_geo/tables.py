@@ -36,6 +36,8 @@ __all__ = [
     "Stats",
     "file_stems",
     "prepare_out_dir",
+    "stats_of",
+    "stats_text",
     "summarise",
     "write_csv",
     "write_text",
@@ -45,7 +47,8 @@ __all__ = [
 Stats = tuple[float, float, float]
 
 
-def _stats(values: Sequence[float]) -> Stats:
+def stats_of(values: Sequence[float]) -> Stats:
+    """(median, min, max) of ``values``, (n,) float; three nans for n = 0."""
     if not values:
         return (math.nan, math.nan, math.nan)
     return (float(statistics.median(values)), float(min(values)), float(max(values)))
@@ -194,8 +197,9 @@ class BenchmarkResult:
             valid = "refused" if s.refused else f"{s.valid_runs}/{s.runs}"
             lines.append(
                 f"| {s.planner} | {s.preset} | {runs} | {valid} | "
-                f"{_range(s.iterations, '.0f')} | {_range(s.time_s, '.3f')} | "
-                f"{_num(self.time_ratio(world, s.planner), '.2f')} | {_range(s.length, '.1f')} | "
+                f"{stats_text(s.iterations, '.0f')} | {stats_text(s.time_s, '.3f')} | "
+                f"{_num(self.time_ratio(world, s.planner), '.2f')} | "
+                f"{stats_text(s.length, '.1f')} | "
                 f"{_pct(s.gap)} | {paper} |"
             )
         if any(s.deterministic for s in self.summaries if s.world == world):
@@ -449,7 +453,8 @@ def _pct(value: float) -> str:
     return "–" if math.isnan(value) else f"{value:+.1%}"
 
 
-def _range(stats: Stats, fmt: str) -> str:
+def stats_text(stats: Stats, fmt: str) -> str:
+    """``median [min-max]`` in ``fmt``; the median alone when min = max, ``–`` for nan."""
     median, low, high = stats
     if math.isnan(median):
         return "–"
@@ -471,9 +476,9 @@ def summarise(world: str, planner: str, runs: list[RunRecord], optimum: float) -
         planner=planner,
         runs=len(runs),
         valid_runs=sum(r.valid for r in runs),
-        iterations=_stats([float(r.iterations) for r in runs]),
-        time_s=_stats([r.time_s for r in runs]),
-        length=_stats(lengths),
+        iterations=stats_of([float(r.iterations) for r in runs]),
+        time_s=stats_of([r.time_s for r in runs]),
+        length=stats_of(lengths),
         optimum=optimum,
         deterministic=planner in DETERMINISTIC,
         paper=PAPER.get(world, {}).get(planner),
