@@ -30,25 +30,28 @@ arithmetic as testing every obstacle at once, so the graph is the same. A world 
 candidate count exceeds :data:`MAX_CANDIDATE_SEGMENTS` is refused before anything large is
 allocated (:class:`GraphTooLarge`).
 
-The planner ``plan_optimal`` records, when a recorder is enabled, one iteration: the graph
-nodes, the kept segment edges and the final path (the search itself is too small to animate).
+The planner ``plan_optimal`` runs the graph search inside the common frame of a plan
+(:func:`pgpp_geo.lifecycle.run_plan`), after growing the obstacles and checking the graph's
+size. It records, when a recorder is enabled, one iteration: the graph nodes, the kept
+segment edges and the final path (the search itself is too small to animate).
 """
 
 from __future__ import annotations
 
 import heapq
 import math
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
 
+from pgpp_geo.baselines.common import check_int
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.limits import world_size
 from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, validated_result
+from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
 from pgpp_geo.world import BoxGrid, World, box_slack
 
 __all__ = ["MAX_CANDIDATE_SEGMENTS", "GraphTooLarge", "candidate_segments", "plan_optimal",
@@ -751,72 +754,42 @@ def plan_optimal(
     and its size is bounded before it starts (:class:`GraphTooLarge`). ``extra`` holds
     ``exact_length`` (arcs as arcs), ``margin`` (as used), ``nodes`` and ``edges``; with
     ``NO_PATH``, ``reason``: what was searched (obstacles grown by the margin close gaps
-    narrower than twice it, so it is not a proof for the exact world).
+    narrower than twice it, so it is not a proof for the exact world). ``time_s`` is that of
+    the graph and its search; the growth and the size check before it are not timed.
 
     Raises
     ------
     GraphTooLarge
         As :func:`shortest_path`; before the recorder hears of the plan.
     """
-    if max_iterations is not None and (
-        isinstance(max_iterations, bool)
-        or not isinstance(max_iterations, int | np.integer)
-        or max_iterations < 1
-    ):
-        raise ParameterError(f"max_iterations: must be an int >= 1, got {max_iterations!r}")
+    if max_iterations is not None:
+        check_int("max_iterations", max_iterations, 1)
     margin, arc_tolerance = _resolve(world, margin, arc_tolerance)
-    recording = recorder is not None and recorder.enabled
-    t0 = time.perf_counter()
-    status = endpoint_status(world)
-    # Grow (and maybe refuse) before the recorder begins: a refused plan records nothing.
-    prepared = _prepare(world, margin) if status is None else None
-    before = time.perf_counter() - t0
-    if recording and recorder is not None:
-        recorder.begin(world, "optimal")
-    t0 = time.perf_counter()
-    if prepared is None:
-        result = validated_result(
-            world,
-            "optimal",
-            None,
-            failure=status if status is not None else PlanStatus.NO_PATH,  # status is set here
-            iterations=0,
-            time_s=before + time.perf_counter() - t0,
-            seed=seed,
-        )
-    else:
+    # Grow (and maybe refuse) before the frame begins the recording: a refused plan records
+    # nothing. The frame itself ends a plan whose start or goal is not free.
+    prepared = _prepare(world, margin) if endpoint_status(world) is None else None
+
+    def search(recorder: Recorder | None) -> Outcome:
+        assert prepared is not None  # run_plan searches only between free ends
         path, length, settled, graph, used_margin = _solve(world, *prepared, arc_tolerance)
-        elapsed = before + time.perf_counter() - t0
-        if recording and recorder is not None:
+        if recorder is not None:
             recorder.set_iteration(0)
             recorder.points("optimal/nodes", graph.xy)
             segments = np.isnan(graph.edge_arc)
             pairs = np.stack([graph.edge_u[segments], graph.edge_v[segments]], axis=1)
             recorder.lines("optimal/visibility", [graph.xy[pair] for pair in pairs])
             recorder.scalars({"nodes": float(len(graph.xy)), "settled": float(settled)})
-        result = validated_result(
-            world,
-            "optimal",
-            path,
-            failure=PlanStatus.NO_PATH,
-            iterations=settled,
-            time_s=elapsed,
-            seed=seed,
-            extra={
-                "exact_length": None if path is None else length,
-                "margin": used_margin,
-                "nodes": len(graph.xy),
-                "edges": graph.edge_count,
-                **(
-                    {
-                        "reason": f"no path around the obstacles grown by the margin "
-                        f"{used_margin:.3g} (gaps narrower than {2 * used_margin:.3g} are closed)"
-                    }
-                    if path is None
-                    else {}
-                ),
-            },
-        )
-    if recording and recorder is not None:
-        recorder.end(result)
-    return result
+        extra: dict[str, object] = {
+            "exact_length": None if path is None else length,
+            "margin": used_margin,
+            "nodes": len(graph.xy),
+            "edges": graph.edge_count,
+        }
+        if path is None:
+            extra["reason"] = (
+                f"no path around the obstacles grown by the margin {used_margin:.3g} "
+                f"(gaps narrower than {2 * used_margin:.3g} are closed)"
+            )
+        return Outcome(path, PlanStatus.NO_PATH, settled, {"extra": extra})
+
+    return run_plan(world, "optimal", search, seed=seed, recorder=recorder)
