@@ -28,6 +28,7 @@ import numpy as np
 from pgpp_geo.errors import PathFileError
 from pgpp_geo.files import NotARegularFile, read_regular_file
 from pgpp_geo.text import shown
+from pgpp_geo.worldfile import no_duplicate_keys
 
 __all__ = ["load_path", "save_path_csv", "save_path_json"]
 
@@ -70,22 +71,10 @@ def _parse_csv(file: str | os.PathLike[str], text: str) -> np.ndarray:
     return np.array(rows, dtype=float)
 
 
-def _reject_duplicates(file: str | os.PathLike[str]) -> Any:
-    # JSON keeps the last of two equal keys silently; the world loader rejects them: so here.
-    def hook(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for key, value in pairs:
-            if key in out:
-                raise _fail(file, shown(key), "duplicate key")
-            out[key] = value
-        return out
-
-    return hook
-
-
 def _parse_json(file: str | os.PathLike[str], text: str) -> np.ndarray:
     try:
-        doc = json.loads(text, object_pairs_hook=_reject_duplicates(file))
+        hook = no_duplicate_keys(lambda key: _fail(file, shown(key), "duplicate key"))
+        doc = json.loads(text, object_pairs_hook=hook)
     except json.JSONDecodeError as exc:
         raise _fail(file, f"line {exc.lineno}", f"invalid JSON: {exc.msg}") from None
     except RecursionError:

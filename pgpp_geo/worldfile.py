@@ -42,7 +42,7 @@ from pgpp_geo.limits import bounds_problem, world_size
 from pgpp_geo.text import SHOWN_LIMIT, printable
 from pgpp_geo.world import World, obstacle_range_problem
 
-__all__ = ["dumps_world", "load_world", "loads_world", "save_world"]
+__all__ = ["dumps_world", "load_world", "loads_world", "no_duplicate_keys", "save_world"]
 
 TOP_KEYS = ("name", "bounds", "start", "goal", "obstacles")
 REQUIRED_TOP_KEYS = ("bounds", "start", "goal")
@@ -88,6 +88,15 @@ def _key_name(key: str) -> str:
     return _quoted(key)
 
 
+def _did_you_mean(word: str, known: tuple[str, ...]) -> str:
+    """``; did you mean 'x'?`` for the closest of ``known`` to ``word``, else ``""``."""
+    # A huge word is not compared: difflib's time grows with its length.
+    if len(word) > SHOWN_LIMIT:
+        return ""
+    close = difflib.get_close_matches(word, known, n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
 def _fmt(x: float) -> str:
     """A number for messages: integral values without a trailing ``.0``."""
     return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(float(x))
@@ -107,12 +116,7 @@ class _Reader:
     ) -> None:
         for key in table:
             if key not in allowed:
-                close = (
-                    difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
-                    if len(key) <= SHOWN_LIMIT
-                    else []
-                )
-                hint = f"; did you mean {close[0]!r}?" if close else ""
+                hint = _did_you_mean(key, allowed)
                 path = f"{where}.{_key_name(key)}" if where else _key_name(key)
                 raise self.fail(path, f"unknown key{what}{hint} (allowed: {', '.join(allowed)})")
 
@@ -185,12 +189,7 @@ class _Reader:
             raise self.fail(f"{key}.type", 'missing (expected "circle" or "rectangle")')
         kind = self.text(value["type"], f"{key}.type")
         if kind not in OBSTACLE_KEYS:
-            close = (
-                difflib.get_close_matches(kind, OBSTACLE_KEYS, n=1, cutoff=0.6)
-                if len(kind) <= SHOWN_LIMIT
-                else []
-            )
-            hint = f"; did you mean {close[0]!r}?" if close else ""
+            hint = _did_you_mean(kind, tuple(OBSTACLE_KEYS))
             raise self.fail(
                 f"{key}.type",
                 f'unknown obstacle type {_quoted(kind)}{hint} (expected "circle" or "rectangle")',
@@ -280,13 +279,20 @@ class _Reader:
         return world
 
 
-def _reject_duplicate_keys(source: str) -> Callable[[list[tuple[str, Any]]], dict[str, Any]]:
-    # JSON silently keeps the last of two equal keys; TOML rejects them, so JSON does too.
+def no_duplicate_keys(
+    error: Callable[[str], Exception],
+) -> Callable[[list[tuple[str, Any]]], dict[str, Any]]:
+    """A ``json.loads`` ``object_pairs_hook`` that raises ``error(key)`` at a repeated key.
+
+    JSON silently keeps the last of two equal keys; TOML rejects them, so world files in
+    JSON do too, and path files with them.
+    """
+
     def hook(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for key, value in pairs:
             if key in out:
-                raise WorldFileError(source, _key_name(key), "duplicate key")
+                raise error(key)
             out[key] = value
         return out
 
@@ -325,7 +331,10 @@ def _parse_text(text: str, source: str, fmt: str) -> Any:
             raise WorldFileError(source, "", f"cannot parse: {exc}") from exc
     if fmt == "json":
         try:
-            return json.loads(text, object_pairs_hook=_reject_duplicate_keys(source))
+            hook = no_duplicate_keys(
+                lambda key: WorldFileError(source, _key_name(key), "duplicate key")
+            )
+            return json.loads(text, object_pairs_hook=hook)
         except json.JSONDecodeError as exc:
             raise WorldFileError(
                 source, "", f"JSON syntax: {exc.msg} (column {exc.colno})", line=exc.lineno
