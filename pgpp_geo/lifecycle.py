@@ -53,6 +53,7 @@ def run_plan(
     *,
     seed: int | None,
     recorder: Recorder | None,
+    extra: dict[str, Any] | None = None,
 ) -> PlanResult:
     """Run ``search`` inside the common frame of a plan.
 
@@ -67,6 +68,9 @@ def run_plan(
     seed : int or None
         Echoed in the result.
     recorder : Recorder, optional
+    extra : dict, optional
+        Entries of ``PlanResult.extra`` that hold whatever the outcome, an endpoint failure
+        included (the planner's resolved options); the search's own ``extra`` follows them.
 
     Returns
     -------
@@ -81,9 +85,12 @@ def run_plan(
     status = endpoint_status(world)
     outcome = Outcome(None, status) if status is not None else search(active)
     elapsed = time.perf_counter() - t0
+    counts = outcome.counts
+    if extra:
+        counts = {**counts, "extra": {**extra, **counts.get("extra", {})}}
     result = validated_result(
         world, name, outcome.path, failure=outcome.failure, iterations=outcome.iterations,
-        time_s=elapsed, seed=seed, **outcome.counts,
+        time_s=elapsed, seed=seed, **counts,
     )  # fmt: skip
     if active is not None:
         active.end(result)

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import time
 from collections.abc import Callable
 
 import numpy as np
@@ -40,9 +39,10 @@ import numpy as np
 from pgpp_geo.baselines.common import check_int
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.raster import auto_cell_size, raster_for
 from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, validated_result
+from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
 from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_MAX_EXPANSIONS", "plan_astar", "plan_astar8", "resolve_cell_size"]
@@ -102,6 +102,13 @@ def resolve_cell_size(world: World, cell_size: float | str) -> float:
     return float(size)
 
 
+def _grid_cell_size(world: World, cell_size: float | str) -> float:
+    """``cell_size`` resolved (:func:`resolve_cell_size`), or 1.0 when the start or the goal is
+    not free: the frame then ends the plan before any search, and ``"auto"`` would refine its
+    grid towards an end it cannot free."""
+    return resolve_cell_size(world, cell_size) if endpoint_status(world) is None else 1.0
+
+
 def _drop_collinear(path: np.ndarray) -> np.ndarray:
     """Remove repeated points and the middle points of straight runs; (m, 2) float."""
     keep = np.ones(len(path), dtype=bool)
@@ -123,6 +130,12 @@ class _Search:
 
     Parameters
     ----------
+    world : World
+        Its start and goal end the path.
+    name : str
+        The planner's registry name, the root of its recorded entities.
+    unit : float
+        One move's length in world units, the scale of the rounded ``f`` keys.
     position : callable
         Node -> world point, (2,) float.
     moves : callable
@@ -135,11 +148,17 @@ class _Search:
 
     def __init__(
         self,
+        world: World,
+        name: str,
+        unit: float,
         position: Callable[[Node], np.ndarray],
         moves: Callable[[Node], tuple[np.ndarray, np.ndarray]],
         heuristic: Callable[[Node], float],
         goal_link: Callable[[Node], float | None],
     ) -> None:
+        self.world = world
+        self.name = name
+        self.unit = unit
         self.position = position
         self.moves = moves
         self.heuristic = heuristic
@@ -161,12 +180,19 @@ class _Search:
         start: Node,
         max_iterations: int,
         recorder: Recorder | None,
-        name: str,
         record_every: int,
-        unit: float,
-    ) -> tuple[list[Node] | None, PlanStatus, float]:
-        """Search from ``start``; returns (nodes to the goal or None, failure status, cost)."""
-        recording = recorder is not None and recorder.enabled
+        no_path: str,
+    ) -> Outcome:
+        """Search from ``start``.
+
+        Returns
+        -------
+        Outcome
+            The path from the world's start through the nodes found to its goal (straight
+            runs merged), or None; ``iterations`` = expanded nodes; ``extra``: ``cost`` and,
+            with NO_PATH, ``reason`` = ``no_path``.
+        """
+        name, unit = self.name, self.unit
         g: dict[Node, float] = {start: 0.0}
         self.parent = {start: None}
         closed: set[Node] = set()
@@ -190,18 +216,19 @@ class _Search:
             recorder.scalars({"expanded": float(self.expanded), "open": float(len(heap)), "f": f})
             batch.clear()
 
-        outcome: tuple[list[Node] | None, PlanStatus, float] = (None, PlanStatus.NO_PATH, math.inf)
+        status = PlanStatus.NO_PATH
+        found: Node | None = None  # the node that links to the goal, once the goal is popped
         while heap:
             f, _, _, node = heapq.heappop(heap)
             if node in closed:
                 continue
             if node == _GOAL:
-                parent = self.parent[_GOAL]
-                assert parent is not None  # the goal was pushed with its parent
-                outcome = (self.chain(parent), PlanStatus.SOLVED, g[_GOAL])
+                found = self.parent[_GOAL]
+                assert found is not None  # the goal was pushed with its parent
+                status = PlanStatus.SOLVED
                 break
             if self.expanded >= max_iterations:
-                outcome = (None, PlanStatus.ITERATION_LIMIT, math.inf)
+                status = PlanStatus.ITERATION_LIMIT
                 break
             closed.add(node)
             self.expanded += 1
@@ -224,52 +251,21 @@ class _Search:
                     h = self.heuristic(nb)
                     counter -= 1
                     heapq.heappush(heap, (_key(gnew + h, unit), h, counter, nb))
-            if recording:
+            if recorder is not None:
                 batch.append(node)
                 last = node
                 if self.expanded % record_every == 0:
                     flush()
-        if recording and batch:
+        if recorder is not None and batch:
             flush()
-        return outcome
-
-
-def _finish(
-    world: World,
-    name: str,
-    nodes: list[Node] | None,
-    search: _Search,
-    status: PlanStatus,
-    t0: float,
-    seed: int | None,
-    recorder: Recorder | None,
-    extra: dict,
-) -> PlanResult:
-    path = None
-    if nodes is not None:
-        pts = np.array([world.start, *(search.position(n) for n in nodes), world.goal])
-        path = _drop_collinear(pts)
-    elapsed = time.perf_counter() - t0
-    result = validated_result(
-        world, name, path, failure=status, iterations=search.expanded, time_s=elapsed,
-        seed=seed, extra=extra,
-    )  # fmt: skip
-    if recorder is not None and recorder.enabled:
-        recorder.end(result)
-    return result
-
-
-def _early(
-    world: World, name: str, status: PlanStatus, t0: float, seed: int | None,
-    recorder: Recorder | None, extra: dict,
-) -> PlanResult:  # fmt: skip
-    result = validated_result(
-        world, name, None, failure=status, iterations=0, time_s=time.perf_counter() - t0,
-        seed=seed, extra=extra,
-    )  # fmt: skip
-    if recorder is not None and recorder.enabled:
-        recorder.end(result)
-    return result
+        extra: dict = {"cost": g[_GOAL] if found is not None else None}
+        if status is PlanStatus.NO_PATH:
+            extra["reason"] = no_path
+        path = None
+        if found is not None:
+            points = [self.world.start, *(self.position(n) for n in self.chain(found))]
+            path = _drop_collinear(np.array([*points, self.world.goal]))
+        return Outcome(path, status, self.expanded, {"extra": extra})
 
 
 def plan_astar(
@@ -311,51 +307,46 @@ def plan_astar(
     """
     step = check_int("step", step, 1)
     budget = _check_common(max_iterations, record_every)
+    cell = _grid_cell_size(world, cell_size)
     name = "astar"
-    status = endpoint_status(world)
-    cell_size = resolve_cell_size(world, cell_size) if status is None else 1.0
-    if recorder is not None and recorder.enabled:
-        recorder.begin(world, name)
-    t0 = time.perf_counter()
-    extra: dict = {"step": step, "cell_size": float(cell_size)}
-    if status is not None:
-        return _early(world, name, status, t0, seed, recorder, extra)
-    raster = raster_for(world, cell_size)
-    checker = checker_for(world)
-    start = np.asarray(world.start, dtype=float)
-    goal = np.asarray(world.goal, dtype=float)
-    stride = step * float(cell_size)
-    reach = stride * (1 + 1e-9)  # one step in Chebyshev distance, with float slack
 
-    def position(node: Node) -> np.ndarray:
-        return start + stride * np.asarray(node, dtype=float)
+    def search(recorder: Recorder | None) -> Outcome:
+        raster = raster_for(world, cell)
+        checker = checker_for(world)
+        start = np.asarray(world.start, dtype=float)
+        goal = np.asarray(world.goal, dtype=float)
+        stride = step * cell
+        reach = stride * (1 + 1e-9)  # one step in Chebyshev distance, with float slack
 
-    def moves(node: Node) -> tuple[np.ndarray, np.ndarray]:
-        cand = np.asarray(node) + MOVES
-        pts = start + stride * cand
-        ok = world.in_bounds(pts) & ~raster.blocked(raster.cell_of(pts))
-        a = position(node)
-        ok[ok] = [checker.segment_free(a, b) for b in pts[ok]]
-        return cand[ok], stride * MOVE_LENGTH[ok]
+        def position(node: Node) -> np.ndarray:
+            return start + stride * np.asarray(node, dtype=float)
 
-    def heuristic(node: Node) -> float:
-        return float(np.hypot(*(position(node) - goal)))
+        def moves(node: Node) -> tuple[np.ndarray, np.ndarray]:
+            cand = np.asarray(node) + MOVES
+            pts = start + stride * cand
+            ok = world.in_bounds(pts) & ~raster.blocked(raster.cell_of(pts))
+            a = position(node)
+            ok[ok] = [checker.segment_free(a, b) for b in pts[ok]]
+            return cand[ok], stride * MOVE_LENGTH[ok]
 
-    def goal_link(node: Node) -> float | None:
-        p = position(node)
-        if np.abs(p - goal).max() <= reach and checker.segment_free(p, goal):
-            return float(np.hypot(*(p - goal)))
-        return None
+        def heuristic(node: Node) -> float:
+            return float(np.hypot(*(position(node) - goal)))
 
-    search = _Search(position, moves, heuristic, goal_link)
-    nodes, status, cost = search.run((0, 0), budget, recorder, name, record_every, stride)
-    extra["cost"] = cost if nodes is not None else None
-    if status is PlanStatus.NO_PATH:
-        extra["reason"] = (
-            f"no path on the lattice of step {step} x cell_size {cell_size:g} (each move checked "
+        def goal_link(node: Node) -> float | None:
+            p = position(node)
+            if np.abs(p - goal).max() <= reach and checker.segment_free(p, goal):
+                return float(np.hypot(*(p - goal)))
+            return None
+
+        lattice = _Search(world, name, stride, position, moves, heuristic, goal_link)
+        no_path = (
+            f"no path on the lattice of step {step} x cell_size {cell:g} (each move checked "
             "exactly); a finer cell_size may find one"
         )
-    return _finish(world, name, nodes, search, status, t0, seed, recorder, extra)
+        return lattice.run((0, 0), budget, recorder, record_every, no_path)
+
+    options = {"step": step, "cell_size": cell}
+    return run_plan(world, name, search, seed=seed, recorder=recorder, extra=options)
 
 
 def plan_astar8(
@@ -373,12 +364,8 @@ def plan_astar8(
     Parameters
     ----------
     world : World
-    seed : int, optional
-        Echoed in the result; the search is deterministic.
-    max_iterations : int, optional
-        Expansion budget; ITERATION_LIMIT when it runs out. Default
-        :data:`DEFAULT_MAX_EXPANSIONS`.
-    recorder : Recorder, optional
+    seed, max_iterations, recorder
+        As for :func:`plan_astar`.
     cell_size : float or {"auto", "unit"}
         Raster cell side, as for :func:`plan_astar` (default ``"auto"``: 1 on the paper's
         maps).
@@ -390,66 +377,61 @@ def plan_astar8(
     Returns
     -------
     PlanResult
-        ``iterations`` = expanded cells; ``extra``: ``cell_size``, ``cost`` and, with
-        ``NO_PATH``, ``reason``: an end's cell is blocked, or the conservative raster has no
-        path at this resolution (not a proof that none exists).
+        ``iterations`` = expanded cells; ``extra``: ``cell_size``, ``corner_cutting``,
+        ``cost`` and, with ``NO_PATH``, ``reason``: an end's cell is blocked, or the
+        conservative raster has no path at this resolution (not a proof that none exists).
     """
     budget = _check_common(max_iterations, record_every)
     if not isinstance(corner_cutting, bool):
         raise ParameterError(f"corner_cutting: must be True or False, got {corner_cutting!r}")
+    cell = _grid_cell_size(world, cell_size)
     name = "astar8"
-    status = endpoint_status(world)
-    cell_size = resolve_cell_size(world, cell_size) if status is None else 1.0
-    if recorder is not None and recorder.enabled:
-        recorder.begin(world, name)
-    t0 = time.perf_counter()
-    extra: dict = {"cell_size": float(cell_size), "corner_cutting": corner_cutting}
-    if status is not None:
-        return _early(world, name, status, t0, seed, recorder, extra)
-    raster = raster_for(world, cell_size)
-    start_cell, goal_cell = raster.cell_of(np.array([world.start, world.goal]))
-    ends_blocked = raster.blocked(np.array([start_cell, goal_cell]))
-    if ends_blocked.any():
-        which = "start" if ends_blocked[0] else "goal"
-        extra["reason"] = (
-            f"the {which}'s cell touches an obstacle in the conservative raster at cell_size "
-            f"{cell_size:g}; a finer cell_size may free it"
+
+    def search(recorder: Recorder | None) -> Outcome:
+        raster = raster_for(world, cell)
+        start_cell, goal_cell = raster.cell_of(np.array([world.start, world.goal]))
+        ends_blocked = raster.blocked(np.array([start_cell, goal_cell]))
+        if ends_blocked.any():
+            which = "start" if ends_blocked[0] else "goal"
+            reason = (
+                f"the {which}'s cell touches an obstacle in the conservative raster at "
+                f"cell_size {cell:g}; a finer cell_size may free it"
+            )
+            return Outcome(None, PlanStatus.NO_PATH, 0, {"extra": {"reason": reason}})
+        goal = np.asarray(world.goal, dtype=float)
+        gi, gj = (int(v) for v in goal_cell)
+        goal_offset = float(np.hypot(*(raster.cell_centers(goal_cell) - goal)))
+        # Without corner cutting, diagonal move k needs the cells of its two axis components
+        # free.
+        win = MOVES + 1  # index into the 3 x 3 window around the node
+        side_a = np.stack([MOVES[:, 0], np.zeros(8, dtype=int)], axis=1) + 1
+        side_b = np.stack([np.zeros(8, dtype=int), MOVES[:, 1]], axis=1) + 1
+
+        def position(node: Node) -> np.ndarray:
+            return raster.cell_centers(np.asarray(node))
+
+        def moves(node: Node) -> tuple[np.ndarray, np.ndarray]:
+            i, j = node
+            w = raster.blocked_window(i - 1, j - 1, i + 1, j + 1)
+            ok = ~w[win[:, 0], win[:, 1]]
+            if not corner_cutting:
+                ok &= ~w[side_a[:, 0], side_a[:, 1]] & ~w[side_b[:, 0], side_b[:, 1]]
+            return np.asarray(node) + MOVES[ok], cell * MOVE_LENGTH[ok]
+
+        def heuristic(node: Node) -> float:
+            dx, dy = abs(node[0] - gi), abs(node[1] - gj)
+            return cell * (max(dx, dy) + (math.sqrt(2) - 1) * min(dx, dy))
+
+        def goal_link(node: Node) -> float | None:
+            return goal_offset if node == (gi, gj) else None
+
+        lattice = _Search(world, name, cell, position, moves, heuristic, goal_link)
+        no_path = (
+            f"no path on the conservative raster at cell_size {cell:g}; a finer cell_size may "
+            "find one"
         )
-        return _early(world, name, PlanStatus.NO_PATH, t0, seed, recorder, extra)
-    goal = np.asarray(world.goal, dtype=float)
-    gi, gj = (int(v) for v in goal_cell)
-    s = float(cell_size)
-    goal_offset = float(np.hypot(*(raster.cell_centers(goal_cell) - goal)))
-    # Without corner cutting, diagonal move k needs the cells of its two axis components free.
-    win = MOVES + 1  # index into the 3 x 3 window around the node
-    side_a = np.stack([MOVES[:, 0], np.zeros(8, dtype=int)], axis=1) + 1
-    side_b = np.stack([np.zeros(8, dtype=int), MOVES[:, 1]], axis=1) + 1
+        start = (int(start_cell[0]), int(start_cell[1]))
+        return lattice.run(start, budget, recorder, record_every, no_path)
 
-    def position(node: Node) -> np.ndarray:
-        return raster.cell_centers(np.asarray(node))
-
-    def moves(node: Node) -> tuple[np.ndarray, np.ndarray]:
-        i, j = node
-        w = raster.blocked_window(i - 1, j - 1, i + 1, j + 1)
-        ok = ~w[win[:, 0], win[:, 1]]
-        if not corner_cutting:
-            ok &= ~w[side_a[:, 0], side_a[:, 1]] & ~w[side_b[:, 0], side_b[:, 1]]
-        return np.asarray(node) + MOVES[ok], s * MOVE_LENGTH[ok]
-
-    def heuristic(node: Node) -> float:
-        dx, dy = abs(node[0] - gi), abs(node[1] - gj)
-        return s * (max(dx, dy) + (math.sqrt(2) - 1) * min(dx, dy))
-
-    def goal_link(node: Node) -> float | None:
-        return goal_offset if node == (gi, gj) else None
-
-    search = _Search(position, moves, heuristic, goal_link)
-    start = (int(start_cell[0]), int(start_cell[1]))
-    nodes, status, cost = search.run(start, budget, recorder, name, record_every, s)
-    extra["cost"] = cost if nodes is not None else None
-    if status is PlanStatus.NO_PATH:
-        extra["reason"] = (
-            f"no path on the conservative raster at cell_size {cell_size:g}; a finer "
-            "cell_size may find one"
-        )
-    return _finish(world, name, nodes, search, status, t0, seed, recorder, extra)
+    options = {"cell_size": cell, "corner_cutting": corner_cutting}
+    return run_plan(world, name, search, seed=seed, recorder=recorder, extra=options)
