@@ -11,13 +11,17 @@ declared the entity *accumulating* (:meth:`Recorder.declare`): then each call ad
 earlier ones, so a planner logs only what is new (the plant's new branch segments) and the
 file grows with the new data, not with the whole plant again every iteration. Entities
 declared *transient* belong to their iteration only and are cleared when the plan ends.
+
+A recorder's ``overlay_limit`` bounds the per-iteration overlays a planner draws (PGPP: the
+light sectors, labels, shadows and growth vectors of each growing bud) to that many objects
+an iteration, so that what an iteration logs stays bounded while the plant grows.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, TypedDict, Unpack, runtime_checkable
 
 import numpy as np
 
@@ -25,7 +29,48 @@ if TYPE_CHECKING:
     from pgpp_geo.result import PlanResult
     from pgpp_geo.world import World
 
-__all__ = ["Layout", "MemoryRecorder", "NullRecorder", "RecordedCall", "Recorder", "Series"]
+__all__ = [
+    "DEFAULT_OVERLAY_LIMIT",
+    "ArrowStyle",
+    "Layout",
+    "LineStyle",
+    "MemoryRecorder",
+    "NullRecorder",
+    "PointStyle",
+    "RecordedCall",
+    "Recorder",
+    "Series",
+]
+
+# Growing buds whose light overlays a recording draws each iteration, nearest the light
+# first. 16 outlines, wedges and labels are what can be read at once around the front of
+# the plant; with a bound of 64 the overlays of a 500-iteration plan on a 2000 x 2000
+# world still made its file 2.9-3.9 times the 250-iteration one (docs/rerun.md, Size).
+DEFAULT_OVERLAY_LIMIT = 16
+
+
+class ArrowStyle(TypedDict, total=False):
+    """Keyword options of :meth:`Recorder.arrows`.
+
+    Attributes
+    ----------
+    colors : (n, 3) or (n, 4) uint8 array, or one RGB(A) tuple
+    """
+
+    colors: np.ndarray | tuple | None
+
+
+class LineStyle(ArrowStyle, total=False):
+    """Keyword options of :meth:`Recorder.lines`: ``colors``, and ``labels``, one per strip."""
+
+    labels: list[str] | None
+
+
+class PointStyle(LineStyle, total=False):
+    """Keyword options of :meth:`Recorder.points`: ``colors``, ``labels`` (one per point),
+    and ``radii`` (one, or (n,) float, in world units)."""
+
+    radii: float | np.ndarray | None
 
 
 @dataclass(frozen=True)
@@ -77,9 +122,17 @@ class Recorder(Protocol):
     """What a planner may record. Every method is called only when ``enabled``.
 
     Colours are (n, 3) or (n, 4) uint8 arrays or a single RGB(A) tuple.
+
+    Attributes
+    ----------
+    enabled : bool
+    overlay_limit : int
+        The most objects a planner draws its per-iteration overlays for, each iteration
+        (0: all of them); the planner picks which (PGPP: the buds nearest the light).
     """
 
     enabled: bool
+    overlay_limit: int
 
     def begin(self, world: World, planner: str) -> None:
         """Log the static world (bounds, exact obstacles, start, goal)."""
@@ -90,34 +143,14 @@ class Recorder(Protocol):
     def set_iteration(self, iteration: int) -> None:
         """Move the ``iteration`` timeline; later calls log at this iteration."""
 
-    def points(
-        self,
-        name: str,
-        xy: np.ndarray,
-        *,
-        colors: np.ndarray | tuple | None = None,
-        radii: float | np.ndarray | None = None,
-        labels: list[str] | None = None,
-    ) -> None:
+    def points(self, name: str, xy: np.ndarray, **style: Unpack[PointStyle]) -> None:
         """Points ``xy`` (n, 2) float."""
 
-    def lines(
-        self,
-        name: str,
-        strips: list[np.ndarray],
-        *,
-        colors: np.ndarray | tuple | None = None,
-        labels: list[str] | None = None,
-    ) -> None:
+    def lines(self, name: str, strips: list[np.ndarray], **style: Unpack[LineStyle]) -> None:
         """Polylines, each (k, 2) float."""
 
     def arrows(
-        self,
-        name: str,
-        origins: np.ndarray,
-        vectors: np.ndarray,
-        *,
-        colors: np.ndarray | tuple | None = None,
+        self, name: str, origins: np.ndarray, vectors: np.ndarray, **style: Unpack[ArrowStyle]
     ) -> None:
         """Arrows from ``origins`` (n, 2) along ``vectors`` (n, 2)."""
 
@@ -135,6 +168,7 @@ class NullRecorder:
     """Records nothing; the default. Planners skip every call since ``enabled`` is False."""
 
     enabled = False
+    overlay_limit = 0
 
     def begin(self, world: World, planner: str) -> None:
         return None
@@ -194,11 +228,18 @@ class RecordedCall:
 
 class MemoryRecorder:
     """Keeps every call in memory: to inspect a run from Python without a viewer, and for
-    tests of what a planner records."""
+    tests of what a planner records.
+
+    Parameters
+    ----------
+    overlay_limit : int
+        As :attr:`Recorder.overlay_limit`; 0 (the default here) keeps every overlay.
+    """
 
     enabled = True
 
-    def __init__(self) -> None:
+    def __init__(self, overlay_limit: int = 0) -> None:
+        self.overlay_limit = overlay_limit
         self.calls: list[RecordedCall] = []
         self.iteration: int | None = None
         self.layout = Layout()

@@ -13,7 +13,7 @@ import sys
 import warnings
 from datetime import timedelta
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Unpack
 from urllib.parse import quote
 
 import numpy as np
@@ -22,7 +22,7 @@ import rerun.blueprint as rrb
 
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.geometry import Circle
-from pgpp_geo.recording import Layout
+from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT, ArrowStyle, Layout, LineStyle, PointStyle
 from pgpp_geo.rerun_view import ViewerProcess
 
 if TYPE_CHECKING:
@@ -89,6 +89,11 @@ TEXT_LEVELS = frozenset({"TRACE", "DEBUG", "INFO", "WARN", "ERROR", "CRITICAL"})
 # (about 1 KB): batching a file over 0.5 s instead of rerun's default 8 ms cut a
 # 250-iteration plan's file by a third. A viewer sees data at most this late.
 FLUSH_TICK = timedelta(seconds=0.5)
+# With no viewer attached nobody waits for the data: a file's rows are batched by size
+# only. Batched by time, the later iterations (more buds, slower) made more chunks per
+# iteration and the size depended on the machine's speed; by size, a 2000 x 2000 plan's
+# file came out 18 % smaller and the same on every run.
+FILE_FLUSH_TICK = timedelta(days=1)
 FLUSH_BYTES = 8 * 1024 * 1024
 
 
@@ -126,6 +131,12 @@ def _draw_order(name: str) -> float:
     return DEFAULT_DRAW_ORDER
 
 
+def _labels(labels: list[str] | None) -> dict:
+    """``labels`` and ``show_labels`` keywords for an archetype: shown whenever given
+    (rerun hides labels past a few instances otherwise); none when ``labels`` is None."""
+    return {} if labels is None else {"labels": labels, "show_labels": True}
+
+
 class RerunRecorder:
     """Stream a plan to rerun: a .rrd file, a spawned native viewer, a served web viewer.
 
@@ -150,6 +161,11 @@ class RerunRecorder:
         Ports for ``spawn`` (the viewer listens on ``grpc_port``) and ``serve``.
     open_browser : bool
         With ``serve``, open the default browser on the web viewer.
+    overlay_limit : int
+        The most objects a planner draws its per-iteration overlays for (PGPP: the growing
+        buds nearest the light get their light sectors, label, shadows and growth vectors
+        drawn); 0 draws them for all. The default, 16, keeps what an iteration logs bounded
+        while the plant grows (docs/rerun.md, Size).
 
     Raises
     ------
@@ -157,12 +173,14 @@ class RerunRecorder:
         The file cannot be created, ``spawn`` without a display, or the web viewer cannot
         start (a port in use, no ``rerun`` executable).
     ParameterError
-        No target, or both ``spawn`` and ``serve`` (they would share a port).
+        No target, both ``spawn`` and ``serve`` (they would share a port), or a negative
+        ``overlay_limit``.
 
     Attributes
     ----------
     enabled : bool
         True until :meth:`close`.
+    overlay_limit : int
     path : Path or None
     viewer_url : str or None
         Where to point a viewer: the web viewer's address with ``serve``, the gRPC
@@ -182,11 +200,15 @@ class RerunRecorder:
         grpc_port: int = 9876,
         web_port: int = 9090,
         open_browser: bool = False,
+        overlay_limit: int = DEFAULT_OVERLAY_LIMIT,
     ) -> None:
         if path is None and not spawn and not serve:
             raise ParameterError("RerunRecorder: need a path, spawn=True or serve=True, got none")
         if spawn and serve:
             raise ParameterError("RerunRecorder: spawn and serve are exclusive, got both")
+        if overlay_limit < 0:
+            raise ParameterError(f"RerunRecorder: overlay_limit must be >= 0, got {overlay_limit}")
+        self.overlay_limit = int(overlay_limit)
         self.path = None if path is None else Path(path)
         if self.path is not None:
             _check_target(self.path)
@@ -199,7 +221,6 @@ class RerunRecorder:
         self.enabled = True
         self._iteration: int | None = None
         self._ended = False
-        self._closed = False
         self._viewer: ViewerProcess | None = None
         self._bounds: tuple[float, float, float, float] | None = None
         self._layout = Layout()
@@ -209,7 +230,8 @@ class RerunRecorder:
             application_id,
             recording_id=recording_id,
             batcher_config=rr.ChunkBatcherConfig(
-                flush_tick=FLUSH_TICK, flush_num_bytes=FLUSH_BYTES
+                flush_tick=FLUSH_TICK if spawn or serve else FILE_FLUSH_TICK,
+                flush_num_bytes=FLUSH_BYTES,
             ),
         )
 
@@ -262,78 +284,58 @@ class RerunRecorder:
         # The 2-D view draws +y downwards; flip the world so it reads like the paper's maps.
         rec.log("world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
         box = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax], [xmin, ymin]])
-        rec.log(
-            "world/bounds",
-            rr.LineStrips2D(
-                [box], colors=BOUNDS_COLOR, radii=LINE_WIDTH, draw_order=DRAW_ORDER["bounds"]
-            ),
-            static=True,
-        )
-
-        ids = world.obstacle_ids
         circles = [
-            (o, i) for o, i in zip(world.obstacles, ids, strict=True) if isinstance(o, Circle)
+            (o, i)
+            for o, i in zip(world.obstacles, world.obstacle_ids, strict=True)
+            if isinstance(o, Circle)
         ]
         rects = [
-            (o, i) for o, i in zip(world.obstacles, ids, strict=True) if not isinstance(o, Circle)
+            (o, i)
+            for o, i in zip(world.obstacles, world.obstacle_ids, strict=True)
+            if not isinstance(o, Circle)
         ]
         centers = np.array([o.center for o, _ in circles], dtype=float).reshape(-1, 2)
         radii = np.array([o.radius for o, _ in circles], dtype=float)
+        circle_ids = _labels([i for _, i in circles])
         order = DRAW_ORDER["obstacles"]
-        rec.log(
-            "world/obstacles/circles",
-            rr.Ellipses2D(
+        entities = {
+            "bounds": rr.LineStrips2D(
+                [box], colors=BOUNDS_COLOR, radii=LINE_WIDTH, draw_order=DRAW_ORDER["bounds"]
+            ),
+            "obstacles/circles": rr.Ellipses2D(
                 centers=centers,
                 half_sizes=np.repeat(radii[:, None], 2, axis=1),
                 colors=OBSTACLE_COLOR,
                 line_radii=LINE_WIDTH,
-                labels=[i for _, i in circles],
-                show_labels=True,
+                **circle_ids,
                 draw_order=order,
             ),
-            static=True,
-        )
-        rec.log(
-            "world/obstacles/circles/ids",
-            rr.Points2D(
-                centers,
-                colors=OBSTACLE_COLOR,
-                radii=LABEL_RADIUS,
-                labels=[i for _, i in circles],
-                show_labels=True,
-                draw_order=order,
+            "obstacles/circles/ids": rr.Points2D(
+                centers, colors=OBSTACLE_COLOR, radii=LABEL_RADIUS, **circle_ids, draw_order=order
             ),
-            static=True,
-        )
-        closed = [np.vstack([o.corners, o.corners[:1]]) for o, _ in rects]
-        rec.log(
-            "world/obstacles/rectangles",
-            rr.LineStrips2D(
-                closed,
+            "obstacles/rectangles": rr.LineStrips2D(
+                [np.vstack([o.corners, o.corners[:1]]) for o, _ in rects],
                 colors=OBSTACLE_COLOR,
                 radii=LINE_WIDTH,
-                labels=[i for _, i in rects],
-                show_labels=True,
+                **_labels([i for _, i in rects]),
                 draw_order=order,
             ),
-            static=True,
-        )
-        for name, xy, color, label in (
-            ("start", world.start, START_COLOR, "start"),
-            ("goal", world.goal, GOAL_COLOR, "light"),
-        ):
-            rec.log(
-                f"world/{name}",
-                rr.Points2D(
+            **{
+                name: rr.Points2D(
                     [xy],
                     colors=color,
                     radii=MARKER_RADIUS,
-                    labels=[label],
-                    show_labels=True,
+                    **_labels([label]),
                     draw_order=DRAW_ORDER[name],
-                ),
-                static=True,
-            )
+                )
+                for name, xy, color, label in (
+                    ("start", world.start, START_COLOR, "start"),
+                    ("goal", world.goal, GOAL_COLOR, "light"),
+                )
+            },
+        }
+        for name, archetype in entities.items():
+            rec.log(f"world/{name}", archetype, static=True)
         # On the iteration timeline, or the viewer would not list it beside later events.
         rec.set_time("iteration", sequence=0)
         rec.log("events", rr.TextLog(f"{planner} starts on {world.name or 'world'}", level="INFO"))
@@ -366,75 +368,55 @@ class RerunRecorder:
         self._iteration = int(iteration)
         self._rec.set_time("iteration", sequence=self._iteration)
 
-    def points(
-        self,
-        name: str,
-        xy: np.ndarray,
-        *,
-        colors: np.ndarray | tuple | None = None,
-        radii: float | np.ndarray | None = None,
-        labels: list[str] | None = None,
-    ) -> None:
+    def points(self, name: str, xy: np.ndarray, **style: Unpack[PointStyle]) -> None:
         """Log ``Points2D`` at ``world/<name>``; ``xy`` (n, 2) float, n may be 0.
 
         Labels are shown whenever given (rerun hides them past a few points otherwise).
         """
-        positions = np.asarray(xy, dtype=float).reshape(-1, 2)
-        self._logged.add(name)
-        self._rec.log(
-            f"world/{name}",
+        radii = style.get("radii")
+        self._log_drawn(
+            name,
             rr.Points2D(
-                positions,
-                colors=colors,
+                np.asarray(xy, dtype=float).reshape(-1, 2),
+                colors=style.get("colors"),
                 radii=POINT_RADII.get(name) if radii is None else radii,
-                labels=labels,
-                show_labels=True if labels is not None else None,
+                **_labels(style.get("labels")),
                 draw_order=_draw_order(name),
             ),
         )
 
-    def lines(
-        self,
-        name: str,
-        strips: list[np.ndarray],
-        *,
-        colors: np.ndarray | tuple | None = None,
-        labels: list[str] | None = None,
-    ) -> None:
+    def lines(self, name: str, strips: list[np.ndarray], **style: Unpack[LineStyle]) -> None:
         """Log ``LineStrips2D`` at ``world/<name>``; each strip (k, 2) float, list may be empty."""
-        self._logged.add(name)
-        self._rec.log(
-            f"world/{name}",
+        self._log_drawn(
+            name,
             rr.LineStrips2D(
                 strips,
-                colors=colors,
-                labels=labels,
-                show_labels=True if labels is not None else None,
+                colors=style.get("colors"),
+                **_labels(style.get("labels")),
                 radii=LINE_WIDTHS.get(name, LINE_WIDTH),
                 draw_order=_draw_order(name),
             ),
         )
 
     def arrows(
-        self,
-        name: str,
-        origins: np.ndarray,
-        vectors: np.ndarray,
-        *,
-        colors: np.ndarray | tuple | None = None,
+        self, name: str, origins: np.ndarray, vectors: np.ndarray, **style: Unpack[ArrowStyle]
     ) -> None:
         """Log ``Arrows2D`` at ``world/<name>`` from ``origins`` (n, 2) along ``vectors`` (n, 2)."""
-        self._logged.add(name)
-        self._rec.log(
-            f"world/{name}",
+        self._log_drawn(
+            name,
             rr.Arrows2D(
                 origins=np.asarray(origins, dtype=float).reshape(-1, 2),
                 vectors=np.asarray(vectors, dtype=float).reshape(-1, 2),
-                colors=colors,
+                colors=style.get("colors"),
                 radii=ARROW_WIDTH,
                 draw_order=_draw_order(name),
             ),
         )
+
+    def _log_drawn(self, name: str, archetype: rr.AsComponents) -> None:
+        """Log a planner's ``archetype`` at ``world/<name>``, remembered for the final clear."""
+        self._logged.add(name)
+        self._rec.log(f"world/{name}", archetype)
 
     def scalars(self, values: dict[str, float]) -> None:
         """Log each ``values[k]`` as ``Scalars`` at ``scalars/k`` (one time series each)."""
@@ -550,9 +532,8 @@ class RerunRecorder:
         RecordingError
             The file came out unreadable (e.g. the disk filled up while recording).
         """
-        if self._closed:
+        if not self.enabled:  # closed already
             return
-        self._closed = True
         self.enabled = False
         try:
             self._rec.flush()

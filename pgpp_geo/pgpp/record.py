@@ -194,10 +194,20 @@ class IterationRecorder:
         last: np.ndarray,
         vectors: np.ndarray,
     ) -> None:
-        """The light each growing bud saw and the vectors it grew by (transient entities)."""
+        """The light the growing buds saw and the vectors they grew by (transient entities).
+
+        Drawn for the recorder's ``overlay_limit`` buds nearest the light (all if 0): the
+        buds that decide the plan, and a bounded amount of data an iteration.
+        """
         rec = self.recorder
         rec.set_iteration(iteration)
         origins = self._centres(cells)
+        limit = rec.overlay_limit
+        if limit and len(buds) > limit:
+            # The nearest to the light, kept in the order the buds grew.
+            shown = np.sort(np.argsort(np.hypot(*(origins - self.goal).T), kind="stable")[:limit])
+            buds, origins, rows, sectors = buds[shown], origins[shown], rows[shown], sectors[shown]
+            rate, last, vectors = rate[shown], last[shown], vectors[shown]
         radius = self.params.reference_radius * self.cell_size
         sums = all_sums[rows]  # (n, 12); inf where the light is
         axes = alpha[rows]
