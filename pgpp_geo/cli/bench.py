@@ -5,14 +5,21 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
 
 from pgpp_geo.bench import DEFAULT_PLANNERS, PEER_PLANNERS, paper_world_files, run_benchmark
-from pgpp_geo.cli.plan import typed_value
+from pgpp_geo.cli.args import (
+    add_names,
+    add_out,
+    add_preset,
+    add_repeated,
+    at_least,
+    names,
+    parse_options,
+)
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.pgpp.params import PRESETS, PGPPParams
+from pgpp_geo.pgpp.params import PGPPParams
 
-__all__ = ["parse_options", "register"]
+__all__ = ["register"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -40,43 +47,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="N",
         help="seeds 0..N-1 for the stochastic planners (default 20)",
     )
-    p.add_argument(
-        "--planners",
-        default=",".join(DEFAULT_PLANNERS),
-        metavar="NAME,...",
-        help=f"comma-separated registry names (default {','.join(DEFAULT_PLANNERS)})",
+    add_names(
+        p, "--planners", DEFAULT_PLANNERS, metavar="NAME,...", what="comma-separated registry names"
     )
     p.add_argument(
         "--peers",
         action="store_true",
         help=f"add the OMPL planners ({', '.join(PEER_PLANNERS)}) when ompl is installed",
     )
-    p.add_argument(
+    add_repeated(
+        p,
         "--option",
-        action="append",
-        default=[],
         metavar="PLANNER.NAME=VALUE",
         help="planner option, repeatable (e.g. ompl-bitstar.time_limit=1.0)",
     )
-    p.add_argument(
-        "--preset",
-        default=None,
-        choices=sorted(PRESETS),
-        help="PGPP preset (default: default); --option pgpp.NAME=VALUE applies on top",
-    )
+    add_preset(p, "PGPP preset (default: default); --option pgpp.NAME=VALUE applies on top")
     p.add_argument(
         "--reference",
         default=None,
         metavar="NAME",
         help="planner the time ratios divide by (default: pgpp when it runs)",
     )
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=Path("out/bench"),
-        metavar="DIR",
-        help="output directory (default out/bench)",
-    )
+    add_out(p, default=Path("out/bench"), help="output directory (default out/bench)")
     p.add_argument(
         "--timing-repeats",
         type=int,
@@ -91,25 +83,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def parse_options(items: list[str]) -> dict[str, dict[str, Any]]:
-    """``["ompl-bitstar.time_limit=1"]`` -> ``{"ompl-bitstar": {"time_limit": 1}}``."""
-    out: dict[str, dict[str, Any]] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        planner, dot, name = key.strip().partition(".")
-        if not sep or not dot or not planner or not name:
-            raise ParameterError(f"--option {item!r}: expected PLANNER.NAME=VALUE")
-        out.setdefault(planner, {})[name] = typed_value(value.strip())
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark, write its files, print the report; exit 0."""
-    if args.seeds < 1:
-        raise ParameterError(f"--seeds: must be >= 1, got {args.seeds}")
-    if args.timing_repeats < 1:
-        raise ParameterError(f"--timing-repeats: must be >= 1, got {args.timing_repeats}")
-    planners = [n.strip() for n in args.planners.split(",") if n.strip()]
+    at_least("--seeds", args.seeds, 1)
+    at_least("--timing-repeats", args.timing_repeats, 1)
+    planners = names(args.planners)
     if args.peers:
         from pgpp_geo.peers import PEERS_HINT, ompl_available
 

@@ -11,6 +11,14 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from pgpp_geo.cli.args import (
+    add_max_iterations,
+    add_out,
+    add_preset,
+    add_repeated,
+    parse_params,
+    typed_value,
+)
 from pgpp_geo.cli.checks import check_pgpp_options
 from pgpp_geo.cli.replay import (
     add_replay_argument,
@@ -21,7 +29,6 @@ from pgpp_geo.cli.replay import (
 )
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.pathfile import save_path_csv, save_path_json
-from pgpp_geo.pgpp.params import PRESETS
 from pgpp_geo.planners import check_options, get_planner, planner_names
 from pgpp_geo.result import PlanResult
 from pgpp_geo.rundir import RunOutputs, out_dir_value
@@ -31,7 +38,7 @@ if TYPE_CHECKING:
     from pgpp_geo.rerun_recorder import RerunRecorder
     from pgpp_geo.world import World
 
-__all__ = ["iteration_value", "parse_params", "register", "seed_value", "typed_value"]
+__all__ = ["iteration_value", "register", "seed_value"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -42,25 +49,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--planner", default="pgpp", choices=planner_names(), help="default: pgpp")
     p.add_argument("--seed", type=seed_value, default=None, help="seed (an int >= 0)")
-    p.add_argument("--max-iterations", type=int, default=None, metavar="N")
-    p.add_argument(
+    add_max_iterations(p)
+    add_repeated(
+        p,
         "--param",
-        action="append",
-        default=[],
         metavar="NAME=VALUE",
         help="planner parameter, repeatable (PGPP: any PGPPParams field)",
     )
-    p.add_argument(
-        "--preset",
-        default=None,
-        choices=sorted(PRESETS),
-        help="PGPP preset the --param values apply on top of (default: default)",
-    )
-    p.add_argument(
-        "--out",
+    add_preset(p, "PGPP preset the --param values apply on top of (default: default)")
+    add_out(
+        p,
         type=out_dir_value,
         default=None,
-        metavar="DIR",
         help="write path.csv, path.json, result.json and plan.png here (all or none: staged, "
         "then committed whole; files of an earlier run that this one does not make removed)",
     )
@@ -93,47 +93,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def iteration_value(text: str) -> int:
-    """``--rerun-open-at``: an int >= 0."""
+def _count(text: str, what: str) -> int:
+    """An int >= 0; anything else is an argparse usage error: must be ``what``."""
     try:
         value = int(text)
     except ValueError:
         value = -1
     if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an iteration (an int >= 0), got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
     return value
+
+
+def iteration_value(text: str) -> int:
+    """``--rerun-open-at``: an int >= 0."""
+    return _count(text, "an iteration (an int >= 0)")
 
 
 def seed_value(text: str) -> int:
     """``--seed``: an int >= 0; anything else is an argparse usage error saying so."""
-    try:
-        seed = int(text)
-    except ValueError:
-        seed = -1
-    if seed < 0:
-        raise argparse.ArgumentTypeError(f"must be an int >= 0, got {text!r}")
-    return seed
-
-
-def parse_params(items: list[str]) -> dict[str, str]:
-    """``["a=1", "b=x"]`` -> ``{"a": "1", "b": "x"}``; a malformed item is a ParameterError."""
-    out: dict[str, str] = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise ParameterError(f"--param {item!r}: expected NAME=VALUE")
-        out[name.strip()] = value.strip()
-    return out
-
-
-def typed_value(value: str) -> object:
-    """An option value for planners other than PGPP: int, float, true/false, or the string."""
-    for cast in (int, float):
-        try:
-            return cast(value)
-        except ValueError:
-            pass
-    return {"true": True, "false": False}.get(value.lower(), value)
+    return _count(text, "an int >= 0")
 
 
 def _options(planner: str, raw: dict[str, str], preset: str | None = None) -> dict[str, object]:

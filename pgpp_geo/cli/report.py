@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pgpp_geo.cli.args import add_names, add_out, names
 from pgpp_geo.report import DEFAULT_GROUPS, load_runs, write_report
 
 __all__ = ["register"]
@@ -23,23 +24,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("results", nargs="+", metavar="RESULTS", help="sweep folders or runs.csv files")
-    p.add_argument(
-        "--by",
-        default=",".join(DEFAULT_GROUPS),
-        metavar="COLUMN,...",
-        help=f"grouping columns (default {','.join(DEFAULT_GROUPS)})",
-    )
+    add_names(p, "--by", DEFAULT_GROUPS, metavar="COLUMN,...", what="grouping columns")
     p.add_argument(
         "--reference",
         default=None,
         metavar="LABEL",
         help="the group Table 8's time ratios divide by (default: the first pgpp group)",
     )
-    p.add_argument(
-        "--out",
-        type=Path,
+    add_out(
+        p,
         default=None,
-        metavar="DIR",
         help="output folder (default: RESULTS/report for one sweep folder, else out/report)",
     )
     p.add_argument("--no-figures", action="store_true", help="tables only")
@@ -50,7 +44,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the report; print the grouped table; exit 0."""
     records = load_runs(args.results)
-    by = [c.strip() for c in args.by.split(",") if c.strip()]
+    by = names(args.by)
     out = args.out
     if out is None:
         first = Path(args.results[0])

@@ -9,8 +9,17 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from pgpp_geo.cli.bench import parse_options
-from pgpp_geo.cli.plan import parse_params, typed_value
+from pgpp_geo.cli.args import (
+    add_max_iterations,
+    add_names,
+    add_out,
+    add_repeated,
+    at_least,
+    names,
+    parse_options,
+    parse_params,
+    typed_value,
+)
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.pgpp.params import PRESETS, PGPPParams
 from pgpp_geo.provenance import WorldSource
@@ -44,42 +53,36 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="world files or folders of them (default: the five paper maps, unless "
         "--family or --random is given)",
     )
-    p.add_argument(
+    add_repeated(
+        p,
         "--family",
-        action="append",
-        default=[],
         choices=sorted(FAMILIES),
         help="a family of worlds shipped with the package, repeatable",
     )
-    p.add_argument(
+    add_repeated(
+        p,
         "--random",
-        action="append",
-        default=[],
         metavar="WxH:N:COUNT[:COVERAGE]",
         help="a generated family: COUNT solvable random worlds (seeds 0..COUNT-1) of N "
         "obstacles in W x H, written to OUT/worlds/ (pgpp world random makes them too)",
     )
-    p.add_argument(
-        "--planners", default="pgpp", metavar="NAME,...", help="registry names (default pgpp)"
-    )
+    add_names(p, "--planners", ("pgpp",), metavar="NAME,...", what="registry names")
     p.add_argument(
         "--presets",
         default="default",
         metavar="NAME,...",
         help=f"PGPP presets ({', '.join(PRESETS)}; default: default)",
     )
-    p.add_argument(
+    add_repeated(
+        p,
         "--param",
-        action="append",
-        default=[],
         metavar="NAME=VALUES",
         help="PGPP parameter values, repeatable: a list (0.1,0.2) or a range START:STOP:STEP "
         "(STOP included)",
     )
-    p.add_argument(
+    add_repeated(
+        p,
         "--option",
-        action="append",
-        default=[],
         metavar="PLANNER.NAME=VALUES",
         help="another planner's option values, repeatable (e.g. de.population=10,20)",
     )
@@ -90,7 +93,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="N|A-B|A,B,...",
         help="seeds of the stochastic planners: 0..N-1, A..B or a list (default 10)",
     )
-    p.add_argument("--max-iterations", type=int, default=None, metavar="N")
+    add_max_iterations(p)
     p.add_argument(
         "--jobs",
         type=int,
@@ -106,9 +109,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="an existing Dask scheduler, e.g. tcp://127.0.0.1:8786 (its workers need "
         "pgpp_geo installed); --jobs is then ignored",
     )
-    p.add_argument(
-        "--out", type=Path, default=Path("out/sweep"), metavar="DIR", help="default out/sweep"
-    )
+    add_out(p, default=Path("out/sweep"), help="default out/sweep")
     p.add_argument(
         "--resume",
         action="store_true",
@@ -127,7 +128,7 @@ def parse_seeds(text: str) -> list[int]:
     """``"10"`` -> 0..9; ``"5-9"`` -> 5..9; ``"1,4,7"`` -> those."""
     try:
         if "," in text:
-            seeds = [int(t) for t in text.split(",") if t.strip()]
+            seeds = [int(t) for t in names(text)]
         elif "-" in text.strip()[1:]:
             a, b = text.split("-", 1)
             seeds = list(range(int(a), int(b) + 1))
@@ -152,7 +153,7 @@ def expand_values(text: str) -> list[str]:
     """
     parts = text.split(":")
     if len(parts) == 1:
-        return [v.strip() for v in text.split(",") if v.strip()]
+        return names(text)
     try:
         start, stop, step = (float(v) for v in parts)
     except ValueError:
@@ -182,7 +183,7 @@ def _configs(args: argparse.Namespace, planners: list[str]) -> dict[str, list[di
         planner = key.partition(".")[0].strip()
         parse_options([f"{key}=0"])  # the same PLANNER.NAME check as bench's --option
         option_values.setdefault(planner, {})[key.partition(".")[2].strip()] = expand_values(value)
-    presets = [p.strip() for p in args.presets.split(",") if p.strip()]
+    presets = names(args.presets)
     if "pgpp" not in planners and (params or presets != ["default"]):
         raise ParameterError("--param/--presets: for the pgpp planner, which does not run here")
     stray = sorted(set(option_values) - set(planners))
@@ -229,9 +230,8 @@ def _world_sources(args: argparse.Namespace) -> list[WorldSource]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; exit 0, 1 when some run raised, 130 when interrupted."""
-    planners = [n.strip() for n in args.planners.split(",") if n.strip()]
-    if args.max_iterations is not None and args.max_iterations < 1:
-        raise ParameterError(f"--max-iterations: must be >= 1, got {args.max_iterations}")
+    planners = names(args.planners)
+    at_least("--max-iterations", args.max_iterations, 1)
     configs = _configs(args, planners)
     sources = _world_sources(args)
     specs = sweep_specs(sources, configs, args.seeds, max_iterations=args.max_iterations)

@@ -7,6 +7,7 @@ import argparse
 from collections.abc import Iterable
 from pathlib import Path
 
+from pgpp_geo.cli.args import at_least, names
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.worldfile import save_world
 from pgpp_geo.worldgen import DEFAULT_COVERAGE, random_world
@@ -126,11 +127,9 @@ def write_family(
 
 
 def _random(args: argparse.Namespace) -> int:
-    if args.count < 1:
-        raise ParameterError(f"--count: must be >= 1, got {args.count}")
-    if args.seed < 0:
-        raise ParameterError(f"--seed: must be >= 0, got {args.seed}")
-    kinds = tuple(k.strip() for k in args.kinds.split(",") if k.strip())
+    at_least("--count", args.count, 1)
+    at_least("--seed", args.seed, 0)
+    kinds = tuple(names(args.kinds))
     options = {"coverage": args.coverage, "kinds": kinds, "max_aspect": args.max_aspect}
     seeds = range(args.seed, args.seed + args.count)
     out: Path = args.out
