@@ -14,7 +14,7 @@ from pgpp_geo.pgpp import plan_pgpp
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.pgpp.record import LAYOUT
 from pgpp_geo.planners import get_planner
-from pgpp_geo.recording import MemoryRecorder
+from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT, MemoryRecorder
 from pgpp_geo.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
 from pgpp_geo.worldfile import load_world
 from pgpp_geo.worldgen import random_world
@@ -265,3 +265,82 @@ def test_memory_recorder_sees_every_iteration_and_event() -> None:
     assert sum("branched" in m for m in messages) == result.branches
     assert any("reached the light" in m for m in messages)
     assert recorder.of("end")[0].data is result
+
+
+def _recorded_plan(limit: int) -> tuple[object, MemoryRecorder]:
+    """120 iterations on a 400 x 400 world (up to 59 growing buds) with ``overlay_limit``."""
+    recorder = MemoryRecorder(overlay_limit=limit)
+    result = plan_pgpp(
+        random_world((0, 0, 400, 400), 20, seed=2),
+        seed=1,
+        params=PGPPParams(cell_size="unit", max_iterations=120),
+        recorder=recorder,
+    )
+    return result, recorder
+
+
+def test_overlays_are_drawn_for_the_buds_nearest_the_light() -> None:
+    full_result, full = _recorded_plan(0)
+    result, bounded = _recorded_plan(8)
+    np.testing.assert_array_equal(result.path, full_result.path)  # recording never steers
+    goal = np.asarray(random_world((0, 0, 400, 400), 20, seed=2).goal)
+    growing = [len(c.data) for c in full.of("lines", "light/sectors")]
+    drawn = {
+        name: [len(c.data) for c in bounded.of("lines", name)]
+        for name in ("light/sectors", "light/best")
+    }
+    assert max(growing) > 8
+    assert drawn["light/sectors"] == drawn["light/best"] == [min(g, 8) for g in growing]
+    for name in ("plant/vectors/new", "plant/vectors/light", "plant/vectors/last"):
+        for every, shown in zip(full.of("arrows", name), bounded.of("arrows", name), strict=True):
+            origins, vectors = every.data
+            # The shown buds are the 8 nearest the light, in the order they grew.
+            nearest = np.sort(np.argsort(np.hypot(*(origins - goal).T), kind="stable")[:8])
+            np.testing.assert_array_equal(shown.data[0], origins[nearest])
+            np.testing.assert_array_equal(shown.data[1], vectors[nearest])
+    for every, shown in zip(
+        full.of("lines", "light/sectors"), bounded.of("lines", "light/sectors"), strict=True
+    ):
+        assert {s.tobytes() for s in shown.data} <= {s.tobytes() for s in every.data}
+    assert all(len(c.options["labels"]) <= 8 for c in bounded.of("points", "light/labels"))
+    # The plant and the scalars are recorded in full whatever the bound.
+    for kind, name in (("points", "plant/buds"), ("lines", "plant/branches")):
+        for a, b in zip(full.of(kind, name), bounded.of(kind, name), strict=True):
+            assert np.array_equal(np.vstack(a.data), np.vstack(b.data)), name
+    assert [c.data["buds"] for c in full.of("scalars")] == [
+        c.data["buds"] for c in bounded.of("scalars")
+    ]
+
+
+def test_latest_at_shows_every_live_bud_while_overlays_are_bounded(tmp_path: Path) -> None:
+    """In the file: at every iteration the buds' latest row holds every live bud, each at a
+    cell of the plant drawn up to then, and at most DEFAULT_OVERLAY_LIMIT sector outlines."""
+    path = tmp_path / "bounded.rrd"
+    recorder = RerunRecorder(path)
+    assert recorder.overlay_limit == DEFAULT_OVERLAY_LIMIT
+    plan_pgpp(
+        random_world((0, 0, 400, 400), 20, seed=2),
+        seed=1,
+        params=PGPPParams(cell_size="unit", max_iterations=120),
+        recorder=recorder,
+    )
+    rows = temporal_rows(path)
+    final = recorder.final_iteration
+    live = {it: row["Scalars:scalars"][0] for it, row in rows["/scalars/buds"]}
+    assert max(live.values()) > DEFAULT_OVERLAY_LIMIT
+    drawn = [len(row.get("LineStrips2D:strips") or []) for _, row in rows["/world/light/sectors"]]
+    assert max(drawn) == DEFAULT_OVERLAY_LIMIT
+    branches = sorted(rows["/world/plant/branches"], key=lambda r: r[0])
+    for time in (30, 60, 90, 119, final):
+        buds = latest_at(rows["/world/plant/buds"], time)["Points2D:positions"]
+        assert len(buds) == live[min(time, final - 1)], time
+        plant = {
+            tuple(point)
+            for it, row in branches
+            if it <= time
+            for strip in row["LineStrips2D:strips"]
+            for point in strip
+        }
+        assert {tuple(b) for b in buds} <= plant, time
+    for entity in ("/world/light/sectors", "/world/light/labels"):
+        assert "Clear:is_recursive" in latest_at(rows[entity], final), entity

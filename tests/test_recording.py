@@ -227,6 +227,14 @@ def test_needs_exactly_one_viewer_and_some_target(tmp_path: Path) -> None:
         RerunRecorder(tmp_path / "a.rrd", spawn=True, serve=True)
 
 
+def test_overlay_limit_must_not_be_negative(tmp_path: Path) -> None:
+    with pytest.raises(ParameterError, match="overlay_limit"):
+        RerunRecorder(tmp_path / "x.rrd", overlay_limit=-1)
+    with RerunRecorder(tmp_path / "y.rrd", overlay_limit=0) as recorder:
+        assert recorder.overlay_limit == 0
+    assert NullRecorder().overlay_limit == MemoryRecorder().overlay_limit == 0
+
+
 def test_spawn_without_display_fails_fast(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr("sys.platform", "linux")
     monkeypatch.delenv("DISPLAY", raising=False)
