@@ -43,9 +43,9 @@ __all__ = [
 ]
 
 # Growing buds whose light overlays a recording draws each iteration, nearest the light
-# first. 16 outlines, wedges and labels are what can be read at once around the front of
-# the plant; with a bound of 64 the overlays of a 500-iteration plan on a 2000 x 2000
-# world still made its file 2.9-3.9 times the 250-iteration one (docs/rerun.md, Size).
+# first: about what can be told apart around the front of the plant. A 500-iteration
+# plan on a 2000 x 2000 world then records at most 2.1 times the 250-iteration file; with
+# 64, up to 2.9 times (docs/rerun.md, Size).
 DEFAULT_OVERLAY_LIMIT = 16
 
 

@@ -3,7 +3,9 @@
 Only a plan with an enabled recorder builds any of this (the planner checks first). The
 plant is logged incrementally: each iteration sends the branch segments it grew and the
 buds that died in it (the recorder accumulates them), plus the live buds, so a recording
-grows with what the plant grows, not with the whole plant again every iteration.
+grows with what the plant grows, not with the whole plant again every iteration. The
+light overlays (sectors, wedge, label, shadows, growth vectors) are drawn for the
+recorder's ``overlay_limit`` growing buds nearest the light, a bounded amount an iteration.
 """
 
 from __future__ import annotations
