@@ -2,13 +2,14 @@
 
 Every 2-D shape is modelled as a prism of the same z-extent: circles as ``fcl.Sphere`` (its
 cross-section at z = 0 is the circle, and a prism meets a sphere first at z = 0), rectangles
-as ``fcl.Box`` rotated about z, and a path segment as a thin box lying along it. fcl gives
-the verdict and the ids hit. The rest is exact closed-form numpy: the first point of contact
-along a segment, which fcl does not report (ray-circle, slabs for rectangles); leaving the
-bounds; and the clearance, because fcl's box-box distance is unreliable for a segment
-parallel to a rectangle's side (it can return a corner's distance instead of a face's:
-axis-parallel segments on a 0.1 grid against axis-aligned boxes gave 468 wrong of 707 on
-the box's symmetry axis and 14 of 1,738 off it, errors up to 1.3), while fcl's collision
+as ``fcl.Box`` rotated about z, and a path segment as a thin box lying along it. fcl finds
+the obstacles a segment may meet; the rest is exact closed form (the kernels of
+:mod:`pgpp_geo.exact`): each fcl hit confirmed or rejected, the first point of contact along
+a segment, which fcl does not report (ray-circle, slabs for rectangles); leaving the bounds;
+and the clearance, because fcl's box-box distance is unreliable for a segment parallel to a
+rectangle's side (it can return a corner's distance instead of a face's: axis-parallel
+segments on a 0.1 grid against axis-aligned boxes gave 468 wrong of 707 on the box's
+symmetry axis and 14 of 1,738 off it, errors up to 1.3), while fcl's collision
 verdict held on every one of 16,355 such degenerate cases.
 
 Scale: fcl's broad-phase tree finds the obstacles a segment touches; a point is tested
@@ -41,9 +42,10 @@ import numpy as np
 import shapely
 
 from pgpp_geo.errors import GeometryError
+from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry, segment_gaps
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
 from pgpp_geo.limits import MAX_SPAN, coordinate_problem, world_size
-from pgpp_geo.world import World, box_slack
+from pgpp_geo.world import World
 
 __all__ = [
     "CollisionChecker",
@@ -186,51 +188,12 @@ def _first_exact_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: An
     return state.hit
 
 
-def _circle_entry(a: np.ndarray, d: np.ndarray, c: Circle, pad: float = 0.0) -> float | None:
-    """Smallest t in [0, 1] with ``a + t d`` in the closed disk grown by ``pad``, or None.
-
-    Decided by the distance from the centre to the segment's closest point, which rounds to
-    about 1e-16 of the segment's distance from the centre whatever the radius (the roots of
-    the quadratic would lose ``|a - centre|^2 / r`` to cancellation, far too much for a small
-    circle, and overflow at coordinates near 1e77); only squares of lengths are formed.
-    """
-    fx, fy = float(a[0]) - c.center[0], float(a[1]) - c.center[1]
-    r = c.radius + pad
-    if math.hypot(fx, fy) <= r:
-        return 0.0
-    dx, dy = float(d[0]), float(d[1])
-    dd = dx * dx + dy * dy
-    if dd == 0.0:
-        return None
-    line_t = -(fx * dx + fy * dy) / dd  # the line's point nearest the centre
-    t = min(1.0, max(0.0, line_t))
-    if math.hypot(fx + t * dx, fy + t * dy) > r:
-        return None
-    # The line enters sqrt(r^2 - p^2) / |d| before its nearest point, p its distance.
-    p = math.hypot(fx + line_t * dx, fy + line_t * dy)
-    back = math.sqrt(max(0.0, (r - p) * (r + p)) / dd)
-    return min(1.0, max(0.0, line_t - back))
-
-
-def _rectangle_entry(a: np.ndarray, d: np.ndarray, r: Rectangle, pad: float = 0.0) -> float | None:
-    """Smallest t in [0, 1] with ``a + t d`` in the closed rectangle grown by ``pad`` on
-    each side (slabs), or None."""
-    axes = r.axes
-    # Python floats: a subnormal direction gives t = +-inf, as it should, without a warning.
-    p = (axes @ (a - np.asarray(r.center))).tolist()
-    q = (axes @ d).tolist()
-    half = (r.size[0] / 2 + pad, r.size[1] / 2 + pad)
-    t0, t1 = 0.0, 1.0
-    for k in range(2):
-        if q[k] == 0.0:
-            if abs(p[k]) > half[k]:
-                return None
-            continue
-        ta = (-half[k] - p[k]) / q[k]
-        tb = (half[k] - p[k]) / q[k]
-        t0 = max(t0, min(ta, tb))
-        t1 = min(t1, max(ta, tb))
-    return t0 if t0 <= t1 else None
+def _entry(a: np.ndarray, d: np.ndarray, o: Obstacle) -> float | None:
+    """Smallest t in [0, 1] with ``a + t d`` in the closed obstacle ``o``, or None (the exact
+    kernels of :mod:`pgpp_geo.exact`)."""
+    if isinstance(o, Circle):
+        return circle_entry(a, d, o.center, o.radius)
+    return rectangle_entry(a, d, o.center, o.axes, (o.size[0] / 2, o.size[1] / 2))
 
 
 class CollisionChecker:
@@ -378,9 +341,7 @@ class CollisionChecker:
     def _touches(self, k: int, a: np.ndarray, d: np.ndarray) -> bool:
         """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets the
         closed obstacle ``k`` (closed form: ray-circle, or slabs in the rectangle's frame)."""
-        o = self._obstacles[k]
-        entry = _circle_entry(a, d, o) if isinstance(o, Circle) else _rectangle_entry(a, d, o)
-        return entry is not None
+        return _entry(a, d, self._obstacles[k]) is not None
 
     def _segment_touches(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether the segment ``a -> b`` (``a != b``) meets any obstacle: fcl's hits, each
@@ -409,7 +370,9 @@ class CollisionChecker:
     def _gaps(
         self, starts: np.ndarray, steps: np.ndarray, obstacles: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Exact distance from each segment ``a + t d`` to each of ``obstacles``, and where.
+        """Exact distance from each segment ``a + t d`` to each of ``obstacles``, and where
+        (:func:`pgpp_geo.exact.segment_gaps`, whose notes on rounding :meth:`_gap_blocks`
+        follows).
 
         Parameters
         ----------
@@ -420,19 +383,10 @@ class CollisionChecker:
 
         Returns
         -------
-        gaps : (n, k) float
-            Distance to each listed obstacle. Exact for an obstacle the segment does not meet
-            (and for a point, always); may be > 0 for a rectangle the segment crosses, so the
-            caller takes the colliding ones from fcl.
-        ts : (n, k) float
-            Parameter in [0, 1] of the segment point at that distance.
-
-        Notes
-        -----
-        Each (segment, obstacle) value is the same whichever other segments and obstacles
-        share the call, provided numpy keeps the same kernels: a matrix product with a single
-        row or column takes another BLAS path (another rounding), so :meth:`_gap_blocks` never
-        makes a block of one segment or one rectangle when the whole path or world has more.
+        gaps, ts : (n, k) float
+            Distance to each listed obstacle (may be > 0 for a rectangle the segment crosses,
+            so the caller takes the colliding ones from fcl) and the parameter in [0, 1] of
+            the segment point at that distance.
         """
         obs = np.arange(len(self._obstacles)) if obstacles is None else obstacles
         on_circle = self._is_circle[obs]
@@ -443,40 +397,17 @@ class CollisionChecker:
         site_rows = np.concatenate(
             [circ, len(self._circle_idx) + (4 * rect[:, None] + np.arange(4)).ravel()]
         )
-        sites, site_radii = self._sites[site_rows], self._site_radii[site_rows]
-        n = len(starts)
-        gaps = np.empty((n, len(obs)))
-        ts = np.empty((n, len(obs)))
-        dd = (steps * steps).sum(axis=1)[:, None]
-        # Each site against each segment: the closest point's parameter, then the gap.
-        rel = sites[None] - starts[:, None]  # (n, s, 2)
-        proj = (rel @ steps[:, :, None])[..., 0]
-        t = np.divide(proj, dd, out=np.zeros_like(proj), where=dd > 0).clip(0.0, 1.0)
-        off = t[..., None] * steps[:, None] - rel
-        site_gap = np.hypot(off[..., 0], off[..., 1]) - site_radii  # (n, s)
-        gaps[:, circ_col] = np.maximum(site_gap[:, :nc], 0.0)
-        ts[:, circ_col] = t[:, :nc]
-        if len(rect):
-            # Two disjoint convex polygons are nearest at a vertex of one of them: each
-            # corner against the segment (the sites), the segment's ends against the box.
-            corner_gap = site_gap[:, nc:].reshape(-1, 4)  # (n * r, 4)
-            k = np.argmin(corner_gap, axis=1)
-            rows = np.arange(len(k))
-            best_corner = corner_gap[rows, k].reshape(n, -1)
-            corner_t = t[:, nc:].reshape(-1, 4)[rows, k].reshape(n, -1)
-            ux, uy = self._rect_ux[rect], self._rect_uy[rect]
-            ax = starts @ ux.T - self._rect_cx[rect]  # (n, r) local coordinates of a
-            ay = starts @ uy.T - self._rect_cy[rect]
-            dx, dy = steps @ ux.T, steps @ uy.T
-            hx, hy = self._rect_half[rect, 0], self._rect_half[rect, 1]
-            gap_a = np.hypot(np.maximum(np.abs(ax) - hx, 0.0), np.maximum(np.abs(ay) - hy, 0.0))
-            gap_b = np.hypot(
-                np.maximum(np.abs(ax + dx) - hx, 0.0), np.maximum(np.abs(ay + dy) - hy, 0.0)
-            )
-            best_end = np.minimum(gap_a, gap_b)
-            use_end = best_end <= best_corner
-            gaps[:, rect_col] = np.where(use_end, best_end, best_corner)
-            ts[:, rect_col] = np.where(use_end, (gap_b < gap_a).astype(float), corner_t)
+        frame = (
+            self._rect_ux[rect], self._rect_uy[rect], self._rect_cx[rect], self._rect_cy[rect],
+            self._rect_half[rect],
+        )  # fmt: skip
+        by_kind, t_by_kind = segment_gaps(
+            starts, steps, self._sites[site_rows], self._site_radii[site_rows], nc, frame
+        )
+        gaps = np.empty((len(starts), len(obs)))
+        ts = np.empty_like(gaps)
+        gaps[:, circ_col], gaps[:, rect_col] = by_kind[:, :nc], by_kind[:, nc:]
+        ts[:, circ_col], ts[:, rect_col] = t_by_kind[:, :nc], t_by_kind[:, nc:]
         return gaps, ts
 
     def _candidates(
@@ -653,11 +584,8 @@ class CollisionChecker:
         if colliding:
             entries = []
             for k in colliding:
-                o = self._obstacles[k]
                 # not None: colliding holds confirmed hits only
-                entry = (
-                    _circle_entry(a, d, o) if isinstance(o, Circle) else _rectangle_entry(a, d, o)
-                )
+                entry = _entry(a, d, self._obstacles[k])
                 entries.append(ts[np.searchsorted(columns, k)] if entry is None else entry)
             ids = tuple(self._ids[k] for k in colliding)
             hits.append(SegmentHit(i, ids, _xy(a + min(entries) * d)))

@@ -10,6 +10,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from pgpp_geo.errors import GeometryError
+from pgpp_geo.exact import box_local, in_box, in_disk
 
 __all__ = ["Circle", "Obstacle", "Rectangle"]
 
@@ -62,19 +63,9 @@ class Circle:
         return (cx - r, cy - r, cx + r, cy + r)
 
     def contains_points(self, points: np.ndarray) -> np.ndarray:
-        """Closed-disk membership.
-
-        Parameters
-        ----------
-        points : (n, 2) float
-
-        Returns
-        -------
-        (n,) bool
-        """
+        """Closed-disk membership of ``points`` (n, 2) float; returns (n,) bool."""
         p = np.asarray(points, dtype=float).reshape(-1, 2)
-        d2 = (p[:, 0] - self.center[0]) ** 2 + (p[:, 1] - self.center[1]) ** 2
-        return d2 <= self.radius**2
+        return in_disk(p[:, 0] - self.center[0], p[:, 1] - self.center[1], self.radius**2)
 
     def to_shapely(self, quad_segs: int = CIRCLE_QUAD_SEGS) -> Polygon:
         """Polygon approximation inscribed in the circle (for shadows and plots)."""
@@ -138,20 +129,10 @@ class Rectangle:
         return (c[:, 0].min(), c[:, 1].min(), c[:, 0].max(), c[:, 1].max())
 
     def contains_points(self, points: np.ndarray) -> np.ndarray:
-        """Closed-rectangle membership.
-
-        Parameters
-        ----------
-        points : (n, 2) float
-
-        Returns
-        -------
-        (n,) bool
-        """
-        p = np.asarray(points, dtype=float).reshape(-1, 2) - np.asarray(self.center)
-        local = p @ self.axes.T
-        hx, hy = self.size[0] / 2, self.size[1] / 2
-        return (np.abs(local[:, 0]) <= hx) & (np.abs(local[:, 1]) <= hy)
+        """Closed-rectangle membership of ``points`` (n, 2) float; returns (n,) bool."""
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        local = box_local(p, np.asarray(self.center), self.axes)
+        return in_box(local[:, 0], local[:, 1], self.size[0] / 2, self.size[1] / 2)
 
     def to_shapely(self, quad_segs: int = CIRCLE_QUAD_SEGS) -> Polygon:
         """The exact polygon (``quad_segs`` is accepted for a common signature)."""

@@ -47,12 +47,21 @@ import numpy as np
 
 from pgpp_geo.baselines.common import check_int
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.exact import (
+    TOUCH_FRACTION,
+    box_slack,
+    circle_entries,
+    in_box,
+    in_disk,
+    pair_local,
+    rectangle_entries,
+)
 from pgpp_geo.geometry import Circle, Rectangle
 from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.limits import world_size
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
-from pgpp_geo.world import BoxGrid, World, box_slack
+from pgpp_geo.world import BoxGrid, World
 
 __all__ = ["MAX_CANDIDATE_SEGMENTS", "GraphTooLarge", "candidate_segments", "plan_optimal",
            "shortest_path"]  # fmt: skip
@@ -65,9 +74,6 @@ ARC_TOLERANCE_FRACTION = 1e-6
 # Smallest margin or arc tolerance accepted, in world sizes: near the rounding of coordinates
 # (up to 1e5 world sizes: 2e-11), where a smaller one changes nothing.
 MIN_TOLERANCE_FRACTION = 1e-10
-# How far a path may touch into a grown shape, relative to the margin: absorbs the rounding of
-# tangent constructions (about 1e-14 of the world size) while staying far below the margin.
-_TOUCH_FRACTION = 1e-3
 # Angular tolerance (rad) for "a crossing lies strictly inside an arc".
 _ANGLE_TOL = 1e-12
 # Refuse a world with more candidate segments than this (start, goal and free corners
@@ -124,13 +130,13 @@ class _Grown:
         nc = len(self.radii)
         on_circle = item < nc
         cp, ck = pt[on_circle], item[on_circle]
-        d = np.linalg.norm(p[cp] - self.centers[ck], axis=1)
-        blocked[cp[d < self.radii[ck] - self.tol]] = True
+        rel = p[cp] - self.centers[ck]
+        inner = self.radii[ck] - self.tol
+        blocked[cp[in_disk(rel[:, 0], rel[:, 1], inner * inner, strict=True)]] = True
         rp, rk = pt[~on_circle], item[~on_circle] - nc
-        rel = p[rp] - self.rect_centers[rk]  # (k, 2)
-        axes = self.rect_axes[rk]  # (k, 2, 2)
-        local = np.abs(rel[:, None, 0] * axes[..., 0] + rel[:, None, 1] * axes[..., 1])
-        blocked[rp[(local < self.rect_half[rk] - self.tol).all(axis=1)]] = True
+        local = pair_local(p[rp] - self.rect_centers[rk], self.rect_axes[rk])  # (k, 2)
+        inner = self.rect_half[rk] - self.tol
+        blocked[rp[in_box(local[:, 0], local[:, 1], inner[:, 0], inner[:, 1], strict=True)]] = True
         return blocked
 
     def segments_blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -160,63 +166,35 @@ class _Grown:
             seg = live[which]
             for lo in range(0, len(seg), _PAIR_BLOCK):
                 sl = slice(lo, lo + _PAIR_BLOCK)
-                hit = self._pairs_blocked(seg[sl], item[sl], a, b, length2)
+                hit = self._pairs_blocked(seg[sl], item[sl], a, b)
                 blocked[seg[sl][hit]] = True
             step += 1
             live = live[~blocked[live] & (pieces[live] > step)]
         return blocked
 
     def _pairs_blocked(
-        self, seg: np.ndarray, item: np.ndarray, a: np.ndarray, b: np.ndarray, length2: np.ndarray
+        self, seg: np.ndarray, item: np.ndarray, a: np.ndarray, b: np.ndarray
     ) -> np.ndarray:
         """(k,) bool: segment ``seg[j]`` enters grid item ``item[j]`` deeper than ``tol``.
 
-        The arithmetic of each pair is that of testing every segment against every shape at
-        once (the same products and sums, in the same order), so the answers are too. The
-        two-term sums are written out: numpy's einsum computes them the same way (checked to
-        the bit), only slower on these short contractions.
+        That is, it meets the grown shape shrunk by ``tol`` (closed): the pairwise entry
+        kernels of :mod:`pgpp_geo.exact`, whose answer for a pair is the same in any batch, so
+        the index gives the verdicts of testing every segment against every shape.
         """
         out = np.zeros(len(seg), dtype=bool)
         nc = len(self.radii)
         on_circle = item < nc
         if on_circle.any():
             s, k = seg[on_circle], item[on_circle]
-            d = b[s] - a[s]
-            rel = self.centers[k] - a[s]
-            safe = np.where(length2[s] > 0, length2[s], 1.0)
-            t = np.clip((rel[:, 0] * d[:, 0] + rel[:, 1] * d[:, 1]) / safe, 0.0, 1.0)
-            closest = a[s] + t[:, None] * d
-            dist = np.linalg.norm(closest - self.centers[k], axis=1)
-            out[on_circle] = dist < self.radii[k] - self.tol
+            entry = circle_entries(a[s], b[s] - a[s], self.centers[k], self.radii[k], -self.tol)
+            out[on_circle] = ~np.isnan(entry)
         if not on_circle.all():
-            # Separating axes: the rectangle's two axes, the segment's direction and normal.
-            # A degenerate segment (a point) uses the world axes, which is still exact.
             s, r = seg[~on_circle], item[~on_circle] - nc
-            d = b[s] - a[s]
-            length = np.sqrt(length2[s])
-            # Only a zero or subnormal length has no usable direction (d / length).
-            degenerate = length < 1e-290
-            u = np.where(
-                degenerate[:, None], [1.0, 0.0], d / np.where(degenerate, 1.0, length)[:, None]
-            )
-            v = np.stack([-u[:, 1], u[:, 0]], axis=1)
-            axes = np.concatenate(
-                [self.rect_axes[r], u[:, None, :], v[:, None, :]], axis=1
-            )  # (k, 4, 2)
-            ax, ay = axes[..., 0], axes[..., 1]  # (k, 4) each
-            pa = ax * a[s, None, 0] + ay * a[s, None, 1]
-            pb = ax * b[s, None, 0] + ay * b[s, None, 1]
-            c = self.rect_centers[r]
-            pc = ax * c[:, None, 0] + ay * c[:, None, 1]
-            own = self.rect_axes[r]  # (k, 2, 2)
-            cross = ax[..., None] * own[:, None, :, 0] + ay[..., None] * own[:, None, :, 1]
-            # A stacked (4, 2) @ (2, 1) product per pair, as in the all-at-once form: BLAS
-            # rounds it its own way.
-            reach = (np.abs(cross) @ self.rect_half[r][..., None])[..., 0]  # (k, 4)
-            # Per axis: does the segment's interval meet the rectangle's shrunk by tol?
-            lo = np.maximum(np.minimum(pa, pb), pc - reach + self.tol)
-            hi = np.minimum(np.maximum(pa, pb), pc + reach - self.tol)
-            out[~on_circle] = (lo <= hi).all(axis=1)
+            entry = rectangle_entries(
+                a[s], b[s] - a[s], self.rect_centers[r], self.rect_axes[r], self.rect_half[r],
+                -self.tol,
+            )  # fmt: skip
+            out[~on_circle] = ~np.isnan(entry)
         return out
 
     def circle_crossings(self, k: int) -> np.ndarray:
@@ -293,7 +271,7 @@ def _grow(world: World, margin: float) -> _Grown:
         rect_axes=rect_axes,
         rect_half=rect_half,
         bounds=world.bounds,
-        tol=margin * _TOUCH_FRACTION,
+        tol=margin * TOUCH_FRACTION,
         rect_corners=corners,
         grid=grid,
         slack=slack,

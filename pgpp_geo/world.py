@@ -15,9 +15,11 @@ from shapely import STRtree
 from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
+from pgpp_geo.exact import box_local, box_slack, in_box, in_disk
 from pgpp_geo.geometry import Circle, Obstacle
 from pgpp_geo.limits import bounds_problem, coordinate_problem, extent_problem, world_size
 
+# box_slack lives with the exact kernels; importable from here too, as before.
 __all__ = ["BoxGrid", "World", "box_slack", "obstacle_range_problem"]
 
 # BoxGrid sizing: aim at no more than this many cells per item (so an empty world, or one of
@@ -26,17 +28,6 @@ CELLS_PER_ITEM = 4
 # ... and double the cell size until the (cell, item) entries stay below this many per item
 # (a few huge items, e.g. walls across the world, would otherwise fill every cell).
 ENTRIES_PER_ITEM = 16
-
-
-def box_slack(*scales: float) -> float:
-    """Padding that covers rounding in a bounding box or distance at coordinates of ``scales``.
-
-    Corners, membership and closed-form distances are all within a few ulps (about 1e-16
-    relative) of the truth; 1e-9 relative is far above that and far below any geometry here.
-    Relative to the largest scale only, so a world of any size (docs/worldfile.md, "Numeric
-    range") gets the same relative padding; never 0.
-    """
-    return max(1e-9 * max((abs(s) for s in scales), default=0.0), 1e-300)
 
 
 def obstacle_range_problem(o: Obstacle, size: float) -> tuple[str, str] | None:
@@ -228,9 +219,10 @@ def _expand_ranges(
 class _Membership:
     """Exact point-in-obstacle tests through a :class:`BoxGrid` over the obstacles' boxes.
 
-    The per-candidate arithmetic is the same as :meth:`Circle.contains_points` and
-    :meth:`Rectangle.contains_points`, operation for operation, so the answers are those of
-    testing every obstacle; only obstacles whose box cannot hold the point are skipped.
+    The per-candidate tests are the kernels of :meth:`Circle.contains_points` and
+    :meth:`Rectangle.contains_points` (:mod:`pgpp_geo.exact`) on the same operands, so the
+    answers are those of testing every obstacle; only obstacles whose box cannot hold the
+    point are skipped.
     """
 
     def __init__(self, bounds: tuple[float, float, float, float], obstacles: tuple) -> None:
@@ -243,14 +235,14 @@ class _Membership:
         self.box_list = [tuple(b) for b in self.grid.boxes.tolist()]
         self.circle_flags = tuple(isinstance(o, Circle) for o in obstacles)
         self.is_circle = np.array(self.circle_flags, dtype=bool).reshape(-1)
-        # Per obstacle: circles (cx, cy, r^2), rectangles (centre (2,), axes.T (2, 2), hx, hy).
+        # Per obstacle: circles (cx, cy, r^2), rectangles (centre (2,), axes (2, 2), hx, hy).
         self.params: list[tuple] = []
         for o in obstacles:
             if isinstance(o, Circle):
                 self.params.append((o.center[0], o.center[1], o.radius**2))
             else:
                 half = (o.size[0] / 2, o.size[1] / 2)
-                self.params.append((np.asarray(o.center), o.axes.T, *half))
+                self.params.append((np.asarray(o.center), o.axes, *half))
         circles = np.flatnonzero(self.is_circle)
         self.cx = np.zeros(len(obstacles))
         self.cy = np.zeros(len(obstacles))
@@ -266,12 +258,10 @@ class _Membership:
         if not (x0 <= x <= x1 and y0 <= y <= y1):
             return False  # outside the padded box: cheaper than the exact test, same answer
         if self.circle_flags[k]:
-            dx, dy = x - par[0], y - par[1]
-            return dx * dx + dy * dy <= par[2]
-        # numpy rounds a (1, 2) @ (2, 2) product differently from a taller one (a different
-        # BLAS kernel, another fused multiply-add order): do exactly what contains_points does.
-        local = (np.array([[x, y]]) - par[0]) @ par[1]
-        return bool(abs(local[0, 0]) <= par[2] and abs(local[0, 1]) <= par[3])
+            return bool(in_disk(x - par[0], y - par[1], par[2]))
+        # A (1, 2) batch, as contains_points on one point (see exact.box_local).
+        local = box_local(np.array([[x, y]]), par[0], par[1])
+        return bool(in_box(local[0, 0], local[0, 1], par[2], par[3]))
 
     def candidates(self, x: float, y: float) -> tuple[int, ...]:
         """Obstacles, ascending, whose box may hold ``(x, y)``."""
@@ -293,21 +283,20 @@ class _Membership:
         hit = np.zeros(len(pt), dtype=bool)
         circ = self.is_circle[ob]
         cp, co = pt[circ], ob[circ]
-        hit[circ] = (p[cp, 0] - self.cx[co]) ** 2 + (p[cp, 1] - self.cy[co]) ** 2 <= self.r2[co]
+        hit[circ] = in_disk(p[cp, 0] - self.cx[co], p[cp, 1] - self.cy[co], self.r2[co])
         rect_pairs = np.flatnonzero(~circ)
         order = rect_pairs[np.argsort(ob[rect_pairs], kind="stable")]
         if not len(order):
             return pt[hit], ob[hit]
         keys, first = np.unique(ob[order], return_index=True)
         for k, chunk in zip(keys.tolist(), np.split(order, first[1:]), strict=True):
-            centre, axes_t, hx, hy = self.params[k]
-            sub = p[pt[chunk]] - centre
+            centre, axes, hx, hy = self.params[k]
+            sub = p[pt[chunk]]
             if len(sub) == 1:
                 # A batch of n >= 2 points went through the (n, 2) @ (2, 2) kernel: keep it.
                 sub = np.vstack([sub, sub])
-            local = sub @ axes_t
-            inside = (np.abs(local[:, 0]) <= hx) & (np.abs(local[:, 1]) <= hy)
-            hit[chunk] = inside[: len(chunk)]
+            local = box_local(sub, centre, axes)
+            hit[chunk] = in_box(local[:, 0], local[:, 1], hx, hy)[: len(chunk)]
         return pt[hit], ob[hit]
 
 

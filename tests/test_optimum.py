@@ -255,56 +255,45 @@ def test_optimum_is_never_longer_than_other_planners(name: str) -> None:
 
 
 def dense_points_blocked(g, p: np.ndarray) -> np.ndarray:
-    """_Grown.points_blocked as it was: every point against every grown shape at once."""
+    """_Grown.points_blocked without the index: every point against every grown shape."""
+    from pgpp_geo.exact import in_box, in_disk, pair_local
+
     blocked = ~g.in_bounds(p)
+    n = len(p)
     if len(g.radii):
-        d = np.linalg.norm(p[:, None, :] - g.centers[None], axis=2)
-        blocked |= (d < g.radii[None] - g.tol).any(axis=1)
+        rel = p[:, None, :] - g.centers[None]  # (n, c, 2)
+        inner = g.radii - g.tol
+        blocked |= in_disk(rel[..., 0], rel[..., 1], inner * inner, strict=True).any(axis=1)
     if len(g.rect_half):
-        rel = p[:, None, :] - g.rect_centers[None]
-        local = np.abs(np.einsum("nrj,rij->nri", rel, g.rect_axes))
-        blocked |= (local < g.rect_half[None] - g.tol).all(axis=2).any(axis=1)
+        r = len(g.rect_half)
+        rel = (p[:, None, :] - g.rect_centers[None]).reshape(-1, 2)
+        local = pair_local(rel, np.tile(g.rect_axes, (n, 1, 1))).reshape(n, r, 2)
+        inner = g.rect_half - g.tol
+        inside = in_box(local[..., 0], local[..., 1], inner[:, 0], inner[:, 1], strict=True)
+        blocked |= inside.any(axis=1)
     return blocked
 
 
 def dense_segments_blocked(g, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """_Grown.segments_blocked as it was: (segments x shapes) arrays, no index."""
+    """_Grown.segments_blocked without the index: every segment against every grown shape."""
+    from pgpp_geo.exact import circle_entries, rectangle_entries
+
     n = len(a)
     blocked = np.zeros(n, dtype=bool)
     d = b - a
-    length2 = np.einsum("ni,ni->n", d, d)
-    if len(g.radii):
-        rel = g.centers[None] - a[:, None, :]
-        safe = np.where(length2 > 0, length2, 1.0)
-        t = np.clip(np.einsum("nci,ni->nc", rel, d) / safe[:, None], 0.0, 1.0)
-        closest = a[:, None, :] + t[..., None] * d[:, None, :]
-        dist = np.linalg.norm(closest - g.centers[None], axis=2)
-        blocked |= (dist < g.radii[None] - g.tol).any(axis=1)
-    if len(g.rect_half):
-        length = np.sqrt(length2)
-        degenerate = length < 1e-15
-        u = np.where(
-            degenerate[:, None], [1.0, 0.0], d / np.where(degenerate, 1.0, length)[:, None]
-        )
-        v = np.stack([-u[:, 1], u[:, 0]], axis=1)
-        R = len(g.rect_half)
-        axes = np.concatenate(
-            [
-                np.broadcast_to(g.rect_axes[None], (n, R, 2, 2)),
-                np.broadcast_to(u[:, None, None, :], (n, R, 1, 2)),
-                np.broadcast_to(v[:, None, None, :], (n, R, 1, 2)),
-            ],
-            axis=2,
-        )
-        pa = np.einsum("nrki,ni->nrk", axes, a)
-        pb = np.einsum("nrki,ni->nrk", axes, b)
-        pc = np.einsum("nrki,ri->nrk", axes, g.rect_centers)
-        reach = (np.abs(np.einsum("nrki,rji->nrkj", axes, g.rect_axes)) @ g.rect_half[..., None])[
-            ..., 0
-        ]
-        lo = np.maximum(np.minimum(pa, pb), pc - reach + g.tol)
-        hi = np.minimum(np.maximum(pa, pb), pc + reach - g.tol)
-        blocked |= (lo <= hi).all(axis=2).any(axis=1)
+    for count, entries in (
+        (len(g.radii), lambda aa, dd, k: circle_entries(aa, dd, g.centers[k], g.radii[k], -g.tol)),
+        (
+            len(g.rect_half),
+            lambda aa, dd, k: rectangle_entries(
+                aa, dd, g.rect_centers[k], g.rect_axes[k], g.rect_half[k], -g.tol
+            ),
+        ),
+    ):
+        if count:
+            seg, k = np.repeat(np.arange(n), count), np.tile(np.arange(count), n)
+            hit = ~np.isnan(entries(a[seg], d[seg], k))
+            blocked |= hit.reshape(n, count).any(axis=1)
     return blocked
 
 

@@ -1,0 +1,317 @@
+"""Exact closed-form kernels: points, segments and distances against circles and rotated rectangles.
+
+Every exact test of the package is computed here: membership of points (the shapes' own
+tests, the world's point index, the optimum's grown shapes), where a segment first enters a
+shape (validation's verdicts and contacts, the optimum's visibility tests), the distance from
+segments to shapes (validation's clearance), and the rounding slack that bounding boxes need
+around all of them (:func:`box_slack`). A shape is given by arrays of its parameters, so the
+kernels serve the true shapes and grown ones alike; ``pad`` grows a shape (or shrinks it,
+when negative) by that much on every side.
+
+Each kernel fixes its arithmetic, because verdicts are compared bit for bit (a batch and
+its pieces, an index and every obstacle at once, before and after a change):
+
+- Point tests compare squares (``dx*dx + dy*dy <= r2``, the caller passing ``r2``: for a
+  Python float, ``r ** 2`` (libm's pow) and ``r * r`` differ in about 1 case in 1,000, so
+  each caller keeps the one it has always used), and take rectangle-local
+  coordinates either from one matrix product per rectangle (:func:`box_local`: numpy rounds
+  a ``(1, 2) @ (2, 2)`` product differently from a taller one, so a caller keeps its batch
+  shape) or pair by pair from written-out two-term sums (:func:`pair_local`, the same for
+  any batch).
+- Segment entry has a scalar form (:func:`circle_entry`, :func:`rectangle_entry`: Python
+  floats, for one segment at a time, about ten times faster there than numpy) and a pairwise
+  numpy form (:func:`circle_entries`, :func:`rectangle_entries`) of the same formulas; they
+  differ only in the last bit, where numpy's ``hypot`` and Python's round differently (about
+  0.6 % of calls) or a rotated rectangle's frame is taken by a matrix product or by
+  :func:`pair_local`.
+- :func:`segment_gaps` computes every segment against every shape in one go; its products
+  take numpy's matrix kernels, whose rounding depends on the shapes of the operands (see
+  there).
+
+Tolerances are relative to the coordinates (:func:`box_slack`) or to the caller's own scale
+(:data:`TOUCH_FRACTION`, of the optimum's margin), never absolute, so a world and the same
+world scaled get the same verdicts (docs/worldfile.md, "Tolerances").
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "TOUCH_FRACTION",
+    "box_local",
+    "box_slack",
+    "circle_entries",
+    "circle_entry",
+    "in_box",
+    "in_disk",
+    "pair_local",
+    "rectangle_entries",
+    "rectangle_entry",
+    "segment_gaps",
+]
+
+# How far a path may touch into a grown shape, relative to the growth (the optimum's margin):
+# absorbs the rounding of tangent constructions (about 1e-14 of the world size) while staying
+# far below the growth.
+TOUCH_FRACTION = 1e-3
+
+# A coordinate of the point kernels: a float (one scalar query, no array overhead) or an
+# array; mypy cannot type the comparisons of that union, hence Any.
+Real = Any
+
+
+def box_slack(*scales: float) -> float:
+    """Padding that covers rounding in a bounding box or distance at coordinates of ``scales``.
+
+    Corners, membership and closed-form distances are all within a few ulps (about 1e-16
+    relative) of the truth; 1e-9 relative is far above that and far below any geometry here.
+    Relative to the largest scale only, so a world of any size (docs/worldfile.md, "Numeric
+    range") gets the same relative padding; never 0.
+    """
+    return max(1e-9 * max((abs(s) for s in scales), default=0.0), 1e-300)
+
+
+# -- points --------------------------------------------------------------------------------
+
+
+def in_disk(dx: Real, dy: Real, r2: Real, strict: bool = False) -> Any:
+    """Whether the offsets ``(dx, dy)`` from a circle's centre lie in the disk of squared
+    radius ``r2``: closed, or open with ``strict``.
+
+    Floats or arrays of one shape (broadcast), so a scalar query pays no array overhead;
+    returns a bool or a bool array of that shape. ``r2`` is the caller's ``(r + pad) ** 2``.
+    """
+    d2 = dx * dx + dy * dy
+    return d2 < r2 if strict else d2 <= r2
+
+
+def in_box(lx: Real, ly: Real, hx: Real, hy: Real, strict: bool = False) -> Any:
+    """Whether rectangle-local coordinates ``(lx, ly)`` lie in the box of half extents
+    ``(hx, hy)`` (already grown by any pad): closed, or open with ``strict``.
+
+    Floats or arrays (broadcast), as :func:`in_disk`.
+    """
+    if strict:
+        return (abs(lx) < hx) & (abs(ly) < hy)
+    return (abs(lx) <= hx) & (abs(ly) <= hy)
+
+
+def box_local(points: np.ndarray, center: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """Coordinates of ``points`` (n, 2) in one rectangle's frame, (n, 2) float.
+
+    ``center`` (2,), ``axes`` (2, 2) rows: the rectangle's own x and y. One matrix product:
+    its rounding depends on ``n`` being 1 or more (another BLAS kernel), so a caller that must
+    agree with a batch passes a batch.
+    """
+    return (points - center) @ axes.T
+
+
+def pair_local(rel: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """Vectors ``rel`` (k, 2) in the frames ``axes`` (k, 2, 2), pair by pair: (k, 2) float.
+
+    Two-term sums written out (numpy's einsum rounds them the same, checked to the bit, only
+    slower on these short contractions): each pair's answer is the same in any batch.
+    """
+    return rel[:, None, 0] * axes[..., 0] + rel[:, None, 1] * axes[..., 1]
+
+
+# -- where a segment enters a shape ----------------------------------------------------------
+
+
+def circle_entry(
+    a: np.ndarray, d: np.ndarray, center: tuple[float, float], radius: float, pad: float = 0.0
+) -> float | None:
+    """Smallest t in [0, 1] with ``a + t d`` in the closed disk grown by ``pad``, or None.
+
+    ``a``, ``d`` (2,) float. Decided by the distance from the centre to the segment's closest
+    point, which rounds to about 1e-16 of the segment's distance from the centre whatever the
+    radius (the roots of the quadratic would lose ``|a - centre|^2 / r`` to cancellation, far
+    too much for a small circle, and overflow at coordinates near 1e77); only squares of
+    lengths are formed.
+    """
+    fx, fy = float(a[0]) - center[0], float(a[1]) - center[1]
+    r = radius + pad
+    if math.hypot(fx, fy) <= r:
+        return 0.0
+    dx, dy = float(d[0]), float(d[1])
+    dd = dx * dx + dy * dy
+    if dd == 0.0:
+        return None
+    line_t = -(fx * dx + fy * dy) / dd  # the line's point nearest the centre
+    t = min(1.0, max(0.0, line_t))
+    if math.hypot(fx + t * dx, fy + t * dy) > r:
+        return None
+    # The line enters sqrt(r^2 - p^2) / |d| before its nearest point, p its distance.
+    p = math.hypot(fx + line_t * dx, fy + line_t * dy)
+    back = math.sqrt(max(0.0, (r - p) * (r + p)) / dd)
+    return min(1.0, max(0.0, line_t - back))
+
+
+def rectangle_entry(
+    a: np.ndarray,
+    d: np.ndarray,
+    center: tuple[float, float],
+    axes: np.ndarray,
+    half: tuple[float, float],
+    pad: float = 0.0,
+) -> float | None:
+    """Smallest t in [0, 1] with ``a + t d`` in the closed rectangle grown by ``pad`` on each
+    side (slabs in its frame), or None.
+
+    ``a``, ``d`` (2,) float; ``axes`` (2, 2) rows: the rectangle's own x and y; ``half`` its
+    half extents.
+    """
+    # Python floats: a subnormal direction gives t = +-inf, as it should, without a warning.
+    p = (axes @ (a - np.asarray(center))).tolist()
+    q = (axes @ d).tolist()
+    grown = (half[0] + pad, half[1] + pad)
+    t0, t1 = 0.0, 1.0
+    for k in range(2):
+        if q[k] == 0.0:
+            if abs(p[k]) > grown[k]:
+                return None
+            continue
+        ta = (-grown[k] - p[k]) / q[k]
+        tb = (grown[k] - p[k]) / q[k]
+        t0 = max(t0, min(ta, tb))
+        t1 = min(t1, max(ta, tb))
+    return t0 if t0 <= t1 else None
+
+
+def circle_entries(
+    a: np.ndarray, d: np.ndarray, centers: np.ndarray, radii: np.ndarray, pad: float = 0.0
+) -> np.ndarray:
+    """:func:`circle_entry` pair by pair: segment ``a[j] + t d[j]`` against circle ``j``.
+
+    ``a``, ``d``, ``centers`` (k, 2) float, ``radii`` (k,). Returns (k,) float: the entry
+    parameter, nan where the segment misses the grown disk.
+    """
+    fx, fy = a[:, 0] - centers[:, 0], a[:, 1] - centers[:, 1]
+    dx, dy = d[:, 0], d[:, 1]
+    r = radii + pad
+    start_in = np.hypot(fx, fy) <= r
+    dd = dx * dx + dy * dy
+    moving = dd > 0
+    # A point (dd = 0) is decided by its start alone: line_t = 0 keeps the arithmetic finite.
+    line_t = -(fx * dx + fy * dy) / np.where(moving, dd, 1.0)
+    t = np.clip(line_t, 0.0, 1.0)
+    reaches = moving & (np.hypot(fx + t * dx, fy + t * dy) <= r)
+    p = np.hypot(fx + line_t * dx, fy + line_t * dy)
+    back = np.sqrt(np.maximum(0.0, (r - p) * (r + p)) / np.where(moving, dd, 1.0))
+    entry = np.where(reaches, np.clip(line_t - back, 0.0, 1.0), np.nan)
+    return np.where(start_in, 0.0, entry)
+
+
+def rectangle_entries(
+    a: np.ndarray,
+    d: np.ndarray,
+    centers: np.ndarray,
+    axes: np.ndarray,
+    half: np.ndarray,
+    pad: float = 0.0,
+) -> np.ndarray:
+    """:func:`rectangle_entry` pair by pair: segment ``a[j] + t d[j]`` against rectangle ``j``.
+
+    ``a``, ``d``, ``centers`` (k, 2) float, ``axes`` (k, 2, 2), ``half`` (k, 2). Local
+    coordinates by :func:`pair_local`. Returns (k,) float: the entry parameter, nan where
+    the segment misses the grown rectangle.
+    """
+    p = pair_local(a - centers, axes)  # (k, 2)
+    q = pair_local(d, axes)
+    grown = half + pad
+    still = q == 0.0
+    # A subnormal direction gives t = +-inf, as in the scalar form; 0 / 0 cannot occur where
+    # it is used (q != 0).
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        ta = (-grown - p) / q
+        tb = (grown - p) / q
+    # A slab the segment runs along: all of t, or none of it.
+    outside = still & (np.abs(p) > grown)
+    lo = np.where(still, np.where(outside, np.inf, -np.inf), np.minimum(ta, tb))
+    hi = np.where(still, np.inf, np.maximum(ta, tb))
+    t0 = np.maximum(0.0, lo.max(axis=1))
+    t1 = np.minimum(1.0, hi.min(axis=1))
+    return np.where(t0 <= t1, t0, np.nan)
+
+
+# -- distances -------------------------------------------------------------------------------
+
+
+def segment_gaps(
+    starts: np.ndarray,
+    steps: np.ndarray,
+    sites: np.ndarray,
+    site_radii: np.ndarray,
+    n_circles: int,
+    rect_frame: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact distance from every segment ``a + t d`` to every shape, and where.
+
+    Parameters
+    ----------
+    starts, steps : (n, 2) float
+        Segment starts ``a`` and direction vectors ``d = b - a`` (zero for a point).
+    sites : (c + 4 r, 2) float
+        The ``c = n_circles`` circle centres, then every rectangle's four corners.
+    site_radii : (c + 4 r,) float
+        The circles' radii, then zeros.
+    n_circles : int
+    rect_frame : tuple (ux, uy, cx, cy, half)
+        The ``r`` rectangles' frames: ``ux``, ``uy`` (r, 2) their own unit x and y axes,
+        ``cx``, ``cy`` (r,) the centres' coordinates along them (``ux . centre``,
+        ``uy . centre``), ``half`` (r, 2) the half extents.
+
+    Returns
+    -------
+    gaps : (n, c + r) float
+        Distance to each circle, then each rectangle. Exact for a shape the segment does not
+        meet (and for a point, always); may be > 0 for a rectangle the segment crosses, so
+        the caller takes the colliding ones from its own test.
+    ts : (n, c + r) float
+        Parameter in [0, 1] of the segment point at that distance.
+
+    Notes
+    -----
+    Each (segment, shape) value is the same whichever other segments and shapes share the
+    call, provided numpy keeps the same kernels: a matrix product with a single row or
+    column takes another BLAS path (another rounding), so a caller splitting the work never
+    makes a block of one segment or one rectangle where the whole has more.
+    """
+    ux, uy, cx, cy, half = rect_frame
+    n = len(starts)
+    dd = (steps * steps).sum(axis=1)[:, None]
+    # Each site against each segment: the closest point's parameter, then the gap.
+    rel = sites[None] - starts[:, None]  # (n, s, 2)
+    proj = (rel @ steps[:, :, None])[..., 0]
+    t = np.divide(proj, dd, out=np.zeros_like(proj), where=dd > 0).clip(0.0, 1.0)
+    off = t[..., None] * steps[:, None] - rel
+    site_gap = np.hypot(off[..., 0], off[..., 1]) - site_radii  # (n, s)
+    gaps = np.empty((n, n_circles + len(half)))
+    ts = np.empty_like(gaps)
+    gaps[:, :n_circles] = np.maximum(site_gap[:, :n_circles], 0.0)
+    ts[:, :n_circles] = t[:, :n_circles]
+    if len(half):
+        # Two disjoint convex polygons are nearest at a vertex of one of them: each corner
+        # against the segment (the sites), the segment's ends against the box.
+        corner_gap = site_gap[:, n_circles:].reshape(-1, 4)  # (n * r, 4)
+        k = np.argmin(corner_gap, axis=1)
+        rows = np.arange(len(k))
+        best_corner = corner_gap[rows, k].reshape(n, -1)
+        corner_t = t[:, n_circles:].reshape(-1, 4)[rows, k].reshape(n, -1)
+        ax = starts @ ux.T - cx  # (n, r) local coordinates of a
+        ay = starts @ uy.T - cy
+        dx, dy = steps @ ux.T, steps @ uy.T
+        hx, hy = half[:, 0], half[:, 1]
+        gap_a = np.hypot(np.maximum(np.abs(ax) - hx, 0.0), np.maximum(np.abs(ay) - hy, 0.0))
+        gap_b = np.hypot(
+            np.maximum(np.abs(ax + dx) - hx, 0.0), np.maximum(np.abs(ay + dy) - hy, 0.0)
+        )
+        best_end = np.minimum(gap_a, gap_b)
+        use_end = best_end <= best_corner
+        gaps[:, n_circles:] = np.where(use_end, best_end, best_corner)
+        ts[:, n_circles:] = np.where(use_end, (gap_b < gap_a).astype(float), corner_t)
+    return gaps, ts
