@@ -27,7 +27,6 @@ raise :class:`~pgpp_geo.errors.ParameterError` naming the extra to install.
 
 from __future__ import annotations
 
-import math
 import secrets
 import time
 from collections.abc import Callable
@@ -35,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int
+from pgpp_geo.baselines.common import check_int, check_positive
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome, run_plan
@@ -73,15 +72,6 @@ def _ompl(planner: str) -> tuple[Any, Any, Any]:
     return base, geometric, util
 
 
-def _check_options(time_limit: float, max_iterations: int | None) -> None:
-    if isinstance(time_limit, bool) or not isinstance(time_limit, int | float):
-        raise ParameterError(f"time_limit: must be a number > 0, got {time_limit!r}")
-    if not (math.isfinite(time_limit) and time_limit > 0):
-        raise ParameterError(f"time_limit: must be a finite number > 0, got {time_limit!r}")
-    if max_iterations is not None:
-        check_int("max_iterations", max_iterations, 1)
-
-
 def _plan(
     world: World,
     name: str,
@@ -101,7 +91,9 @@ def _plan(
     both for the budget and for ``iterations``.
     """
     ob, og, ou = _ompl(name)
-    _check_options(time_limit, max_iterations)
+    time_limit = check_positive("time_limit", time_limit)
+    if max_iterations is not None:
+        check_int("max_iterations", max_iterations, 1)
     seed = secrets.randbits(32) if seed is None else seed
     ompl_seed = int(seed) % (2**32 - 1) + 1
 
@@ -242,15 +234,13 @@ def plan_ompl_rrtconnect(
         ``iterations`` = motion checks of the search; ``extra``: ``ompl_status``,
         ``ompl_seed``, ``motion_checks``, ``solve_time_s``, ``simplify_time_s``.
     """
-    if extension_range is not None and not (
-        isinstance(extension_range, int | float) and extension_range > 0
-    ):
-        raise ParameterError(f"extension_range: must be a number > 0, got {extension_range!r}")
+    if extension_range is not None:
+        extension_range = check_positive("extension_range", extension_range)
 
     def make(ob: Any, og: Any, si: Any) -> Any:
         planner = og.RRTConnect(si)
         if extension_range is not None:
-            planner.setRange(float(extension_range))
+            planner.setRange(extension_range)
         return planner
 
     return _plan(
@@ -276,7 +266,7 @@ def plan_ompl_bitstar(
     ----------
     world : World
     seed : int, optional
-        Seeds OMPL's global generator (see the module notes); drawn when None.
+        As for :func:`plan_ompl_rrtconnect`.
     max_iterations : int, optional
         Cap on BIT*'s own iterations (``numIterations``); with it, a plan is reproducible.
     recorder : Recorder, optional
@@ -293,12 +283,8 @@ def plan_ompl_bitstar(
     PlanResult
         ``iterations`` = BIT* iterations; ``extra`` as for :func:`plan_ompl_rrtconnect`.
     """
-    if samples_per_batch is not None and (
-        isinstance(samples_per_batch, bool)
-        or not isinstance(samples_per_batch, int)
-        or samples_per_batch < 1
-    ):
-        raise ParameterError(f"samples_per_batch: must be an int >= 1, got {samples_per_batch!r}")
+    if samples_per_batch is not None:
+        samples_per_batch = check_int("samples_per_batch", samples_per_batch, 1)
 
     def make(ob: Any, og: Any, si: Any) -> Any:
         planner = og.BITstar(si)

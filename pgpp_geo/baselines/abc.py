@@ -27,17 +27,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int, trivial_outcome
+from pgpp_geo.baselines.common import check_int
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
     DEFAULT_THREAT_WEIGHT,
     DEFAULT_WAYPOINTS,
     WaypointProblem,
+    plan_waypoints,
 )
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.lifecycle import Outcome
 from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
+from pgpp_geo.result import PlanResult
 from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_ABC_GENERATIONS", "plan_abc"]
@@ -111,19 +112,12 @@ def plan_abc(
         "max_iterations", DEFAULT_ABC_GENERATIONS if max_iterations is None else max_iterations, 1
     )
     n_sources = colony // 2
-    name = "abc"
 
-    def search(recorder: Recorder | None) -> Outcome:
-        trivial = trivial_outcome(world)
-        if trivial is not None:
-            return trivial
-        problem = WaypointProblem(
-            world, n_waypoints, threat_weight, samples_per_segment, max_offset
-        )
+    def search(
+        problem: WaypointProblem, rng: np.random.Generator, recorder: Recorder | None
+    ) -> Outcome:
         sources_limit = n_sources * problem.n_waypoints if limit is None else limit
         exhausted = check_int("limit", sources_limit, 1)
-        rng = seeded_rng(seed)
-
         x = problem.sample(rng, n_sources)
         cost = problem.cost(x)
         trials = np.zeros(n_sources, dtype=int)
@@ -176,16 +170,13 @@ def plan_abc(
                     }
                 )
 
-        path = problem.decode(best_x)
-        _, _, threat = problem.evaluate(best_x)
-        extra = {
-            "cost": best_cost,
-            "threat": float(threat),
-            "threat_weight": problem.threat_weight,
-            "limit": exhausted,
-            "evaluations": evaluations,
-            "scouts": scouts,
-        }
-        return Outcome(path, PlanStatus.INVALID_PATH, generations, {"extra": extra})
+        return problem.outcome(
+            best_x, generations, best_cost, limit=exhausted, evaluations=evaluations,
+            scouts=scouts,
+        )  # fmt: skip
 
-    return run_plan(world, name, search, seed=seed, recorder=recorder)
+    return plan_waypoints(
+        world, "abc", search, seed=seed, recorder=recorder, n_waypoints=n_waypoints,
+        threat_weight=threat_weight, samples_per_segment=samples_per_segment,
+        max_offset=max_offset,
+    )  # fmt: skip

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import TypeGuard
 
 import numpy as np
 
@@ -11,7 +12,7 @@ from pgpp_geo.lifecycle import Outcome
 from pgpp_geo.result import PlanStatus
 from pgpp_geo.world import World
 
-__all__ = ["check_int", "check_number", "trivial_outcome"]
+__all__ = ["check_int", "check_number", "check_positive", "trivial_outcome"]
 
 
 def check_int(name: str, value: object, low: int) -> int:
@@ -21,15 +22,22 @@ def check_int(name: str, value: object, low: int) -> int:
     return int(value)
 
 
+def _finite(value: object) -> TypeGuard[float]:
+    """True for a finite int or float that is not a bool."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def check_number(name: str, value: object, low: float, high: float) -> float:
     """``value`` as a finite float in [low, high]; anything else is a ParameterError."""
-    if not (
-        isinstance(value, int | float)
-        and not isinstance(value, bool)
-        and math.isfinite(value)
-        and low <= value <= high
-    ):
+    if not (_finite(value) and low <= value <= high):
         raise ParameterError(f"{name}: must be a number in [{low}, {high}], got {value!r}")
+    return float(value)
+
+
+def check_positive(name: str, value: object) -> float:
+    """``value`` as a finite float > 0; a bool or anything else is a ParameterError."""
+    if not (_finite(value) and value > 0):
+        raise ParameterError(f"{name}: must be a finite number > 0, got {value!r}")
     return float(value)
 
 

@@ -28,17 +28,18 @@ import math
 import numpy as np
 from scipy.optimize import OptimizeResult, differential_evolution
 
-from pgpp_geo.baselines.common import check_int, check_number, trivial_outcome
+from pgpp_geo.baselines.common import check_int, check_number
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
     DEFAULT_THREAT_WEIGHT,
     DEFAULT_WAYPOINTS,
     WaypointProblem,
+    plan_waypoints,
 )
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.lifecycle import Outcome
 from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
+from pgpp_geo.result import PlanResult
 from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_DE_GENERATIONS", "plan_de"]
@@ -109,16 +110,10 @@ def plan_de(
     tol = check_number("tol", tol, 0.0, math.inf)
     if strategy not in STRATEGIES:
         raise ParameterError(f"strategy: must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
-    name = "de"
 
-    def search(recorder: Recorder | None) -> Outcome:
-        trivial = trivial_outcome(world)
-        if trivial is not None:
-            return trivial
-        problem = WaypointProblem(
-            world, n_waypoints, threat_weight, samples_per_segment, max_offset
-        )
-        rng = seeded_rng(seed)
+    def search(
+        problem: WaypointProblem, rng: np.random.Generator, recorder: Recorder | None
+    ) -> Outcome:
         init = problem.sample(rng, population)
         last_mean = [math.nan]
 
@@ -161,16 +156,13 @@ def plan_de(
             vectorized=True,
             updating="deferred",
         )
-        path = problem.decode(res.x)
-        cost, _, threat = problem.evaluate(res.x)
-        extra = {
-            "cost": float(cost),
-            "threat": float(threat),
-            "threat_weight": problem.threat_weight,
-            "strategy": strategy,
-            "evaluations": int(res.nfev),
-            "converged": bool(res.success),
-        }
-        return Outcome(path, PlanStatus.INVALID_PATH, int(res.nit), {"extra": extra})
+        return problem.outcome(
+            res.x, int(res.nit), strategy=strategy, evaluations=int(res.nfev),
+            converged=bool(res.success),
+        )  # fmt: skip
 
-    return run_plan(world, name, search, seed=seed, recorder=recorder)
+    return plan_waypoints(
+        world, "de", search, seed=seed, recorder=recorder, n_waypoints=n_waypoints,
+        threat_weight=threat_weight, samples_per_segment=samples_per_segment,
+        max_offset=max_offset,
+    )  # fmt: skip

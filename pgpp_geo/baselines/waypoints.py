@@ -16,16 +16,24 @@ DE's and ABC's invalid paths ("tangent to or slightly intersected with the obsta
 contribute little to the integral objective function").
 
 Every function here is vectorised over a population: ``y`` may be ``(N,)`` or ``(P, N)``.
+:func:`plan_waypoints` is the frame both planners search in (the problem, the plan's
+generator, the trivial plan when start and goal coincide), :meth:`WaypointProblem.outcome`
+the result of their best vector.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
+from pgpp_geo.baselines.common import check_int, check_positive, trivial_outcome
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle
+from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.recording import Recorder
+from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.world import BoxGrid, World, box_slack
 
 __all__ = [
@@ -35,6 +43,7 @@ __all__ = [
     "DEFAULT_WAYPOINTS",
     "WaypointProblem",
     "decode",
+    "plan_waypoints",
 ]
 
 # The paper's dimension: "The dimension N needing to be optimized is 24."
@@ -95,17 +104,13 @@ class WaypointProblem:
         samples_per_segment: int = DEFAULT_SAMPLES_PER_SEGMENT,
         max_offset: float | None = None,
     ) -> None:
-        for name, value in (
-            ("n_waypoints", n_waypoints),
-            ("samples_per_segment", samples_per_segment),
+        check_int("n_waypoints", n_waypoints, 1)
+        check_int("samples_per_segment", samples_per_segment, 1)
+        if not (
+            isinstance(threat_weight, int | float)
+            and math.isfinite(threat_weight)
+            and threat_weight >= 0
         ):
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-                raise ParameterError(f"{name}: must be an int >= 1, got {value!r}")
-        if not (isinstance(threat_weight, int | float) and math.isfinite(threat_weight)):
-            raise ParameterError(
-                f"threat_weight: must be a finite number >= 0, got {threat_weight!r}"
-            )
-        if threat_weight < 0:
             raise ParameterError(
                 f"threat_weight: must be a finite number >= 0, got {threat_weight!r}"
             )
@@ -127,11 +132,7 @@ class WaypointProblem:
         self.xs = span * np.arange(1, self.n_waypoints + 1) / (self.n_waypoints + 1)
         if max_offset is None:
             max_offset = DEFAULT_OFFSET_FRACTION * span
-        if not (isinstance(max_offset, int | float) and math.isfinite(max_offset)):
-            raise ParameterError(f"max_offset: must be a finite number > 0, got {max_offset!r}")
-        if max_offset <= 0:
-            raise ParameterError(f"max_offset: must be a finite number > 0, got {max_offset!r}")
-        self.max_offset = float(max_offset)
+        self.max_offset = check_positive("max_offset", max_offset)
         self.bounds = self._offset_bounds()
         self._prepare_obstacles()
 
@@ -287,6 +288,82 @@ class WaypointProblem:
     def cost(self, y: np.ndarray) -> np.ndarray:
         """``length + threat_weight * threat`` of ``y`` (N,) or (P, N): () or (P,) float."""
         return self.evaluate(y)[0]
+
+    def outcome(
+        self, y: np.ndarray, iterations: int, cost: float | None = None, **extra: object
+    ) -> Outcome:
+        """The search's best vector ``y`` (N,) as its outcome.
+
+        Parameters
+        ----------
+        y : (N,) float
+        iterations : int
+            Generations.
+        cost : float, optional
+            The cost the search has for ``y``; default :meth:`evaluate`'s.
+        **extra
+            The search's own entries of ``PlanResult.extra``.
+
+        Returns
+        -------
+        Outcome
+            The path of ``y`` (INVALID_PATH unless the exact check passes); ``extra``:
+            ``cost``, ``threat``, ``threat_weight``, then ``extra``.
+        """
+        evaluated, _, threat = self.evaluate(y)
+        summary = {
+            "cost": float(evaluated if cost is None else cost),
+            "threat": float(threat),
+            "threat_weight": self.threat_weight,
+            **extra,
+        }
+        return Outcome(self.decode(y), PlanStatus.INVALID_PATH, iterations, {"extra": summary})
+
+
+def plan_waypoints(
+    world: World,
+    name: str,
+    search: Callable[[WaypointProblem, np.random.Generator, Recorder | None], Outcome],
+    *,
+    seed: int | None,
+    recorder: Recorder | None,
+    n_waypoints: int,
+    threat_weight: float,
+    samples_per_segment: int,
+    max_offset: float | None,
+) -> PlanResult:
+    """Run a search over waypoint offsets inside :func:`pgpp_geo.lifecycle.run_plan`.
+
+    With the start on the goal the plan is the two-point path, without a search (there is
+    no frame to encode); otherwise ``search(problem, rng, recorder)`` gets the world's
+    :class:`WaypointProblem` and the plan's generator (``seeded_rng(seed)``).
+
+    Parameters
+    ----------
+    world : World
+    name : str
+        The planner's registry name.
+    search : callable (WaypointProblem, Generator, recorder or None) -> Outcome
+    seed : int or None
+    recorder : Recorder, optional
+    n_waypoints, threat_weight, samples_per_segment, max_offset
+        See :class:`WaypointProblem`.
+
+    Returns
+    -------
+    PlanResult
+    """
+
+    def frame(active: Recorder | None) -> Outcome:
+        trivial = trivial_outcome(world)
+        if trivial is not None:
+            return trivial
+        problem = WaypointProblem(
+            world, n_waypoints, threat_weight, samples_per_segment, max_offset
+        )
+        return search(problem, seeded_rng(seed), active)
+
+    return run_plan(world, name, frame, seed=seed, recorder=recorder)
 
 
 def decode(world: World, y: np.ndarray) -> np.ndarray:
