@@ -81,7 +81,8 @@ def names(text: str) -> list[str]:
 
 
 def at_least(option: str, value: int | None, minimum: int) -> None:
-    """Check an int option that argparse took as given; None (not given) passes.
+    """Refuse an int option below ``minimum`` (argparse takes any int); None, not given,
+    passes.
 
     Raises
     ------

@@ -93,7 +93,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _count(text: str, what: str) -> int:
+def _nonnegative_int(text: str, what: str) -> int:
     """An int >= 0; anything else is an argparse usage error: must be ``what``."""
     try:
         value = int(text)
@@ -106,12 +106,12 @@ def _count(text: str, what: str) -> int:
 
 def iteration_value(text: str) -> int:
     """``--rerun-open-at``: an int >= 0."""
-    return _count(text, "an iteration (an int >= 0)")
+    return _nonnegative_int(text, "an iteration (an int >= 0)")
 
 
 def seed_value(text: str) -> int:
     """``--seed``: an int >= 0; anything else is an argparse usage error saying so."""
-    return _count(text, "an int >= 0")
+    return _nonnegative_int(text, "an int >= 0")
 
 
 def _options(planner: str, raw: dict[str, str], preset: str | None = None) -> dict[str, object]:
