@@ -10,9 +10,10 @@ import pytest
 
 from pgpp_geo.baselines.abc import plan_abc
 from pgpp_geo.baselines.de import plan_de
-from pgpp_geo.baselines.waypoints import WaypointProblem, decode
+from pgpp_geo.baselines.waypoints import WaypointProblem, decode, plan_waypoints
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.lifecycle import Outcome
 from pgpp_geo.planners import get_planner
 from pgpp_geo.recording import MemoryRecorder
 from pgpp_geo.result import PlanStatus, path_length
@@ -136,6 +137,41 @@ def test_population_evaluation_matches_single() -> None:
 def test_problem_bad_options(option: dict) -> None:
     with pytest.raises(ParameterError, match=next(iter(option))):
         WaypointProblem(slanted_world(), **option)
+
+
+@pytest.mark.parametrize("value", [True, math.inf, math.nan, "3"])
+def test_max_offset_must_be_a_finite_number(value: object) -> None:
+    with pytest.raises(ParameterError, match="max_offset: must be a finite number > 0"):
+        WaypointProblem(slanted_world(), max_offset=value)  # type: ignore[arg-type]
+
+
+def test_outcome_summarises_the_best_vector() -> None:
+    problem = WaypointProblem(slanted_world((Circle((50, 40), 10.0),)), n_waypoints=5)
+    y = np.zeros(5)
+    cost, _, threat = problem.evaluate(y)
+    outcome = problem.outcome(y, 7, scouts=2)
+    np.testing.assert_array_equal(outcome.path, problem.decode(y))
+    assert (outcome.failure, outcome.iterations) == (PlanStatus.INVALID_PATH, 7)
+    assert list(outcome.counts["extra"].items()) == [
+        ("cost", float(cost)), ("threat", float(threat)), ("threat_weight", 10.0), ("scouts", 2)
+    ]  # fmt: skip
+    assert problem.outcome(y, 7, cost=1.5).counts["extra"]["cost"] == 1.5
+
+
+def test_plan_waypoints_gives_the_search_its_problem_and_generator() -> None:
+    seen = []
+
+    def search(problem: WaypointProblem, rng: np.random.Generator, recorder: object) -> Outcome:
+        seen.append((problem.n_waypoints, rng.random(), recorder))
+        return problem.outcome(np.zeros(problem.n_waypoints), 1)
+
+    options = {"n_waypoints": 3, "threat_weight": 1.0, "samples_per_segment": 2, "max_offset": None}
+    result = plan_waypoints(slanted_world(), "w", search, seed=5, recorder=None, **options)
+    assert seen == [(3, np.random.default_rng(5).random(), None)]
+    assert result.status is PlanStatus.SOLVED and result.extra["threat_weight"] == 1.0
+    same = World((0, 0, 10, 10), (5, 5), (5, 5))
+    trivial = plan_waypoints(same, "w", search, seed=5, recorder=None, **options)
+    assert trivial.status is PlanStatus.SOLVED and len(seen) == 1  # no search
 
 
 def test_coincident_start_and_goal() -> None:
