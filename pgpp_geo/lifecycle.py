@@ -54,6 +54,7 @@ def run_plan(
     seed: int | None,
     recorder: Recorder | None,
     extra: dict[str, Any] | None = None,
+    setup_s: float = 0.0,
 ) -> PlanResult:
     """Run ``search`` inside the common frame of a plan.
 
@@ -71,6 +72,9 @@ def run_plan(
     extra : dict, optional
         Entries of ``PlanResult.extra`` that hold whatever the outcome, an endpoint failure
         included (the planner's resolved options); the search's own ``extra`` follows them.
+    setup_s : float
+        Seconds the planner spent on this plan before the frame (work that must precede the
+        recording, such as refusing too large a problem), added to ``time_s``.
 
     Returns
     -------
@@ -84,7 +88,7 @@ def run_plan(
     t0 = time.perf_counter()
     status = endpoint_status(world)
     outcome = Outcome(None, status) if status is not None else search(active)
-    elapsed = time.perf_counter() - t0
+    elapsed = setup_s + time.perf_counter() - t0
     counts = outcome.counts
     if extra:
         counts = {**counts, "extra": {**extra, **counts.get("extra", {})}}

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -732,8 +733,8 @@ def plan_optimal(
     and its size is bounded before it starts (:class:`GraphTooLarge`). ``extra`` holds
     ``exact_length`` (arcs as arcs), ``margin`` (as used), ``nodes`` and ``edges``; with
     ``NO_PATH``, ``reason``: what was searched (obstacles grown by the margin close gaps
-    narrower than twice it, so it is not a proof for the exact world). ``time_s`` is that of
-    the graph and its search; the growth and the size check before it are not timed.
+    narrower than twice it, so it is not a proof for the exact world). ``time_s`` includes
+    the growth and the size check, which precede the recording.
 
     Raises
     ------
@@ -744,8 +745,11 @@ def plan_optimal(
         check_int("max_iterations", max_iterations, 1)
     margin, arc_tolerance = _resolve(world, margin, arc_tolerance)
     # Grow (and maybe refuse) before the frame begins the recording: a refused plan records
-    # nothing. The frame itself ends a plan whose start or goal is not free.
+    # nothing. The frame itself ends a plan whose start or goal is not free. The growth is
+    # part of the plan's time.
+    t0 = time.perf_counter()
     prepared = _prepare(world, margin) if endpoint_status(world) is None else None
+    setup_s = time.perf_counter() - t0
 
     def search(recorder: Recorder | None) -> Outcome:
         assert prepared is not None  # run_plan searches only between free ends
@@ -770,4 +774,4 @@ def plan_optimal(
             )
         return Outcome(path, PlanStatus.NO_PATH, settled, {"extra": extra})
 
-    return run_plan(world, "optimal", search, seed=seed, recorder=recorder)
+    return run_plan(world, "optimal", search, seed=seed, recorder=recorder, setup_s=setup_s)
