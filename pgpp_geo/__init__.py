@@ -1,21 +1,58 @@
-"""pgpp_geo: plant-growth path planning (Zhou et al. 2016) over exact 2-D geometry."""
+"""pgpp_geo: plant-growth path planning (Zhou et al. 2016) over exact 2-D geometry.
+
+The public names load on first use (PEP 562), so ``import pgpp_geo`` and the ``pgpp``
+command's start import no numpy, numba, shapely or fcl: the command imports those inside its
+Ctrl-C handling, where an interrupt ends with one line instead of a traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from pgpp_geo._version import __version__
-from pgpp_geo.collision import PathValidation, SegmentHit, validate_path
-from pgpp_geo.errors import (
-    GeometryError,
-    ParameterError,
-    PathFileError,
-    PGPPError,
-    RecordingError,
-    WorldFileError,
-)
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.pgpp import PGPPParams, plan_pgpp
-from pgpp_geo.planners import PLANNERS, get_planner
-from pgpp_geo.result import PlanResult, PlanStatus, path_length
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world, save_world
+
+if TYPE_CHECKING:
+    from pgpp_geo.collision import PathValidation, SegmentHit, validate_path
+    from pgpp_geo.errors import (
+        GeometryError,
+        ParameterError,
+        PathFileError,
+        PGPPError,
+        RecordingError,
+        WorldFileError,
+    )
+    from pgpp_geo.geometry import Circle, Rectangle
+    from pgpp_geo.pgpp import PGPPParams, plan_pgpp
+    from pgpp_geo.planners import PLANNERS, get_planner
+    from pgpp_geo.result import PlanResult, PlanStatus, path_length
+    from pgpp_geo.world import World
+    from pgpp_geo.worldfile import load_world, save_world
+
+# Public name -> the module that defines it.
+_SOURCES = {
+    "PathValidation": "collision",
+    "SegmentHit": "collision",
+    "validate_path": "collision",
+    "GeometryError": "errors",
+    "ParameterError": "errors",
+    "PathFileError": "errors",
+    "PGPPError": "errors",
+    "RecordingError": "errors",
+    "WorldFileError": "errors",
+    "Circle": "geometry",
+    "Rectangle": "geometry",
+    "PGPPParams": "pgpp",
+    "plan_pgpp": "pgpp",
+    "PLANNERS": "planners",
+    "get_planner": "planners",
+    "PlanResult": "result",
+    "PlanStatus": "result",
+    "path_length": "result",
+    "World": "world",
+    "load_world": "worldfile",
+    "save_world": "worldfile",
+}
 
 __all__ = [
     "PLANNERS",
@@ -41,3 +78,16 @@ __all__ = [
     "save_world",
     "validate_path",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    source = _SOURCES.get(name)
+    if source is None:
+        raise AttributeError(f"module 'pgpp_geo' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"pgpp_geo.{source}"), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_SOURCES])

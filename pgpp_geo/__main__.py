@@ -1,8 +1,6 @@
 """``python -m pgpp_geo``: the ``pgpp`` command."""
 
-import sys
-
-from pgpp_geo.cli import main
+from pgpp_geo.cli import run
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -176,3 +176,15 @@ def test_world_random_writes_checked_solvable_worlds(tmp_path, capsys):
     with pytest.raises(SystemExit) as usage:
         main(["world", "random", str(one), "--size", "0x5"])
     assert usage.value.code == 2
+
+
+def test_the_package_loads_its_names_on_first_use() -> None:
+    """``import pgpp_geo`` (and the command's start) loads no numpy; every public name
+    still resolves, and ``__all__`` lists exactly the lazily loaded ones."""
+    code = (
+        "import sys, pgpp_geo, pgpp_geo.cli\n"
+        "assert 'numpy' not in sys.modules, 'numpy loaded'\n"
+        "assert sorted(pgpp_geo.__all__) == sorted([*pgpp_geo._SOURCES, '__version__'])\n"
+        "assert all(getattr(pgpp_geo, n) is not None for n in pgpp_geo.__all__)\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -131,11 +131,35 @@ def test_an_interrupted_plan_leaves_the_previous_run_or_the_new_one(tmp_path: Pa
             assert len(err.strip().splitlines()) == 1, err
             assert err.startswith("pgpp: "), err
             assert "Traceback" not in err
-        else:  # finished before the signal, or ended by it after the commit
-            assert process.returncode in (0, -sig), (process.returncode, err)
+        else:  # finished before the signal, or it came after the commit (then ignored)
+            assert process.returncode == 0, (process.returncode, err)
+            assert "Traceback" not in err
         assert now["seed"] in (old["seed"], 2)
         seen.add(now["seed"])
     assert old["seed"] in seen
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("planner", ["pgpp", "astar"])
+def test_a_signal_at_any_time_of_the_start_ends_in_one_line(tmp_path: Path, planner: str) -> None:
+    """From pgpp's first line on (Python's own start, ~50 ms, is before it): the imports,
+    numba's kernels loading and matplotlib's import used to print tracebacks, turn the
+    interrupt into an ImportError (exit 1), or swallow it (exit 0 after a traceback)."""
+    out = tmp_path / "D"
+    for k, delay in enumerate((0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2)):
+        sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
+        process = subprocess.Popen(
+            [*PGPP, "plan", WORLD, "--planner", planner, "--out", str(out)],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        )  # fmt: skip
+        time.sleep(delay)
+        process.send_signal(sig)
+        _, err = process.communicate(timeout=60)
+        assert "Traceback" not in err and "Exception ignored" not in err, err
+        if process.returncode == 130:
+            assert len(err.strip().splitlines()) == 1 and err.startswith("pgpp: "), err
+        else:
+            assert (process.returncode, err) == (0, ""), (delay, process.returncode, err)
 
 
 @pytest.mark.slow

@@ -29,7 +29,7 @@ from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.smoothing import shortcut_path, taut_path
 from pgpp_geo.world import World
 
-__all__ = ["plan_pgpp", "resolve_cell_size"]
+__all__ = ["load_kernels", "plan_pgpp", "resolve_cell_size"]
 
 NAME = "pgpp"
 
@@ -82,6 +82,17 @@ def plan_pgpp(
         world, NAME, lambda active: _Growth(world, params, rng, active).run(), seed=seed,
         recorder=recorder,
     )  # fmt: skip
+
+
+def load_kernels() -> None:
+    """Load numba's compiled PGPP kernels now (compiled on the first call ever, read from
+    numba's cache after: about half a second) by planning an empty 4 x 4 world.
+
+    For a caller that must not be interrupted while they load: the ``pgpp`` command calls it
+    with SIGINT held, because a Ctrl-C that lands in llvmlite's callbacks is printed and
+    swallowed, and the run went on as if nothing had happened.
+    """
+    plan_pgpp(World((0.0, 0.0, 4.0, 4.0), (0.5, 0.5), (3.5, 3.5)), seed=0, max_iterations=2)
 
 
 def resolve_cell_size(world: World, params: PGPPParams) -> float:
