@@ -147,3 +147,14 @@ def test_pgpp_parameters_too_large_for_memory_are_refused(param: str, says: str,
 
     assert main(["plan", "worlds/paper/circles-1.toml", "--param", param]) == 2
     assert says in capsys.readouterr().err
+
+
+def test_the_python_api_refuses_a_grid_too_fine_for_the_world() -> None:
+    """The check once lived in the CLI alone: plan_pgpp(cell_size=1e-9) exhausted memory."""
+    from pgpp_geo.pgpp import plan_pgpp
+
+    world = load_world("worlds/paper/circles-1.toml")
+    with pytest.raises(ParameterError, match="param cell_size: 1e-09 makes a grid"):
+        plan_pgpp(world, cell_size=1e-9)
+    with pytest.raises(ParameterError, match="param goal_tolerance"):
+        plan_pgpp(world, goal_tolerance=1e6)

@@ -19,7 +19,6 @@ from pgpp_geo.cli.args import (
     parse_params,
     typed_value,
 )
-from pgpp_geo.cli.checks import check_pgpp_options
 from pgpp_geo.cli.replay import (
     add_replay_argument,
     prepare_replay,
@@ -181,8 +180,6 @@ def _run(args: argparse.Namespace, staged: list[RunOutputs]) -> int:
         options = replay_options(replay)
     else:
         options = _options(args.planner, parse_params(args.param), args.preset)
-    if args.planner == "pgpp":
-        check_pgpp_options(world, options)  # a grid too fine for this world, before planning
     failures: list[str] = []
     if args.out is not None or args.rerun is not None:
         # Created now: an unwritable --out or --rerun folder fails before any planning.

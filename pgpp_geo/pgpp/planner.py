@@ -29,7 +29,21 @@ from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.smoothing import shortcut_path, taut_path
 from pgpp_geo.world import World
 
-__all__ = ["load_kernels", "plan_pgpp", "resolve_cell_size"]
+__all__ = [
+    "MAX_GOAL_TOLERANCE_CELLS",
+    "MAX_GRID_CELLS",
+    "check_for_world",
+    "load_kernels",
+    "plan_pgpp",
+    "resolve_cell_size",
+]
+
+# Most cells a PGPP grid may have: the raster and the plant's window are arrays over it,
+# about 13 bytes a cell (1e8 cells on circles-1: 750 MB, 3.7 s for 3 iterations).
+MAX_GRID_CELLS = 10**8
+# Largest goal tolerance in cells: the cells within it are tested one by one, each with an
+# exact segment check (100 cells: about 31,000 checks, well under a second).
+MAX_GOAL_TOLERANCE_CELLS = 100
 
 NAME = "pgpp"
 
@@ -67,6 +81,12 @@ def plan_pgpp(
     -------
     PlanResult
         ``SOLVED`` with a path that passed the exact check, or a failure status.
+
+    Raises
+    ------
+    ParameterError
+        An unknown parameter, or a grid or goal tolerance too fine or too large for this
+        world (:func:`check_for_world`).
     """
     params = params or PGPPParams()
     if max_iterations is not None:
@@ -77,6 +97,7 @@ def plan_pgpp(
         if unknown:
             raise ParameterError(f"pgpp: unknown parameter(s) {unknown}; known: {sorted(names)}")
         params = dataclasses.replace(params, **overrides)
+    check_for_world(world, params)
     rng = seeded_rng(seed)
     return run_plan(
         world, NAME, lambda active: _Growth(world, params, rng, active).run(), seed=seed,
@@ -93,6 +114,36 @@ def load_kernels() -> None:
     swallowed, and the run went on as if nothing had happened.
     """
     plan_pgpp(World((0.0, 0.0, 4.0, 4.0), (0.5, 0.5), (3.5, 3.5)), seed=0, max_iterations=2)
+
+
+def check_for_world(world: World, params: PGPPParams) -> None:
+    """Raise a ParameterError, naming the parameter, when the grid or the goal tolerance is
+    too fine or too large for ``world``.
+
+    ``PGPPParams`` checks its values alone, before any world is known; a value that is only
+    too large for *this* world is caught here: ``cell_size=1e-9`` on a 130 x 90 map asked
+    for 10^22 cells and ended in a MemoryError.
+    """
+    xmin, ymin, xmax, ymax = world.bounds
+    width, height = xmax - xmin, ymax - ymin
+    if isinstance(params.cell_size, int | float):  # names are resolved from the world itself
+        cell = float(params.cell_size)
+        cells = (width / cell + 1) * (height / cell + 1)
+        if cells > MAX_GRID_CELLS:
+            smallest = math.sqrt(width * height / MAX_GRID_CELLS)
+            raise ParameterError(
+                f"param cell_size: {cell:g} makes a grid of {cells:.3g} cells over this "
+                f"{width:g} x {height:g} world, more than {MAX_GRID_CELLS:.0e}; use auto "
+                f"or at least {smallest:.3g}"
+            )
+    if params.goal_tolerance is not None:
+        cell = resolve_cell_size(world, params)
+        if params.goal_tolerance > MAX_GOAL_TOLERANCE_CELLS * cell:
+            raise ParameterError(
+                f"param goal_tolerance: {params.goal_tolerance:g} spans "
+                f"{params.goal_tolerance / cell:.3g} cells of {cell:g}; at most "
+                f"{MAX_GOAL_TOLERANCE_CELLS} cells ({MAX_GOAL_TOLERANCE_CELLS * cell:g}) here"
+            )
 
 
 def resolve_cell_size(world: World, params: PGPPParams) -> float:
