@@ -10,7 +10,7 @@ them) to stay far from overflow and underflow. The range below keeps the roundin
 50 times under the promised resolution and every square inside the normal doubles:
 
 - the world's size ``D`` (the longer side of the bounds) in ``[1e-8, 1e100]`` (the lower
-  end is set by absolute constants in two planners, see :data:`MIN_WORLD_SIZE`);
+  end keeps a margin from where A* and OMPL fail, see :data:`MIN_WORLD_SIZE`);
 - the shorter side at least :data:`MIN_ASPECT` ``* D`` (grids stay about 2 million cells
   along the longer side at most);
 - every coordinate and length (bounds, start, goal, obstacle centres, radii, sizes) at most
@@ -50,13 +50,12 @@ __all__ = [
 # MAX_SPAN * D (1e210) stay far from overflow; every planner was checked on the paper's
 # combination map scaled to 1e90.
 MAX_WORLD_SIZE = 1e100
-# Smallest world size. The exact checks alone would go to 1e-100, but two planners hold
-# absolute constants: PGPP's goal tolerance adds 1e-9 world units to a cell's diagonal
-# (pgpp/params.py, reach_tolerance: at D = 1e-10 it spans 1000 cells, at 1e-30 it crashes)
-# and OMPL refuses a longest valid segment under its machine epsilon (D below about 1e-13).
-# From D = 1e-8 up every planner ends as at D = 1 (the combination map scaled by 1e-9: the
-# same statuses, and the deterministic planners the same lengths); at D = 1.3e-10 PGPP took
-# 13 s instead of 0.4 s, at 1.3e-28 it and OMPL crashed.
+# Smallest world size. The exact checks alone would go to 1e-100. On the paper's combination
+# map scaled down (tests/test_robust_planners.py's `scaled`, seed 1) every planner ends as
+# at D = 1 (the same statuses, the deterministic planners the same lengths) to D = 1.3e-13; at 1.3e-18 A* returns an invalid path and OMPL refuses
+# a longest valid segment under its machine epsilon. PGPP, whose goal tolerance once added
+# an absolute 1e-9 (13 s at D = 1.3e-10), is relative now and unchanged down to 1.3e-28.
+# 1e-8 keeps five orders of magnitude from the first failure.
 MIN_WORLD_SIZE = 1e-8
 # Largest |coordinate| or length, in world sizes: rounding at 1e5 D is 2e-11 D, 50 times
 # under GAP_RESOLUTION.

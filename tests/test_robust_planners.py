@@ -158,3 +158,12 @@ def test_the_python_api_refuses_a_grid_too_fine_for_the_world() -> None:
         plan_pgpp(world, cell_size=1e-9)
     with pytest.raises(ParameterError, match="param goal_tolerance"):
         plan_pgpp(world, goal_tolerance=1e6)
+
+
+def test_pgpp_reach_tolerance_is_relative_to_the_cell() -> None:
+    """An absolute 1e-9 spanned 1000 cells at D = 1e-10 (13 s instead of 0.4 s)."""
+    from pgpp_geo.pgpp import PGPPParams
+
+    for cell in (1e-14, 1e-6, 1.0, 1e40):
+        tolerance = PGPPParams().reach_tolerance(cell)
+        assert cell * 2**0.5 < tolerance < cell * 2**0.5 * (1 + 1e-8)

@@ -200,7 +200,9 @@ class PGPPParams:
         """Distance (world units) from a cell centre to the goal that reaches the light."""
         if self.goal_tolerance is not None:
             return self.goal_tolerance
-        return cell_size * math.sqrt(2.0) + 1e-9
+        # Relative, so the rule holds at any world scale (an absolute 1e-9 spanned 1000
+        # cells at D = 1e-10); the margin only keeps a goal exactly a diagonal away.
+        return cell_size * math.sqrt(2.0) * (1.0 + 1e-9)
 
     @classmethod
     def preset(cls, name: str, **overrides: Any) -> PGPPParams:
