@@ -52,8 +52,9 @@ __all__ = [
 MAX_WORLD_SIZE = 1e100
 # Smallest world size. The exact checks alone would go to 1e-100. On the paper's combination
 # map scaled down (tests/test_robust_planners.py's `scaled`, seed 1) every planner ends as
-# at D = 1 (the same statuses, the deterministic planners the same lengths) to D = 1.3e-13; at 1.3e-18 A* returns an invalid path and OMPL refuses
-# a longest valid segment under its machine epsilon. PGPP, whose goal tolerance once added
+# at D = 1 (the same statuses, the deterministic planners the same lengths) to D = 1.3e-13;
+# at 1.3e-18 A* returns an invalid path and OMPL refuses a longest valid segment under its
+# machine epsilon. PGPP, whose goal tolerance once added
 # an absolute 1e-9 (13 s at D = 1.3e-10), is relative now and unchanged down to 1.3e-28.
 # 1e-8 keeps five orders of magnitude from the first failure.
 MIN_WORLD_SIZE = 1e-8
