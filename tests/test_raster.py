@@ -233,3 +233,21 @@ def test_invalid_arguments_name_the_value() -> None:
     with pytest.raises(ParameterError, match="dense"):
         huge.dense()
     assert huge.tiles_computed == 0
+
+
+def test_obstacles_outside_the_bounds_do_not_choose_the_grid() -> None:
+    """100,000 small circles beyond the bounds set the median gap: a grid 20 times too
+    fine, and 13 s to measure their gaps."""
+    from pgpp_geo.raster import auto_cell_size, obstacle_gaps
+
+    rng = np.random.default_rng(0)
+    inside = tuple(Circle((float(x), float(y)), 3.0) for x, y in rng.uniform(10, 990, (40, 2)))
+    outside = tuple(
+        Circle((float(x), float(y)), 1.0) for x, y in rng.uniform(2000, 3000, (2000, 2))
+    )
+    edge = (Rectangle((1005.0, 500.0), (20.0, 20.0)),)  # reaches into the bounds: counted
+    plain = World((0, 0, 1000, 1000), (1, 1), (999, 999), inside + edge)
+    crowded = World((0, 0, 1000, 1000), (1, 1), (999, 999), inside + edge + outside)
+    np.testing.assert_array_equal(obstacle_gaps(crowded), obstacle_gaps(plain))
+    assert len(obstacle_gaps(plain)) == len(inside) + 1
+    assert auto_cell_size(crowded) == auto_cell_size(plain)
