@@ -96,3 +96,23 @@ def test_rerun_view_names_a_missing_file(tmp_path: Path) -> None:
     )
     assert done.returncode == 2
     assert "none.rrd: no such file" in done.stderr
+
+
+@pytest.mark.parametrize("limit", [2, 0])
+def test_overlay_limit_reaches_the_recording(tmp_path: Path, limit: int) -> None:
+    """At most ``limit`` sector outlines an iteration (0: one per growing bud, up to 5 here)."""
+    from rrd_helpers import temporal_rows
+
+    path = tmp_path / "plan.rrd"
+    argv = ["plan", CIRCLES, "--seed", "1", "--rerun", str(path)]
+    assert main([*argv, "--rerun-overlay-limit", str(limit)]) == 0
+    rows = temporal_rows(path)
+    drawn = [len(row.get("LineStrips2D:strips") or []) for _, row in rows["/world/light/sectors"]]
+    live = max(row["Scalars:scalars"][0] for _, row in rows["/scalars/buds"])
+    assert max(drawn) == (limit or 5) <= live
+
+
+def test_overlay_limit_must_be_a_count(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["plan", CIRCLES, "--rerun-overlay-limit", "-1"])
+    assert "must be a count (an int >= 0), got '-1'" in capsys.readouterr().err

@@ -29,6 +29,7 @@ from pgpp_geo.cli.replay import (
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.pathfile import save_path_csv, save_path_json
 from pgpp_geo.planners import check_options, get_planner, planner_names
+from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT
 from pgpp_geo.result import PlanResult
 from pgpp_geo.rundir import RunOutputs, out_dir_value
 from pgpp_geo.worldfile import load_world
@@ -85,6 +86,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="show iteration N: moves a --rerun-spawn viewer there; otherwise prints how",
     )
     p.add_argument(
+        "--rerun-overlay-limit",
+        type=count_value,
+        default=DEFAULT_OVERLAY_LIMIT,
+        metavar="N",
+        help="draw PGPP's light overlays (sectors, shadows, growth vectors) for the N growing "
+        f"buds nearest the light each iteration, 0 for every bud (default: "
+        f"{DEFAULT_OVERLAY_LIMIT}; the plant and every bud are always recorded)",
+    )
+    p.add_argument(
         "--rerun-grpc-port", type=int, default=9876, metavar="PORT", help="default: 9876"
     )
     p.add_argument("--rerun-web-port", type=int, default=9090, metavar="PORT", help="default: 9090")
@@ -106,6 +116,11 @@ def _nonnegative_int(text: str, what: str) -> int:
 def iteration_value(text: str) -> int:
     """``--rerun-open-at``: an int >= 0."""
     return _nonnegative_int(text, "an iteration (an int >= 0)")
+
+
+def count_value(text: str) -> int:
+    """``--rerun-overlay-limit``: an int >= 0."""
+    return _nonnegative_int(text, "a count (an int >= 0)")
 
 
 def seed_value(text: str) -> int:
@@ -137,6 +152,7 @@ def _recorder(args: argparse.Namespace, partial: Path | None = None) -> RerunRec
         serve=args.rerun_serve,
         grpc_port=args.rerun_grpc_port,
         web_port=args.rerun_web_port,
+        overlay_limit=args.rerun_overlay_limit,
     )
 
 
