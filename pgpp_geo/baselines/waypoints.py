@@ -15,7 +15,9 @@ that only grazes an obstacle therefore costs little threat, which is how the pap
 DE's and ABC's invalid paths ("tangent to or slightly intersected with the obstacles
 contribute little to the integral objective function").
 
-Every function here is vectorised over a population: ``y`` may be ``(N,)`` or ``(P, N)``.
+The encoding and the objective are vectorised over a population: ``y`` may be ``(N,)`` or
+``(P, N)``.
+
 :func:`plan_waypoints` is the frame both planners search in (the problem, the plan's
 generator, the trivial plan when start and goal coincide), :meth:`WaypointProblem.outcome`
 the result of their best vector.
