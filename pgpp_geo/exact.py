@@ -201,7 +201,10 @@ def circle_entries(
     t = np.clip(line_t, 0.0, 1.0)
     reaches = moving & (np.hypot(fx + t * dx, fy + t * dy) <= r)
     p = np.hypot(fx + line_t * dx, fy + line_t * dy)
-    back = np.sqrt(np.maximum(0.0, (r - p) * (r + p)) / np.where(moving, dd, 1.0))
+    # A segment of length near 1e-160 makes this quotient overflow, to inf as in the scalar
+    # form: the entry is then its start, clipped to 0.
+    with np.errstate(over="ignore"):
+        back = np.sqrt(np.maximum(0.0, (r - p) * (r + p)) / np.where(moving, dd, 1.0))
     entry = np.where(reaches, np.clip(line_t - back, 0.0, 1.0), np.nan)
     return np.where(start_in, 0.0, entry)
 

@@ -212,6 +212,14 @@ def test_entry_edge_cases() -> None:
             np.ones((2, 2)),
         )
     assert got[0] == 0.0 and math.isnan(got[1])
+    with np.errstate(over="raise", divide="raise", invalid="raise"):
+        got = circle_entries(
+            np.array([[0.0, 0.5], [0.0, 2.0]]),
+            np.array([[3e-160, 0.0], [3e-160, 0.0]]),
+            np.zeros((2, 2)),
+            np.ones(2),
+        )
+    assert got[0] == 0.0 and math.isnan(got[1])
     assert rectangle_entry(np.array([0.5, 0.5]), np.array([5e-324, 0.0]), c, axes, half) == 0.0
 
 
