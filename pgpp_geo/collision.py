@@ -40,6 +40,7 @@ from typing import Any
 import fcl
 import numpy as np
 import shapely
+from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry, segment_gaps
@@ -269,7 +270,9 @@ class CollisionChecker:
         boxes = np.array([o.bounds for o in self._obstacles], dtype=float).reshape(-1, 4)
         self._scale = max((abs(v) for v in (*world.bounds, *boxes.ravel().tolist())), default=0.0)
         pad = box_slack(self._scale)
-        self._polygons: np.ndarray | None = None  # world.shapes as an array, on first use
+        # Shapely polygons of the obstacles that have been some segment's nearest box, made
+        # as first needed: all of them (world.shapes) cost 6 s and 600 MB for 100,000 circles.
+        self._polygons: dict[int, BaseGeometry] = {}
         self._box_tree = shapely.STRtree(
             shapely.box(boxes[:, 0] - pad, boxes[:, 1] - pad, boxes[:, 2] + pad, boxes[:, 3] + pad)
         )
@@ -448,9 +451,7 @@ class CollisionChecker:
         # box, and its polygon's distance (cheaper than a nearest search over polygons).
         which, nearest_box = self._box_tree.query_nearest(geoms, all_matches=False)
         upper = np.full(n, math.inf)
-        if self._polygons is None:
-            self._polygons = np.array(self.world.shapes, dtype=object)
-        upper[which] = shapely.distance(geoms[which], self._polygons[nearest_box])
+        upper[which] = shapely.distance(geoms[which], self._polygons_of(nearest_box))
         reach = np.maximum(upper, clearance) + np.where(tiny, length, 0.0) + 4 * slack
         seg, obs = self._box_tree.query(geoms, predicate="dwithin", distance=reach)
         order = np.lexsort((obs, seg))
@@ -466,6 +467,17 @@ class CollisionChecker:
             elif colliding[i]:
                 mine = np.array(sorted({*mine.tolist(), *colliding[i]}), dtype=np.int64)
             out.append(mine)
+        return out
+
+    def _polygons_of(self, indices: np.ndarray) -> np.ndarray:
+        """Shapely polygons of obstacles ``indices`` ((m,) int), as ``world.shapes`` has them:
+        (m,) object."""
+        out = np.empty(len(indices), dtype=object)
+        for pos, k in enumerate(indices.tolist()):
+            polygon = self._polygons.get(k)
+            if polygon is None:
+                polygon = self._polygons[k] = self._obstacles[k].to_shapely()
+            out[pos] = polygon
         return out
 
     def _gap_blocks(

@@ -746,3 +746,16 @@ def test_validate_memory_does_not_grow_with_the_obstacles():
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < 50e6  # all at once it was 300 x 5000 sites x ~80 bytes, about 135 MB
+
+
+def test_validate_builds_polygons_only_for_the_nearest_boxes() -> None:
+    """Every obstacle's polygon (world.shapes) took 6 s and 600 MB for 100,000 circles that
+    no segment comes near; the bound on the nearest gap needs only the nearest boxes'."""
+    rng = np.random.default_rng(3)
+    far = tuple(Circle((float(x), float(y)), 1.0) for x, y in rng.uniform(500, 900, (3000, 2)))
+    world = World((0, 0, 100, 100), (5, 5), (95, 95), (Circle((50, 50), 10.0), *far))
+    checker = checker_for(world)
+    report = checker.validate(np.array([[5.0, 5.0], [5.0, 95.0], [95.0, 95.0]]))
+    assert report.valid
+    assert math.isclose(report.min_clearance, 35.0)  # (5, 50) to the circle of radius 10 at x=50
+    assert "shapes" not in world.__dict__ and len(checker._polygons) <= 2

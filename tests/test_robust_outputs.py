@@ -114,13 +114,16 @@ def test_an_interrupted_plan_leaves_the_previous_run_or_the_new_one(tmp_path: Pa
     """SIGINT and SIGTERM from the planning to the writing: exit 130 with one line and the
     old run, or (after the commit) the new run; never a mix, never a torn recording."""
     out = tmp_path / "D"
-    t0 = time.monotonic()
-    assert _plan(out, 1).wait() == 0
-    span = time.monotonic() - t0
+    spans = []
+    for _ in range(2):  # the faster of two: a first run may pay a busy machine or cold caches
+        t0 = time.monotonic()
+        assert _plan(out, 1).wait() == 0
+        spans.append(time.monotonic() - t0)
+    span = min(spans)
     old = consistent(out)
     seen = set()
-    # From after the imports (a Ctrl-C during them is Python's, before pgpp runs) to the end.
-    for k, fraction in enumerate((0.5, 0.8, 0.95, 1.1)):
+    # From the imports to the end.
+    for k, fraction in enumerate((0.3, 0.5, 0.8, 0.95, 1.1)):
         sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
         process = _plan(out, 2)
         time.sleep(fraction * span)
