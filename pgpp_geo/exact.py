@@ -3,7 +3,8 @@
 Every exact test of the package is computed here: membership of points (the shapes' own
 tests, the world's point index, the optimum's grown shapes), where a segment first enters a
 shape (validation's verdicts and contacts, the optimum's visibility tests), the distance from
-segments to shapes (validation's clearance), and the rounding slack that bounding boxes need
+segments to shapes (validation's clearance) and from a point to shapes (the optimum's start
+and goal clearance, the random worlds' keep-out), and the rounding slack that bounding boxes need
 around all of them (:func:`box_slack`). A shape is given by arrays of its parameters, so the
 kernels serve the true shapes and grown ones alike; ``pad`` grows a shape (or shrinks it,
 when negative) by that much on every side.
@@ -49,6 +50,7 @@ __all__ = [
     "in_box",
     "in_disk",
     "pair_local",
+    "point_gaps",
     "rectangle_entries",
     "rectangle_entry",
     "segment_gaps",
@@ -242,6 +244,45 @@ def rectangle_entries(
 
 
 # -- distances -------------------------------------------------------------------------------
+
+
+def point_gaps(
+    point: np.ndarray,
+    centers: np.ndarray,
+    is_circle: np.ndarray,
+    radii: np.ndarray,
+    half: np.ndarray,
+    cos: np.ndarray,
+    sin: np.ndarray,
+) -> np.ndarray:
+    """Signed distance from ``point`` to each shape: > 0 outside, <= 0 inside.
+
+    Parameters
+    ----------
+    point : (2,) float
+    centers : (n, 2) float
+    is_circle : (n,) bool
+    radii : (n,) float
+        The circles' radii (ignored for rectangles).
+    half : (n, 2) float
+        The rectangles' half extents (ignored for circles).
+    cos, sin : (n,) float
+        The rectangles' rotation: their own x axis is ``(cos, sin)``.
+
+    Returns
+    -------
+    (n,) float
+        Exact outside (the distance to the nearest boundary point); inside, minus the
+        distance to the boundary for a circle and the largest (least negative) local excess
+        for a rectangle, which is minus the distance to its nearest side.
+    """
+    d = point - centers
+    circle_gap = np.hypot(d[:, 0], d[:, 1]) - radii
+    local_x = np.abs(cos * d[:, 0] + sin * d[:, 1]) - half[:, 0]
+    local_y = np.abs(-sin * d[:, 0] + cos * d[:, 1]) - half[:, 1]
+    outside = np.hypot(np.maximum(local_x, 0.0), np.maximum(local_y, 0.0))
+    rect_gap = np.where(outside > 0, outside, np.maximum(local_x, local_y))
+    return np.where(is_circle, circle_gap, rect_gap)
 
 
 def segment_gaps(

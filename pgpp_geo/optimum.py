@@ -55,6 +55,7 @@ from pgpp_geo.exact import (
     in_box,
     in_disk,
     pair_local,
+    point_gaps,
     rectangle_entries,
 )
 from pgpp_geo.geometry import Circle, Rectangle
@@ -281,17 +282,20 @@ def _grow(world: World, margin: float) -> _Grown:
 
 def _clearance(world: World, point: tuple[float, float]) -> float:
     """Exact distance from ``point`` to the nearest obstacle (inf without obstacles)."""
-    p = np.asarray(point, dtype=float)
-    best = math.inf
-    for o in world.obstacles:
-        if isinstance(o, Circle):
-            dist = float(np.linalg.norm(p - o.center)) - o.radius
-        else:
-            local = np.abs(o.axes @ (p - np.asarray(o.center))) - np.asarray(o.size) / 2
-            outside = float(np.linalg.norm(np.maximum(local, 0.0)))
-            dist = outside if outside > 0 else float(local.max())
-        best = min(best, dist)
-    return best
+    if not world.obstacles:
+        return math.inf
+    circle = np.array([isinstance(o, Circle) for o in world.obstacles])
+    axes = np.array([(1.0, 0.0) if isinstance(o, Circle) else o.axes[0] for o in world.obstacles])
+    gaps = point_gaps(
+        np.asarray(point, dtype=float),
+        np.array([o.center for o in world.obstacles], dtype=float),
+        circle,
+        np.array([o.radius if isinstance(o, Circle) else 0.0 for o in world.obstacles]),
+        np.array([(0.0, 0.0) if isinstance(o, Circle) else o.size for o in world.obstacles]) / 2,
+        axes[:, 0],
+        axes[:, 1],
+    )
+    return float(gaps.min())
 
 
 def _unit(theta: np.ndarray) -> np.ndarray:

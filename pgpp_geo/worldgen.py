@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.exact import point_gaps
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
 from pgpp_geo.raster import Raster, connects
 from pgpp_geo.world import World
@@ -178,29 +179,6 @@ def free_path_proved(
     return connects(raster, world.start, world.goal)
 
 
-def _gaps(
-    point: np.ndarray,
-    centers: np.ndarray,
-    is_circle: np.ndarray,
-    radii: np.ndarray,
-    half: np.ndarray,
-    angles: np.ndarray,
-) -> np.ndarray:
-    """Distance from ``point`` (2,) to each obstacle (0 inside): (n,) float.
-
-    ``centers`` (n, 2); ``radii`` (n,) for circles; ``half`` (n, 2) half extents and
-    ``angles`` (n,) degrees for rectangles.
-    """
-    d = point - centers
-    circle_gap = np.maximum(np.hypot(d[:, 0], d[:, 1]) - radii, 0.0)
-    t = np.radians(angles)
-    c, s = np.cos(t), np.sin(t)
-    local_x = np.abs(c * d[:, 0] + s * d[:, 1]) - half[:, 0]
-    local_y = np.abs(-s * d[:, 0] + c * d[:, 1]) - half[:, 1]
-    rect_gap = np.hypot(np.maximum(local_x, 0.0), np.maximum(local_y, 0.0))
-    return np.where(is_circle, circle_gap, rect_gap)
-
-
 def _draw(
     rng: np.random.Generator,
     bounds: tuple[float, float, float, float],
@@ -225,10 +203,12 @@ def _draw(
     half = 0.5 * np.column_stack([linear * np.sqrt(aspect), linear / np.sqrt(aspect)])
     low, high = np.array([xmin, ymin]), np.array([xmax, ymax])
     centers = rng.uniform(low, high, (n, 2))
+    cos, sin = np.cos(np.radians(angles)), np.sin(np.radians(angles))
     for _ in range(_KEEP_OUT_ROUNDS):
         crowd = np.zeros(n, dtype=bool)
         for p in ends:
-            crowd |= _gaps(p, centers, is_circle, radii, half, angles) < clearance
+            gaps = np.maximum(point_gaps(p, centers, is_circle, radii, half, cos, sin), 0.0)
+            crowd |= gaps < clearance
         if not crowd.any():
             break
         centers[crowd] = rng.uniform(low, high, (int(crowd.sum()), 2))

@@ -23,6 +23,7 @@ from pgpp_geo.exact import (
     in_box,
     in_disk,
     pair_local,
+    point_gaps,
     rectangle_entries,
     rectangle_entry,
     segment_gaps,
@@ -299,3 +300,31 @@ def test_box_slack_is_relative_and_never_zero() -> None:
     assert box_slack(1e5, -3.0) == pytest.approx(1e-4)
     assert box_slack(1e-12) == pytest.approx(1e-21)
     assert box_slack() > 0 and box_slack(0.0) > 0
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    shapes=st.lists(st.one_of(circles(), rectangles()), min_size=1, max_size=6), x=coord, y=coord
+)
+def test_point_gaps_against_shapely(shapes, x: float, y: float) -> None:
+    """Outside: shapely's distance to the shape; inside: minus its distance to the boundary."""
+    circle = np.array([isinstance(o, Circle) for o in shapes])
+    axes = np.array([(1.0, 0.0) if isinstance(o, Circle) else o.axes[0] for o in shapes])
+    gaps = point_gaps(
+        np.array([x, y]),
+        np.array([o.center for o in shapes]),
+        circle,
+        np.array([o.radius if isinstance(o, Circle) else 0.0 for o in shapes]),
+        np.array([(0.0, 0.0) if isinstance(o, Circle) else o.size for o in shapes]) / 2,
+        axes[:, 0],
+        axes[:, 1],
+    )
+    point = shapely.Point(x, y)
+    for o, gap in zip(shapes, gaps, strict=True):
+        if isinstance(o, Circle):
+            expected = point.distance(shapely.Point(o.center)) - o.radius
+        else:
+            polygon = o.to_shapely()
+            inside = polygon.contains(point)
+            expected = -polygon.exterior.distance(point) if inside else polygon.distance(point)
+        assert gap == pytest.approx(expected, abs=FAR), (o, gap, expected)
