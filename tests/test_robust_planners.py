@@ -167,3 +167,18 @@ def test_pgpp_reach_tolerance_is_relative_to_the_cell() -> None:
     for cell in (1e-14, 1e-6, 1.0, 1e40):
         tolerance = PGPPParams().reach_tolerance(cell)
         assert cell * 2**0.5 < tolerance < cell * 2**0.5 * (1 + 1e-8)
+
+
+@pytest.mark.parametrize("planner", ["de", "abc"])
+def test_a_huge_threat_weight_ranks_penetrating_paths_last_without_a_warning(
+    planner: str,
+) -> None:
+    """threat_weight=1e308 overflowed to inf with a RuntimeWarning on stderr (the fuzz hunt)."""
+    import warnings
+
+    world = load_world("worlds/paper/circles-1.toml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = get_planner(planner)(world, seed=1, max_iterations=5, threat_weight=1e308)
+    assert result.extra["threat_weight"] == 1e308
+    assert result.status in (PlanStatus.SOLVED, PlanStatus.INVALID_PATH)

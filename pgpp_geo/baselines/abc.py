@@ -136,7 +136,10 @@ def plan_abc(
             trials = np.where(better, 0, trials + 1)
             # Onlookers: sources by roulette on fitness, tries evaluated together, applied in turn.
             fit = _fitness(cost)
-            chosen = rng.choice(n_sources, size=n_sources, p=fit / fit.sum())
+            total = fit.sum()
+            # Every source infinitely costly (a threat weight near the float maximum): no
+            # preference, where the roulette's 0 / 0 was a ValueError.
+            chosen = rng.choice(n_sources, size=n_sources, p=fit / total if total > 0 else None)
             v = _neighbours(rng, x, chosen, problem)
             cv = problem.cost(v)
             for i, vi, ci in zip(chosen.tolist(), v, cv.tolist(), strict=True):

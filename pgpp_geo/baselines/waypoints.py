@@ -242,7 +242,10 @@ class WaypointProblem:
         else:
             depth = self._dense_depth(samples)
         threat = (depth.sum(axis=2) * seg_len / k).sum(axis=1)
-        cost = length + self.threat_weight * threat
+        # A weight near the float maximum makes a penetrating path's cost inf: the limit of
+        # the weight (that path is worse than any free one), not an error to warn about.
+        with np.errstate(over="ignore"):
+            cost = length + self.threat_weight * threat
         if single:
             return cost[0], length[0], threat[0]
         return cost, length, threat
