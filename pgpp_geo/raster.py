@@ -40,6 +40,7 @@ __all__ = [
     "DENSE_RESULT_LIMIT",
     "Raster",
     "auto_cell_size",
+    "check_grid_size",
     "connects",
     "obstacle_gaps",
     "raster_for",
@@ -497,6 +498,24 @@ def auto_cell_size(world: World) -> float:
         size = first  # no connection close to it (a walled-in goal?): keep the first size
     world.__dict__["_auto_cell_size"] = size
     return size
+
+
+def check_grid_size(world: World, cell_size: float, limit: float, name: str) -> None:
+    """Raise a ParameterError naming ``name`` when a grid of ``cell_size`` over the world's
+    bounds would have more than ``limit`` cells.
+
+    Counted in floats: a subnormal cell makes the counts inf (A* with ``cell_size=5e-324``
+    ended in an OverflowError from ``math.floor``).
+    """
+    xmin, ymin, xmax, ymax = world.bounds
+    width, height = xmax - xmin, ymax - ymin
+    cells = (width / cell_size + 1) * (height / cell_size + 1)
+    if cells > limit:
+        raise ParameterError(
+            f"{name}: {cell_size:g} makes a grid of {cells:.3g} cells over this {width:g} x "
+            f"{height:g} world, more than {limit:.0e}; use auto or at least "
+            f"{math.sqrt(width * height / limit):.3g}"
+        )
 
 
 def connects(raster: Raster, a: tuple[float, float], b: tuple[float, float]) -> bool:

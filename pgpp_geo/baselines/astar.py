@@ -40,7 +40,7 @@ from pgpp_geo.baselines.common import check_int
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome, run_plan
-from pgpp_geo.raster import auto_cell_size, raster_for
+from pgpp_geo.raster import auto_cell_size, check_grid_size, raster_for
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
 from pgpp_geo.world import World
@@ -91,14 +91,7 @@ def resolve_cell_size(world: World, cell_size: float | str) -> float:
         raise ParameterError(
             f"cell_size: must be auto, unit or a finite number > 0, got {cell_size!r}"
         )
-    xmin, ymin, xmax, ymax = world.bounds
-    cells = (math.floor((xmax - xmin) / size) + 1) * (math.floor((ymax - ymin) / size) + 1)
-    if cells > MAX_GRID_CELLS:
-        raise ParameterError(
-            f"cell_size: {size:g} makes a grid of {cells:.3g} cells over this "
-            f"{xmax - xmin:g} x {ymax - ymin:g} world (at most {MAX_GRID_CELLS:.0e}); "
-            f"use auto or >= {math.sqrt((xmax - xmin) * (ymax - ymin) / MAX_GRID_CELLS):.3g}"
-        )
+    check_grid_size(world, size, MAX_GRID_CELLS, "cell_size")
     return float(size)
 
 

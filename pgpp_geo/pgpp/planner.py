@@ -23,7 +23,7 @@ from pgpp_geo.pgpp.light import (
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.pgpp.plant import Plant
 from pgpp_geo.pgpp.record import IterationRecorder, branch_lines
-from pgpp_geo.raster import auto_cell_size, raster_for
+from pgpp_geo.raster import auto_cell_size, check_grid_size, raster_for
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.smoothing import shortcut_path, taut_path
@@ -124,18 +124,8 @@ def check_for_world(world: World, params: PGPPParams) -> None:
     too large for *this* world is caught here: ``cell_size=1e-9`` on a 130 x 90 map asked
     for 10^22 cells and ended in a MemoryError.
     """
-    xmin, ymin, xmax, ymax = world.bounds
-    width, height = xmax - xmin, ymax - ymin
     if isinstance(params.cell_size, int | float):  # names are resolved from the world itself
-        cell = float(params.cell_size)
-        cells = (width / cell + 1) * (height / cell + 1)
-        if cells > MAX_GRID_CELLS:
-            smallest = math.sqrt(width * height / MAX_GRID_CELLS)
-            raise ParameterError(
-                f"param cell_size: {cell:g} makes a grid of {cells:.3g} cells over this "
-                f"{width:g} x {height:g} world, more than {MAX_GRID_CELLS:.0e}; use auto "
-                f"or at least {smallest:.3g}"
-            )
+        check_grid_size(world, float(params.cell_size), MAX_GRID_CELLS, "param cell_size")
     if params.goal_tolerance is not None:
         cell = resolve_cell_size(world, params)
         if params.goal_tolerance > MAX_GOAL_TOLERANCE_CELLS * cell:
