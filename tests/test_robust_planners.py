@@ -102,7 +102,7 @@ def test_a_fine_explicit_grid_is_refused_or_bounded() -> None:
         plan_astar8(world, cell_size=1e-9)
     # A subnormal cell: the cell counts are inf (an OverflowError once; found by the fuzz).
     for plan in (plan_astar, plan_astar8, get_planner("pgpp")):
-        with pytest.raises(ParameterError, match="cell_size: 4.94066e-324 makes a grid of inf"):
+        with pytest.raises(ParameterError, match=r"cell_size: 4\.94066e-324 makes a grid of inf"):
             plan(world, cell_size=5e-324)
     result = plan_astar8(world, cell_size=0.01, max_iterations=500)
     assert result.status is PlanStatus.ITERATION_LIMIT and result.iterations == 500
