@@ -45,7 +45,7 @@ from shapely.geometry.base import BaseGeometry
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry, segment_gaps
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
-from pgpp_geo.limits import MAX_SPAN, coordinate_problem, world_size
+from pgpp_geo.limits import MAX_SPAN, coordinate_problem, to_float, world_size
 from pgpp_geo.world import World
 
 __all__ = [
@@ -220,7 +220,7 @@ class CollisionChecker:
         size = world_size(world.bounds)
         if eps is None:
             eps = SEGMENT_EPS * size
-        if not (isinstance(eps, int | float) and math.isfinite(eps) and eps > 0):
+        if not (isinstance(eps, int | float) and math.isfinite(to_float(eps)) and eps > 0):
             raise GeometryError(f"eps: must be a finite number > 0, got {eps!r}")
         self.world = world
         self.eps = float(eps)
@@ -649,7 +649,7 @@ class CollisionChecker:
         """
         p = _as_path(path)
         self._check_range(p)
-        clearance = float(clearance)
+        clearance = to_float(clearance)
         if not (math.isfinite(clearance) and clearance >= 0):
             raise GeometryError(f"clearance: must be a finite number >= 0, got {clearance!r}")
         starts, ends = (p, p) if len(p) == 1 else (p[:-1], p[1:])
@@ -704,7 +704,10 @@ def _xy(p: np.ndarray) -> tuple[float, float]:
 
 
 def _as_path(path: np.ndarray) -> np.ndarray:
-    p = np.asarray(path, dtype=float)
+    try:
+        p = np.asarray(path, dtype=float)
+    except OverflowError:  # an int beyond the float range: numpy will not make it inf
+        p = np.array([[to_float(v) for v in point] for point in path], dtype=float)
     if p.ndim != 2 or p.shape[1] != 2:
         raise GeometryError(f"path: must be an (n, 2) array of points, got shape {p.shape}")
     if len(p) == 0:

@@ -11,6 +11,8 @@ from shapely.geometry import Polygon
 
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.exact import box_local, in_box, in_disk
+from pgpp_geo.limits import to_float
+from pgpp_geo.text import shown
 
 __all__ = ["Circle", "Obstacle", "Rectangle"]
 
@@ -20,9 +22,9 @@ CIRCLE_QUAD_SEGS = 64
 
 
 def _finite_pair(name: str, value: tuple[float, float]) -> tuple[float, float]:
-    pair = tuple(float(v) for v in value)
+    pair = tuple(to_float(v) for v in value)
     if len(pair) != 2 or not all(math.isfinite(v) for v in pair):
-        raise GeometryError(f"{name}: must be two finite numbers, got {value!r}")
+        raise GeometryError(f"{name}: must be two finite numbers, got {shown(repr(value))}")
     return pair[0], pair[1]
 
 
@@ -46,9 +48,11 @@ class Circle:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _finite_pair("center", self.center))
-        radius = float(self.radius)
+        radius = to_float(self.radius)
         if not math.isfinite(radius) or radius <= 0:
-            raise GeometryError(f"radius: must be a finite number > 0, got {self.radius!r}")
+            raise GeometryError(
+                f"radius: must be a finite number > 0, got {shown(repr(self.radius))}"
+            )
         object.__setattr__(self, "radius", radius)
 
     @property
@@ -99,9 +103,9 @@ class Rectangle:
         if size[0] <= 0 or size[1] <= 0:
             raise GeometryError(f"size: both extents must be > 0, got {self.size!r}")
         object.__setattr__(self, "size", size)
-        angle = float(self.angle)
+        angle = to_float(self.angle)
         if not math.isfinite(angle):
-            raise GeometryError(f"angle: must be finite, got {self.angle!r}")
+            raise GeometryError(f"angle: must be finite, got {shown(repr(self.angle))}")
         object.__setattr__(self, "angle", angle)
 
     @property

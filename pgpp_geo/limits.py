@@ -35,6 +35,7 @@ import math
 
 __all__ = [
     "GAP_RESOLUTION",
+    "MAX_COUNT",
     "MAX_SPAN",
     "MAX_WORLD_SIZE",
     "MIN_ASPECT",
@@ -43,9 +44,14 @@ __all__ = [
     "bounds_problem",
     "coordinate_problem",
     "extent_problem",
+    "to_float",
     "world_size",
 ]
 
+# Largest count option of any planner (sizes, steps, iteration budgets): beyond it numpy's
+# arrays, numba's int64 counters and OMPL's unsigned ints overflow (2**63 population
+# members, 10**400 waypoints), and no plan would end.
+MAX_COUNT = 2**31 - 1
 # Largest world size D (the longer side of the bounds): squares of coordinates up to
 # MAX_SPAN * D (1e210) stay far from overflow; every planner was checked on the paper's
 # combination map scaled to 1e90.
@@ -67,6 +73,16 @@ MIN_FEATURE = 1e-9
 MIN_ASPECT = 1e-6
 # Gaps of at least this many world sizes get the exact verdict from `validate`.
 GAP_RESOLUTION = 1e-9
+
+
+def to_float(value: object) -> float:
+    """``float(value)``, but an int beyond the float range becomes +-inf instead of raising
+    OverflowError (``float(10**400)``), so the caller's finiteness check refuses it with its
+    own message. Anything ``float`` cannot take still raises TypeError or ValueError."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf  # type: ignore[operator]
 
 
 def _g(x: float) -> str:

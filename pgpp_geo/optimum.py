@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int
+from pgpp_geo.baselines.common import check_int, check_positive
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.exact import (
     TOUCH_FRACTION,
@@ -617,14 +617,9 @@ def _resolve(
     margin = MARGIN_FRACTION * size if margin is None else margin
     if arc_tolerance is None:
         arc_tolerance = ARC_TOLERANCE_FRACTION * size
+    checked: dict[str, float] = {}
     for name, value in (("margin", margin), ("arc_tolerance", arc_tolerance)):
-        if not (
-            isinstance(value, int | float)
-            and not isinstance(value, bool)
-            and math.isfinite(value)
-            and value > 0
-        ):
-            raise ParameterError(f"{name}: must be a finite number > 0, got {value!r}")
+        value = check_positive(name, value)
         # Below rounding nothing is gained, and an arc tolerance of 5e-324 asked for 1e162
         # polyline pieces.
         if value < MIN_TOLERANCE_FRACTION * size:
@@ -632,7 +627,8 @@ def _resolve(
                 f"{name}: must be >= {MIN_TOLERANCE_FRACTION:g} world sizes "
                 f"({MIN_TOLERANCE_FRACTION * size:.3g} here), got {value!r}"
             )
-    return float(margin), float(arc_tolerance)
+        checked[name] = value
+    return checked["margin"], checked["arc_tolerance"]
 
 
 def _prepare(world: World, margin: float) -> tuple[_Grown, float]:

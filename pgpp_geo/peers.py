@@ -92,8 +92,8 @@ def _plan(
     """
     ob, og, ou = _ompl(name)
     time_limit = check_positive("time_limit", time_limit)
-    if max_iterations is not None:
-        check_int("max_iterations", max_iterations, 1)
+    if max_iterations is not None:  # a plain int: OMPL's binding refuses numpy's (bad_cast)
+        max_iterations = check_int("max_iterations", max_iterations, 1)
     seed = secrets.randbits(32) if seed is None else seed
     ompl_seed = int(seed) % (2**32 - 1) + 1
 

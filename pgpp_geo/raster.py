@@ -29,6 +29,7 @@ import shapely
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.limits import to_float
 from pgpp_geo.world import World
 
 __all__ = [
@@ -133,7 +134,7 @@ class Raster:
         *,
         dense_limit: int = DENSE_CELL_LIMIT,
     ) -> None:
-        size = float(cell_size)
+        size = to_float(cell_size)
         if not math.isfinite(size) or size <= 0:
             raise ParameterError(f"cell_size: must be a finite number > 0, got {cell_size!r}")
         if mode not in _MODES:
@@ -502,13 +503,17 @@ def auto_cell_size(world: World) -> float:
 
 def check_grid_size(world: World, cell_size: float, limit: float, name: str) -> None:
     """Raise a ParameterError naming ``name`` when a grid of ``cell_size`` over the world's
-    bounds would have more than ``limit`` cells.
+    bounds would have more than ``limit`` cells, or the cell is larger than the world.
 
     Counted in floats: a subnormal cell makes the counts inf (A* with ``cell_size=5e-324``
     ended in an OverflowError from ``math.floor``).
     """
     xmin, ymin, xmax, ymax = world.bounds
     width, height = xmax - xmin, ymax - ymin
+    if cell_size > max(width, height):  # one cell holds the world; 1e308 overflowed
+        raise ParameterError(
+            f"{name}: must be at most the world's size {max(width, height):g}, got {cell_size:g}"
+        )
     cells = (width / cell_size + 1) * (height / cell_size + 1)
     if cells > limit:
         raise ParameterError(

@@ -17,7 +17,14 @@ from shapely.geometry.base import BaseGeometry
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.exact import box_local, box_slack, in_box, in_disk
 from pgpp_geo.geometry import Circle, Obstacle
-from pgpp_geo.limits import bounds_problem, coordinate_problem, extent_problem, world_size
+from pgpp_geo.limits import (
+    bounds_problem,
+    coordinate_problem,
+    extent_problem,
+    to_float,
+    world_size,
+)
+from pgpp_geo.text import shown
 
 # box_slack lives with the exact kernels; importable from here too, as before.
 __all__ = ["BoxGrid", "World", "box_slack", "obstacle_range_problem"]
@@ -331,9 +338,11 @@ class World:
     name: str = ""
 
     def __post_init__(self) -> None:
-        b = tuple(float(v) for v in self.bounds)
+        b = tuple(to_float(v) for v in self.bounds)
         if len(b) != 4 or not all(math.isfinite(v) for v in b):
-            raise GeometryError(f"bounds: must be four finite numbers, got {self.bounds!r}")
+            raise GeometryError(
+                f"bounds: must be four finite numbers, got {shown(repr(self.bounds))}"
+            )
         if not (b[0] < b[2] and b[1] < b[3]):
             raise GeometryError(f"bounds: need xmin < xmax and ymin < ymax, got {b!r}")
         problem = bounds_problem(b)
@@ -341,7 +350,7 @@ class World:
             raise GeometryError(f"bounds: {problem}")
         object.__setattr__(self, "bounds", b)
         for name in ("start", "goal"):
-            p = tuple(float(v) for v in getattr(self, name))
+            p = tuple(to_float(v) for v in getattr(self, name))
             if len(p) != 2 or not all(math.isfinite(v) for v in p):
                 raise GeometryError(f"{name}: must be two finite numbers, got {p!r}")
             for k, v in enumerate(p):

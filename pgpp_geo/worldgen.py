@@ -32,7 +32,9 @@ import numpy as np
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.exact import point_gaps
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
+from pgpp_geo.limits import to_float
 from pgpp_geo.raster import Raster, connects
+from pgpp_geo.text import shown
 from pgpp_geo.world import World
 from pgpp_geo.worldfile import save_world
 
@@ -96,13 +98,13 @@ class WorldGenerationError(ParameterError):
 
 
 def _bounds4(bounds: Sequence[float]) -> tuple[float, float, float, float]:
-    b = tuple(float(v) for v in bounds)
+    b = tuple(to_float(v) for v in bounds)
     if len(b) == 2:
         b = (0.0, 0.0, *b)
     if len(b) != 4 or not all(math.isfinite(v) for v in b) or not (b[0] < b[2] and b[1] < b[3]):
         raise ParameterError(
             f"bounds: must be (width, height) > 0 or (xmin, ymin, xmax, ymax) with "
-            f"xmin < xmax and ymin < ymax, got {bounds!r}"
+            f"xmin < xmax and ymin < ymax, got {shown(repr(bounds))}"
         )
     return b[0], b[1], b[2], b[3]
 
@@ -110,11 +112,13 @@ def _bounds4(bounds: Sequence[float]) -> tuple[float, float, float, float]:
 def _positive(name: str, value: object, low: float = 0.0, strict: bool = True) -> float:
     ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
     if ok:
-        v = float(value)  # type: ignore[arg-type]
+        v = to_float(value)
         ok = math.isfinite(v) and (v > low if strict else v >= low)
     if not ok:
         relation = ">" if strict else ">="
-        raise ParameterError(f"{name}: must be a finite number {relation} {low}, got {value!r}")
+        raise ParameterError(
+            f"{name}: must be a finite number {relation} {low}, got {shown(repr(value))}"
+        )
     return v
 
 

@@ -122,11 +122,16 @@ def test_an_interrupted_plan_leaves_the_previous_run_or_the_new_one(tmp_path: Pa
     span = min(spans)
     old = consistent(out)
     seen = set()
-    # From the imports to the end.
-    for k, fraction in enumerate((0.3, 0.5, 0.8, 0.95, 1.1)):
+    # None: as soon as the run's staging folder appears (it plans next), whatever the
+    # machine's speed; then fractions of a whole run, from the imports to after the end.
+    for k, fraction in enumerate((None, 0.3, 0.5, 0.8, 0.95, 1.1)):
         sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
         process = _plan(out, 2)
-        time.sleep(fraction * span)
+        if fraction is None:
+            while process.poll() is None and not any(out.glob(".pgpp-staging-*")):
+                time.sleep(0.002)
+        else:
+            time.sleep(fraction * span)
         process.send_signal(sig)
         _, err = process.communicate(timeout=60)
         now = consistent(out)
@@ -138,8 +143,10 @@ def test_an_interrupted_plan_leaves_the_previous_run_or_the_new_one(tmp_path: Pa
             assert process.returncode == 0, (process.returncode, err)
             assert "Traceback" not in err
         assert now["seed"] in (old["seed"], 2)
+        if fraction is None:
+            assert (process.returncode, now["seed"]) == (130, old["seed"]), err
         seen.add(now["seed"])
-    assert old["seed"] in seen
+    assert seen == {old["seed"], 2}
 
 
 @pytest.mark.slow

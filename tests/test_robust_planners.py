@@ -13,6 +13,7 @@ import pytest
 
 from pgpp_geo.baselines.astar import plan_astar, plan_astar8
 from pgpp_geo.baselines.waypoints import WaypointProblem
+from pgpp_geo.collision import validate_path
 from pgpp_geo.errors import GeometryError, ParameterError
 from pgpp_geo.geometry import Circle, Rectangle
 from pgpp_geo.optimum import plan_optimal
@@ -186,3 +187,100 @@ def test_a_huge_threat_weight_ranks_penetrating_paths_last_without_a_warning(
         result = get_planner(planner)(world, seed=1, max_iterations=5, threat_weight=1e308)
     assert result.extra["threat_weight"] == 1e308
     assert result.status in (PlanStatus.SOLVED, PlanStatus.INVALID_PATH)
+
+
+@pytest.mark.parametrize(
+    ("planner", "options", "says"),
+    [
+        # Ints beyond the float range, where math.isfinite raised OverflowError.
+        ("abc", {"threat_weight": 10**400}, "threat_weight: must be a finite number >= 0"),
+        ("de", {"max_offset": 10**400}, "max_offset: must be a finite number > 0"),
+        ("de", {"tol": 10**400}, "tol: must be a number in [0.0, 1.0]"),
+        ("optimal", {"margin": 10**400}, "margin: must be a finite number > 0"),
+        ("ompl-rrtconnect", {"time_limit": 10**400}, "time_limit: must be a finite number"),
+        ("astar", {"cell_size": 10**400}, "cell_size: must be auto, unit or a finite number"),
+        # Counts beyond arrays and OMPL's ints (numpy's ValueErrors, a TypeError).
+        ("de", {"population": 2**63}, "population: must be an int <= 2147483647"),
+        ("abc", {"n_waypoints": 10**400}, "n_waypoints: must be an int <= 2147483647, got 1000"),
+        ("ompl-bitstar", {"samples_per_batch": 2**63}, "samples_per_batch: must be an int <="),
+        ("de", {"population": 2000, "samples_per_segment": 100}, "threat samples a batch"),
+        ("abc", {"colony": 10**6}, "threat samples a batch, more than 262,144"),
+        # Floats at the edges: overflow warnings, scipy's own ValueError.
+        ("de", {"max_offset": 5e-324}, "max_offset: must be in [1.3e-07, 1.3e+07]"),
+        ("de", {"tol": 1e308}, "tol: must be a number in [0.0, 1.0]"),
+        ("de", {"mutation": 2}, "mutation: must be a number in [0, 2)"),
+        ("astar", {"cell_size": 1e308}, "cell_size: must be at most the world's size 130"),
+        ("astar8", {"cell_size": 1e308}, "cell_size: must be at most the world's size 130"),
+        ("pgpp", {"cell_size": 1e308}, "param cell_size: must be at most the world's size"),
+    ],
+)
+def test_planner_options_at_the_edges_are_refused(planner: str, options: dict, says: str) -> None:
+    """Found by trying every option of every planner with hostile values (huge ints, 1e308,
+    5e-324): tracebacks and warnings, now each a ParameterError naming the option."""
+    import warnings
+
+    world = load_world("worlds/paper/circles-1.toml")
+    with warnings.catch_warnings(), pytest.raises(ParameterError) as info:
+        warnings.simplefilter("error")
+        get_planner(planner)(world, seed=1, max_iterations=5, **options)
+    assert says in str(info.value)
+    assert len(str(info.value)) < 300  # a 400-digit value is shown cut
+
+
+def test_ompl_takes_a_numpy_budget() -> None:
+    """np.int64 reached OMPL's binding: RuntimeError std::bad_cast."""
+    world = load_world("worlds/paper/circles-1.toml")
+    result = get_planner("ompl-rrtconnect")(world, seed=1, max_iterations=np.int64(50))
+    assert result.status in (PlanStatus.SOLVED, PlanStatus.ITERATION_LIMIT)
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda w: Circle((0, 0), 10**400),
+        lambda w: Rectangle((0, 0), (10**400, 1)),
+        lambda w: Rectangle((0, 0), (1, 1), -(10**400)),
+        lambda w: World((0, 0, 10**400, 1), (0, 0), (1, 1)),
+        lambda w: World((0, 0, 10, 10), (10**400, 0), (1, 1)),
+        lambda w: validate_path(w, np.array([[7, 7], [8, 8]]), clearance=10**400),
+        lambda w: validate_path(w, [[7, 7], [10**400, 8]]),
+        lambda w: get_planner("pgpp")(w, light_weight=10**400),
+        lambda w: get_planner("pgpp")(w, goal_tolerance=10**400),
+        lambda w: get_planner("pgpp")(w, max_iterations=2**63),
+        lambda w: random_world((0, 0, 10**400, 1), 3, seed=0),
+    ],
+)
+def test_the_python_api_refuses_ints_beyond_the_float_range(make) -> None:
+    """float(10**400) raises OverflowError: every check now reads it as inf and refuses it
+    with its own message (a GeometryError or ParameterError), shown cut."""
+    world = load_world("worlds/paper/circles-1.toml")
+    with pytest.raises((GeometryError, ParameterError)) as info:
+        make(world)
+    assert len(str(info.value)) < 300
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "says"),
+    [
+        ("reference_radius", None, "reference_radius: must be a number, got None"),
+        ("light_weight", "x", "light_weight: must be a number, got 'x'"),
+        ("shadow_coefficient", [1], "shadow_coefficient: must be a number, got [1]"),
+        ("branch_age_threshold", 1e308, "branch_age_threshold: must be an int, got 1e+308"),
+        ("branch_age_threshold", 2**63, "branch_age_threshold: must be in [1, 2147483647]"),
+        ("max_iterations", 1e308, "max_iterations: must be an int, got 1e+308"),
+        ("max_iterations", True, "max_iterations: must be an int, got True"),
+        ("shortcut", 1, "shortcut: must be True or False, got 1"),
+        ("cell_size", None, "cell_size: must be a number, got None"),
+        ("light_coefficient", 10**400, "light_coefficient: must be > 0, got 1000"),
+    ],
+)
+def test_pgpp_params_from_python_check_their_types(name: str, value: object, says: str) -> None:
+    """The range checks compared whatever came: None or a list was a TypeError, a float budget
+    of 1e308 ran on, 2**63 overflowed a C long."""
+    from pgpp_geo.pgpp import PGPPParams
+
+    with pytest.raises(ParameterError) as info:
+        PGPPParams(**{name: value})
+    assert str(info.value).startswith(says)
+    # numpy numbers are numbers
+    assert PGPPParams(light_weight=np.float64(2.0), max_iterations=np.int64(5)).max_iterations == 5

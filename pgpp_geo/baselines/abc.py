@@ -33,6 +33,7 @@ from pgpp_geo.baselines.waypoints import (
     DEFAULT_THREAT_WEIGHT,
     DEFAULT_WAYPOINTS,
     WaypointProblem,
+    check_batch,
     plan_waypoints,
 )
 from pgpp_geo.errors import ParameterError
@@ -112,6 +113,7 @@ def plan_abc(
         "max_iterations", DEFAULT_ABC_GENERATIONS if max_iterations is None else max_iterations, 1
     )
     n_sources = colony // 2
+    check_batch("colony", n_sources, n_waypoints, samples_per_segment)
 
     def search(
         problem: WaypointProblem, rng: np.random.Generator, recorder: Recorder | None

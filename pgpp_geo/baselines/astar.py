@@ -40,9 +40,11 @@ from pgpp_geo.baselines.common import check_int
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.limits import to_float
 from pgpp_geo.raster import auto_cell_size, check_grid_size, raster_for
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
+from pgpp_geo.text import shown
 from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_MAX_EXPANSIONS", "plan_astar", "plan_astar8", "resolve_cell_size"]
@@ -86,10 +88,10 @@ def resolve_cell_size(world: World, cell_size: float | str) -> float:
         return auto_cell_size(world)
     size = 1.0 if cell_size == "unit" else cell_size
     if isinstance(size, bool) or not (
-        isinstance(size, int | float) and math.isfinite(size) and size > 0
+        isinstance(size, int | float) and math.isfinite(to_float(size)) and size > 0
     ):
         raise ParameterError(
-            f"cell_size: must be auto, unit or a finite number > 0, got {cell_size!r}"
+            f"cell_size: must be auto, unit or a finite number > 0, got {shown(repr(cell_size))}"
         )
     check_grid_size(world, size, MAX_GRID_CELLS, "cell_size")
     return float(size)

@@ -3,41 +3,65 @@
 from __future__ import annotations
 
 import math
+from numbers import Real
 from typing import TypeGuard
 
 import numpy as np
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome
+from pgpp_geo.limits import MAX_COUNT, to_float
 from pgpp_geo.result import PlanStatus
+from pgpp_geo.text import shown
 from pgpp_geo.world import World
 
-__all__ = ["check_int", "check_number", "check_positive", "trivial_outcome"]
+__all__ = [
+    "check_int",
+    "check_nonnegative",
+    "check_number",
+    "check_positive",
+    "trivial_outcome",
+]
 
 
-def check_int(name: str, value: object, low: int) -> int:
-    """``value`` as an int >= ``low``; a bool or anything else is a ParameterError."""
+def check_int(name: str, value: object, low: int, high: int = MAX_COUNT) -> int:
+    """``value`` as an int in [``low``, ``high``] (numpy ints too, returned as int); a bool or
+    anything else is a ParameterError."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-        raise ParameterError(f"{name}: must be an int >= {low}, got {value!r}")
+        raise ParameterError(f"{name}: must be an int >= {low}, got {shown(repr(value))}")
+    if value > high:
+        raise ParameterError(f"{name}: must be an int <= {high}, got {shown(repr(value))}")
     return int(value)
 
 
 def _finite(value: object) -> TypeGuard[float]:
-    """True for a finite int or float that is not a bool."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    """True for a finite real number (numpy's too) that is not a bool; False for an int
+    beyond the float range (``math.isfinite(10**400)`` raises OverflowError)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, Real):
+        return False
+    return math.isfinite(to_float(value))
 
 
 def check_number(name: str, value: object, low: float, high: float) -> float:
     """``value`` as a finite float in [low, high]; anything else is a ParameterError."""
     if not (_finite(value) and low <= value <= high):
-        raise ParameterError(f"{name}: must be a number in [{low}, {high}], got {value!r}")
+        raise ParameterError(
+            f"{name}: must be a number in [{low}, {high}], got {shown(repr(value))}"
+        )
     return float(value)
 
 
 def check_positive(name: str, value: object) -> float:
     """``value`` as a finite float > 0; a bool or anything else is a ParameterError."""
     if not (_finite(value) and value > 0):
-        raise ParameterError(f"{name}: must be a finite number > 0, got {value!r}")
+        raise ParameterError(f"{name}: must be a finite number > 0, got {shown(repr(value))}")
+    return float(value)
+
+
+def check_nonnegative(name: str, value: object) -> float:
+    """``value`` as a finite float >= 0; a bool or anything else is a ParameterError."""
+    if not (_finite(value) and value >= 0):
+        raise ParameterError(f"{name}: must be a finite number >= 0, got {shown(repr(value))}")
     return float(value)
 
 

@@ -34,6 +34,7 @@ from pgpp_geo.baselines.waypoints import (
     DEFAULT_THREAT_WEIGHT,
     DEFAULT_WAYPOINTS,
     WaypointProblem,
+    check_batch,
     plan_waypoints,
 )
 from pgpp_geo.errors import ParameterError
@@ -106,8 +107,12 @@ def plan_de(
         "max_iterations", DEFAULT_DE_GENERATIONS if max_iterations is None else max_iterations, 1
     )
     mutation = check_number("mutation", mutation, 0.0, 2.0)
+    if mutation == 2.0:  # scipy's range is [0, 2)
+        raise ParameterError(f"mutation: must be a number in [0, 2), got {mutation!r}")
     recombination = check_number("recombination", recombination, 0.0, 1.0)
-    tol = check_number("tol", tol, 0.0, math.inf)
+    # Relative, so 1 already stops at the first generation; 1e308 overflowed scipy's test.
+    tol = check_number("tol", tol, 0.0, 1.0)
+    check_batch("population", population, n_waypoints, samples_per_segment)
     if strategy not in STRATEGIES:
         raise ParameterError(f"strategy: must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
 

@@ -25,15 +25,20 @@ the result of their best vector.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int, check_positive, trivial_outcome
+from pgpp_geo.baselines.common import (
+    check_int,
+    check_nonnegative,
+    check_positive,
+    trivial_outcome,
+)
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle
 from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.limits import MAX_SPAN, MIN_FEATURE, world_size
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.world import BoxGrid, World, box_slack
@@ -43,7 +48,9 @@ __all__ = [
     "DEFAULT_SAMPLES_PER_SEGMENT",
     "DEFAULT_THREAT_WEIGHT",
     "DEFAULT_WAYPOINTS",
+    "MAX_BATCH_SAMPLES",
     "WaypointProblem",
+    "check_batch",
     "decode",
     "plan_waypoints",
 ]
@@ -67,6 +74,10 @@ DEFAULT_SAMPLES_PER_SEGMENT = 10
 # obstacles (2,000 obstacles: 640 ms a DE generation over all of them). Below it the dense
 # sum is cheaper, and the paper's maps keep their exact arithmetic.
 INDEX_MIN_OBSTACLES = 64
+# Most threat samples in one batch of candidates (candidates x (n_waypoints + 1) segments x
+# samples_per_segment): 52 times the defaults' 5,000; the dense depth sum holds a few arrays
+# of that many samples times up to 63 obstacles (132 MB each at the limit).
+MAX_BATCH_SAMPLES = 2**18
 
 
 class WaypointProblem:
@@ -108,14 +119,7 @@ class WaypointProblem:
     ) -> None:
         check_int("n_waypoints", n_waypoints, 1)
         check_int("samples_per_segment", samples_per_segment, 1)
-        if not (
-            isinstance(threat_weight, int | float)
-            and math.isfinite(threat_weight)
-            and threat_weight >= 0
-        ):
-            raise ParameterError(
-                f"threat_weight: must be a finite number >= 0, got {threat_weight!r}"
-            )
+        threat_weight = check_nonnegative("threat_weight", threat_weight)
         start = np.asarray(world.start, dtype=float)
         goal = np.asarray(world.goal, dtype=float)
         span = float(np.hypot(*(goal - start)))
@@ -135,6 +139,14 @@ class WaypointProblem:
         if max_offset is None:
             max_offset = DEFAULT_OFFSET_FRACTION * span
         self.max_offset = check_positive("max_offset", max_offset)
+        # Within the world's scale: a subnormal range overflowed DE's normalisation, a huge
+        # one the coordinates.
+        size = world_size(world.bounds)
+        if not MIN_FEATURE * size <= self.max_offset <= MAX_SPAN * size:
+            raise ParameterError(
+                f"max_offset: must be in [{MIN_FEATURE * size:.3g}, {MAX_SPAN * size:.3g}] "
+                f"({MIN_FEATURE:g} to {MAX_SPAN:g} world sizes), got {self.max_offset:g}"
+            )
         self.bounds = self._offset_bounds()
         self._prepare_obstacles()
 
@@ -323,6 +335,20 @@ class WaypointProblem:
             **extra,
         }
         return Outcome(self.decode(y), PlanStatus.INVALID_PATH, iterations, {"extra": summary})
+
+
+def check_batch(name: str, size: int, n_waypoints: object, samples_per_segment: object) -> None:
+    """Raise a ParameterError when a batch of ``size`` candidates (the option ``name``) holds
+    more than :data:`MAX_BATCH_SAMPLES` threat samples; checks the two counts too."""
+    segments = check_int("n_waypoints", n_waypoints, 1) + 1
+    per_segment = check_int("samples_per_segment", samples_per_segment, 1)
+    samples = size * segments * per_segment
+    if samples > MAX_BATCH_SAMPLES:
+        raise ParameterError(
+            f"{name}, n_waypoints, samples_per_segment: {size} candidates x {segments} "
+            f"segments x {per_segment} samples is {samples:,} threat samples a batch, more "
+            f"than {MAX_BATCH_SAMPLES:,}"
+        )
 
 
 def plan_waypoints(

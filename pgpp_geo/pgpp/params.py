@@ -5,9 +5,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from numbers import Integral, Real
 from typing import Any, Literal
 
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.limits import MAX_COUNT, to_float
+from pgpp_geo.text import shown
 
 __all__ = ["CELL_SIZE_NAMES", "PRESETS", "PGPPParams"]
 
@@ -91,6 +94,7 @@ class PGPPParams:
     preset_name: str = "default"  # the preset these values started from (PGPPParams.preset)
 
     def __post_init__(self) -> None:
+        self._check_types()
         positive = ("reference_radius", "light_coefficient", "best_auxin")
         for name in positive:
             self._check(name, getattr(self, name) > 0, "must be > 0")
@@ -115,9 +119,18 @@ class PGPPParams:
         self._check("rate_fall_slope", self.rate_fall_slope <= 0, "must be <= 0")
         self._check("shadow_coefficient", 0 <= self.shadow_coefficient <= 1, "must be in [0, 1]")
         self._check("branch_probability", 0 <= self.branch_probability <= 1, "must be in [0, 1]")
-        self._check("branch_age_threshold", self.branch_age_threshold >= 1, "must be >= 1")
+        self._check(
+            "branch_age_threshold",
+            1 <= self.branch_age_threshold <= MAX_COUNT,
+            f"must be in [1, {MAX_COUNT}]",
+        )
         self._check("branch_top_sectors", 1 <= self.branch_top_sectors <= 12, "must be in [1, 12]")
-        self._check("max_iterations", self.max_iterations >= 1, "must be >= 1")
+        # At most MAX_COUNT: the kernel counts in int64 (2**63 failed numba's typing).
+        self._check(
+            "max_iterations",
+            1 <= self.max_iterations <= MAX_COUNT,
+            f"must be in [1, {MAX_COUNT}]",
+        )
         if self.max_growth_rate is not None:
             self._check("max_growth_rate", self.max_growth_rate > 0, "must be > 0")
         if self.goal_tolerance is not None:
@@ -182,12 +195,35 @@ class PGPPParams:
                 "(rate_rise_slope, rate_rise_intercept, best_auxin, max_growth_rate) or last_weight"
             )
 
+    def _check_types(self) -> None:
+        """Each number field a number of its kind (ints for the int fields; a bool is neither),
+        before the range checks compare it: from Python, None, a string or a list for a
+        number was a TypeError from those comparisons, and a float budget (1e308) ran on."""
+        for f in dataclasses.fields(self):
+            value, kind = getattr(self, f.name), str(f.type)
+            if value is None and kind.endswith("| None"):
+                continue
+            if kind == "int":
+                ok, what = isinstance(value, Integral) and not isinstance(value, bool), "an int"
+            elif kind.startswith("float"):
+                ok = isinstance(value, Real) and not isinstance(value, bool)
+                ok = ok or (isinstance(value, str) and "Literal" in kind)  # cell_size's names
+                what = "a number"
+            elif kind == "bool":
+                ok, what = isinstance(value, bool), "True or False"
+            else:
+                continue  # the named choices are checked against their names
+            if not ok:
+                raise ParameterError(f"{f.name}: must be {what}, got {shown(repr(value))}")
+
     def _check(self, name: str, ok: bool, message: str) -> None:
         value = getattr(self, name)
-        if isinstance(value, float) and not math.isfinite(value):
+        # Not finite: inf and nan, and an int beyond the float range (10**400 reached the
+        # growth step's float arithmetic as an OverflowError).
+        if isinstance(value, float | int) and not math.isfinite(to_float(value)):
             ok = False
         if not ok:
-            raise ParameterError(f"{name}: {message}, got {value!r}")
+            raise ParameterError(f"{name}: {message}, got {shown(repr(value))}")
 
     @property
     def growth_rate_max(self) -> float:
