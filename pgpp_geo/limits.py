@@ -32,6 +32,10 @@ Examples
 from __future__ import annotations
 
 import math
+from numbers import Integral
+
+from pgpp_geo.errors import ParameterError
+from pgpp_geo.text import shown
 
 __all__ = [
     "GAP_RESOLUTION",
@@ -42,6 +46,7 @@ __all__ = [
     "MIN_FEATURE",
     "MIN_WORLD_SIZE",
     "bounds_problem",
+    "check_int",
     "coordinate_problem",
     "extent_problem",
     "to_float",
@@ -73,6 +78,16 @@ MIN_FEATURE = 1e-9
 MIN_ASPECT = 1e-6
 # Gaps of at least this many world sizes get the exact verdict from `validate`.
 GAP_RESOLUTION = 1e-9
+
+
+def check_int(name: str, value: object, low: int, high: int = MAX_COUNT) -> int:
+    """``value`` as an int in [``low``, ``high``] (numpy ints too, returned as int); a bool or
+    anything else is a ParameterError."""
+    if isinstance(value, bool) or not isinstance(value, Integral) or int(value) < low:
+        raise ParameterError(f"{name}: must be an int >= {low}, got {shown(repr(value))}")
+    if int(value) > high:
+        raise ParameterError(f"{name}: must be an int <= {high}, got {shown(repr(value))}")
+    return int(value)
 
 
 def to_float(value: object) -> float:

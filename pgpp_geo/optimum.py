@@ -46,7 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int, check_positive
+from pgpp_geo.baselines.common import check_positive
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.exact import (
     TOUCH_FRACTION,
@@ -60,7 +60,7 @@ from pgpp_geo.exact import (
 )
 from pgpp_geo.geometry import Circle, Rectangle
 from pgpp_geo.lifecycle import Outcome, run_plan
-from pgpp_geo.limits import world_size
+from pgpp_geo.limits import check_int, world_size
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
 from pgpp_geo.world import BoxGrid, World

@@ -34,10 +34,11 @@ from typing import Any
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int, check_positive
+from pgpp_geo.baselines.common import check_positive
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.limits import check_int
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus
 from pgpp_geo.world import World

@@ -16,7 +16,7 @@ from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.exact import box_local, box_slack, in_box, in_disk
-from pgpp_geo.geometry import Circle, Obstacle
+from pgpp_geo.geometry import Circle, Obstacle, Rectangle
 from pgpp_geo.limits import (
     bounds_problem,
     coordinate_problem,
@@ -361,6 +361,10 @@ class World:
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         size = world_size(b)
         for k, o in enumerate(self.obstacles):
+            if not isinstance(o, Circle | Rectangle):
+                raise GeometryError(
+                    f"obstacles[{k}]: must be a Circle or a Rectangle, got {shown(repr(o))}"
+                )
             found = obstacle_range_problem(o, size)
             if found:
                 raise GeometryError(f"obstacles[{k}].{found[0]}: {found[1]}")

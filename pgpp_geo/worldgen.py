@@ -32,7 +32,7 @@ import numpy as np
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.exact import point_gaps
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
-from pgpp_geo.limits import to_float
+from pgpp_geo.limits import check_int, to_float
 from pgpp_geo.raster import Raster, connects
 from pgpp_geo.text import shown
 from pgpp_geo.world import World
@@ -75,6 +75,12 @@ _PROOF_TILE = 64
 
 # Seed streams tried before giving up on a path.
 DEFAULT_MAX_ATTEMPTS = 20
+# Most random obstacles in one world: a million take about a minute and 4 GB to plan on (a
+# plan's obstacle structures are linear in them: 100,000 took 5 s and 470 MB).
+MAX_OBSTACLES = 10**6
+# Largest size spread and aspect ratio: beyond, the obstacles' sides overflow or fall below
+# the resolution (size_spread=1e308 overflowed the area normalisation).
+MAX_RATIO = 1e6
 
 # Rounds of moving the obstacles that crowd the start or goal, per attempt.
 _KEEP_OUT_ROUNDS = 200
@@ -109,23 +115,20 @@ def _bounds4(bounds: Sequence[float]) -> tuple[float, float, float, float]:
     return b[0], b[1], b[2], b[3]
 
 
-def _positive(name: str, value: object, low: float = 0.0, strict: bool = True) -> float:
+def _positive(
+    name: str, value: object, low: float = 0.0, strict: bool = True, high: float = math.inf
+) -> float:
     ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
     if ok:
         v = to_float(value)
-        ok = math.isfinite(v) and (v > low if strict else v >= low)
+        ok = math.isfinite(v) and (v > low if strict else v >= low) and v <= high
     if not ok:
         relation = ">" if strict else ">="
+        top = f" and <= {high:g}" if math.isfinite(high) else ""
         raise ParameterError(
-            f"{name}: must be a finite number {relation} {low}, got {shown(repr(value))}"
+            f"{name}: must be a finite number {relation} {low}{top}, got {shown(repr(value))}"
         )
     return v
-
-
-def _count(name: str, value: object, low: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-        raise ParameterError(f"{name}: must be an int >= {low}, got {value!r}")
-    return int(value)
 
 
 def proof_cell_size(bounds: Sequence[float], max_cells: int = PROOF_CELL_LIMIT) -> float:
@@ -146,7 +149,7 @@ def proof_cell_size(bounds: Sequence[float], max_cells: int = PROOF_CELL_LIMIT) 
     float
     """
     xmin, ymin, xmax, ymax = _bounds4(bounds)
-    n = _count("max_cells", max_cells, 4)
+    n = check_int("max_cells", max_cells, 4)
     w, h = xmax - xmin, ymax - ymin
     s = ((w + h) + math.sqrt((w + h) ** 2 + 4 * (n - 1) * w * h)) / (2 * (n - 1))
     return s * (1 + 1e-9)  # float slack: never one row more than asked
@@ -305,16 +308,16 @@ def random_world(
     ('random-1000x1000-n100-s3', (50.0, 50.0), (950.0, 950.0), 'r0')
     """
     b = _bounds4(bounds)
-    n = _count("n_obstacles", n_obstacles, 0)
-    seed = _count("seed", seed, 0)
+    n = check_int("n_obstacles", n_obstacles, 0, MAX_OBSTACLES)
+    seed = check_int("seed", seed, 0, 2**64 - 1)
     coverage = _positive("coverage", coverage, 0.0, strict=False)
     if coverage >= 1:
         raise ParameterError(f"coverage: must be in [0, 1), got {coverage!r}")
     kinds = tuple(kinds)
     if not kinds or any(k not in _KINDS for k in kinds):
         raise ParameterError(f"kinds: must be a non-empty subset of {_KINDS}, got {kinds!r}")
-    size_spread = _positive("size_spread", size_spread, 1.0, strict=False)
-    max_aspect = _positive("max_aspect", max_aspect, 1.0, strict=False)
+    size_spread = _positive("size_spread", size_spread, 1.0, strict=False, high=MAX_RATIO)
+    max_aspect = _positive("max_aspect", max_aspect, 1.0, strict=False, high=MAX_RATIO)
     width, height = b[2] - b[0], b[3] - b[1]
     if margin is None:
         margin = DEFAULT_MARGIN_FRACTION * min(width, height)
@@ -326,8 +329,8 @@ def random_world(
         )
     clearance = margin * DEFAULT_CLEARANCE_FRACTION if clearance is None else clearance
     clearance = _positive("clearance", clearance, 0.0, strict=False)
-    proof_cells = _count("proof_cells", proof_cells, 4)
-    max_attempts = _count("max_attempts", max_attempts, 1)
+    proof_cells = check_int("proof_cells", proof_cells, 4)
+    max_attempts = check_int("max_attempts", max_attempts, 1)
     fixed = tuple(fixed_obstacles)
     start = (b[0] + margin, b[1] + margin)
     goal = (b[2] - margin, b[3] - margin)
@@ -341,10 +344,11 @@ def random_world(
             )
     total_area = -math.log1p(-coverage) * width * height
     base = name if name is not None else f"random-{width:g}x{height:g}-n{n}-s{seed}"
-    streams = np.random.SeedSequence(seed).spawn(max_attempts)
     crowded = 0
-    for attempt, stream in enumerate(streams):
-        rng = np.random.default_rng(stream)
+    for attempt in range(max_attempts):
+        # SeedSequence(seed).spawn(max_attempts)[attempt], made when needed: spawning them
+        # all first held max_attempts objects (2**31 asked for is not a world).
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(attempt,)))
         drawn = _draw(rng, b, n, kinds, total_area, size_spread, max_aspect, ends, clearance)
         if drawn is None:
             crowded += 1

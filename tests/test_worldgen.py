@@ -151,13 +151,20 @@ def test_written_world_loads_back_equal(tmp_path: Path) -> None:
     [
         ({"coverage": 1.0}, r"coverage: must be in \[0, 1\), got 1.0"),
         ({"kinds": ("triangle",)}, r"kinds: .* got \('triangle',\)"),
-        ({"size_spread": 0.5}, r"size_spread: must be a finite number >= 1.0, got 0.5"),
+        ({"size_spread": 0.5}, r"size_spread: must be a finite number >= 1.0 and <= 1e\+06, "),
+        ({"size_spread": 1e308}, r"size_spread: must be .* <= 1e\+06, got 1e\+308"),
+        ({"max_attempts": 10**400}, r"max_attempts: must be an int <= 2147483647, got 1000"),
+        ({"proof_cells": 10**14}, r"proof_cells: must be an int <= 2147483647"),
         ({"margin": 45}, r"margin: must be < half the shorter side 45, got 45"),
         ({"max_attempts": 0}, r"max_attempts: must be an int >= 1, got 0"),
     ],
 )
 def test_bad_parameters_name_the_value(options: dict[str, object], message: str) -> None:
+    """Also the edges a hostile pass found: a 1e308 spread overflowed with a warning, 10**400
+    attempts were spawned up front, 10**14 proof cells overflowed a float conversion."""
     with pytest.raises(ParameterError, match=message):
         random_world((130, 90), 5, 0, **options)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match=r"n_obstacles: must be an int <= 1000000"):
+        random_world((130, 90), 10**19, 0)
     with pytest.raises(ParameterError, match="unknown name 'nope'"):
         scale_world("nope")

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
     DEFAULT_THREAT_WEIGHT,
@@ -38,6 +37,7 @@ from pgpp_geo.baselines.waypoints import (
 )
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome
+from pgpp_geo.limits import check_int
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult
 from pgpp_geo.world import World

@@ -36,11 +36,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_int
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome, run_plan
-from pgpp_geo.limits import to_float
+from pgpp_geo.limits import check_int, to_float
 from pgpp_geo.raster import auto_cell_size, check_grid_size, raster_for
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status

@@ -10,28 +10,17 @@ import numpy as np
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome
-from pgpp_geo.limits import MAX_COUNT, to_float
+from pgpp_geo.limits import to_float
 from pgpp_geo.result import PlanStatus
 from pgpp_geo.text import shown
 from pgpp_geo.world import World
 
 __all__ = [
-    "check_int",
     "check_nonnegative",
     "check_number",
     "check_positive",
     "trivial_outcome",
 ]
-
-
-def check_int(name: str, value: object, low: int, high: int = MAX_COUNT) -> int:
-    """``value`` as an int in [``low``, ``high``] (numpy ints too, returned as int); a bool or
-    anything else is a ParameterError."""
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-        raise ParameterError(f"{name}: must be an int >= {low}, got {shown(repr(value))}")
-    if value > high:
-        raise ParameterError(f"{name}: must be an int <= {high}, got {shown(repr(value))}")
-    return int(value)
 
 
 def _finite(value: object) -> TypeGuard[float]:

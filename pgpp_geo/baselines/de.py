@@ -28,7 +28,7 @@ import math
 import numpy as np
 from scipy.optimize import OptimizeResult, differential_evolution
 
-from pgpp_geo.baselines.common import check_int, check_number
+from pgpp_geo.baselines.common import check_number
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
     DEFAULT_THREAT_WEIGHT,
@@ -39,6 +39,7 @@ from pgpp_geo.baselines.waypoints import (
 )
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome
+from pgpp_geo.limits import check_int
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult
 from pgpp_geo.world import World

@@ -30,7 +30,6 @@ from collections.abc import Callable
 import numpy as np
 
 from pgpp_geo.baselines.common import (
-    check_int,
     check_nonnegative,
     check_positive,
     trivial_outcome,
@@ -38,7 +37,7 @@ from pgpp_geo.baselines.common import (
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import Circle
 from pgpp_geo.lifecycle import Outcome, run_plan
-from pgpp_geo.limits import MAX_SPAN, MIN_FEATURE, world_size
+from pgpp_geo.limits import MAX_SPAN, MIN_FEATURE, check_int, world_size
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
 from pgpp_geo.world import BoxGrid, World, box_slack
