@@ -47,11 +47,22 @@ from pgpp_geo.provenance import WorldSource, planner_settings
 from pgpp_geo.runner import DETERMINISTIC, RunSpec, check_planners, progress_bar, run_task
 from pgpp_geo.runs import ERROR, RunRecord, open_runs
 from pgpp_geo.tables import prepare_out_dir
+from pgpp_geo.text import shown
 
-__all__ = ["RESULTS_FILE", "SweepInterrupted", "SweepResult", "run_sweep", "sweep_specs"]
+__all__ = [
+    "MAX_JOBS",
+    "RESULTS_FILE",
+    "SweepInterrupted",
+    "SweepResult",
+    "run_sweep",
+    "sweep_specs",
+]
 
 # The results file inside a sweep's folder.
 RESULTS_FILE = "runs.csv"
+# Most workers of a local cluster: four a core (planning is CPU-bound; each worker is a
+# process of its own, about 200 MB with numba and shapely loaded).
+MAX_JOBS = 4 * (os.cpu_count() or 1)
 
 # Tasks kept submitted per worker: enough to keep every worker busy, few enough that the
 # scheduler never holds the whole grid (a sweep of 100,000 runs stays small in memory).
@@ -213,7 +224,11 @@ def run_sweep(
         On Ctrl-C or SIGTERM, after closing the file (every finished row is in it).
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ParameterError(f"--jobs: must be an int >= 1, got {jobs!r}")
+        raise ParameterError(f"--jobs: must be an int >= 1, got {shown(repr(jobs))}")
+    if scheduler is None and jobs > MAX_JOBS:  # 1,000 local workers on 2 cores never started
+        raise ParameterError(
+            f"--jobs: at most {MAX_JOBS} local workers here (4 a core), got {shown(repr(jobs))}"
+        )
     out = prepare_out_dir(out_dir)
     path = out / RESULTS_FILE
     writer, done = open_runs(path, resume=resume)

@@ -78,3 +78,38 @@ def test_each_command_keeps_its_list_default(command, flag, default):
     action = next(a for a in _subparser(command)._actions if flag in a.option_strings)
     assert action.default == default
     assert action.help.endswith(f"(default {default})")
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["bench", "--seeds", "1" + "0" * 400], "--seeds: must be <= 1000000, got 1000"),
+        (["bench", "--seeds", str(2**63)], "--seeds: must be <= 1000000"),
+        (["bench", "--timing-repeats", str(2**63)], "--timing-repeats: must be <= 1000"),
+        (["sweep", "--seeds", "1" + "0" * 400], "at most 1,000,000 seeds, got 1000"),
+        (["sweep", "--seeds", "0-99999999999"], "at most 1,000,000 seeds"),
+        (["sweep", "--jobs", "1_000"], "--jobs: at most"),
+        (["world", "random", "x.toml", "--count", str(2**63)], "--count: must be <= 2147483647"),
+    ],
+)
+def test_counts_beyond_reason_are_refused_before_any_work(
+    argv: list[str], says: str, tmp_path, capsys, monkeypatch
+) -> None:
+    """A hostile pass: 10**400 seeds ran forever in bench and was an OverflowError traceback
+    in sweep; --jobs 1_000 tried to start 1,000 workers on 2 cores."""
+    from pgpp_geo.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    world = str(Path(__file__).resolve().parents[1] / "worlds" / "paper" / "circles-1.toml")
+    command = argv[:1] if argv[0] != "world" else argv[:3]
+    rest = argv[len(command) :]
+    full = [*command, *([world] if argv[0] in ("bench", "sweep") else []), *rest]
+    if argv[0] in ("bench", "sweep"):
+        full += ["--planners", "astar", "--out", str(tmp_path / "out")]
+    try:
+        code = main(full)
+    except SystemExit as exc:  # argparse's usage errors
+        code = exc.code
+    assert code == 2
+    assert says in capsys.readouterr().err
+    assert not (tmp_path / "out" / "runs.csv").exists()

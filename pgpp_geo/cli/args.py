@@ -10,9 +10,13 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.limits import MAX_COUNT
 from pgpp_geo.pgpp.params import PRESETS
+from pgpp_geo.text import shown
 
 __all__ = [
+    "MAX_REPEATS",
+    "MAX_SEEDS",
     "add_max_iterations",
     "add_names",
     "add_out",
@@ -24,6 +28,13 @@ __all__ = [
     "parse_params",
     "typed_value",
 ]
+
+
+# Most seeds a command plans (each one a plan per world and planner): the seed lists are made
+# whole, and a million is already days of planning.
+MAX_SEEDS = 10**6
+# Most timing repeats of a deterministic planner per world.
+MAX_REPEATS = 1000
 
 
 def add_names(
@@ -80,17 +91,20 @@ def names(text: str) -> list[str]:
     return [n.strip() for n in text.split(",") if n.strip()]
 
 
-def at_least(option: str, value: int | None, minimum: int) -> None:
-    """Refuse an int option below ``minimum`` (argparse takes any int); None, not given,
-    passes.
+def at_least(option: str, value: int | None, minimum: int, maximum: int = MAX_COUNT) -> None:
+    """Refuse an int option outside [``minimum``, ``maximum``] (argparse takes any int, 10**400
+    too); None, not given, passes.
 
     Raises
     ------
     ParameterError
-        ``--count: must be >= 1, got 0`` when ``value`` < ``minimum``.
+        ``--count: must be >= 1, got 0`` when ``value`` < ``minimum``; ``--seeds: must be <=
+        1000000, got ...`` above ``maximum``.
     """
     if value is not None and value < minimum:
         raise ParameterError(f"{option}: must be >= {minimum}, got {value}")
+    if value is not None and value > maximum:
+        raise ParameterError(f"{option}: must be <= {maximum}, got {shown(repr(value))}")
 
 
 def parse_params(items: list[str]) -> dict[str, str]:

@@ -8,6 +8,8 @@ from pathlib import Path
 
 from pgpp_geo.bench import DEFAULT_PLANNERS, PEER_PLANNERS, paper_world_files, run_benchmark
 from pgpp_geo.cli.args import (
+    MAX_REPEATS,
+    MAX_SEEDS,
     add_names,
     add_out,
     add_preset,
@@ -85,8 +87,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark, write its files, print the report; exit 0."""
-    at_least("--seeds", args.seeds, 1)
-    at_least("--timing-repeats", args.timing_repeats, 1)
+    at_least("--seeds", args.seeds, 1, MAX_SEEDS)
+    at_least("--timing-repeats", args.timing_repeats, 1, MAX_REPEATS)
     planners = names(args.planners)
     if args.peers:
         from pgpp_geo.peers import PEERS_HINT, ompl_available

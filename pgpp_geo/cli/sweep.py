@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.cli.args import (
+    MAX_SEEDS,
     add_max_iterations,
     add_names,
     add_out,
@@ -25,6 +26,7 @@ from pgpp_geo.pgpp.params import PRESETS, PGPPParams
 from pgpp_geo.provenance import WorldSource
 from pgpp_geo.resources import FAMILIES, world_files
 from pgpp_geo.sweep import SweepInterrupted, run_sweep, sweep_specs
+from pgpp_geo.text import shown
 
 __all__ = ["expand_values", "parse_seeds", "register"]
 
@@ -125,20 +127,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def parse_seeds(text: str) -> list[int]:
-    """``"10"`` -> 0..9; ``"5-9"`` -> 5..9; ``"1,4,7"`` -> those."""
+    """``"10"`` -> 0..9; ``"5-9"`` -> 5..9; ``"1,4,7"`` -> those; at most MAX_SEEDS of them."""
     try:
         if "," in text:
             seeds = [int(t) for t in names(text)]
+            low, count = (min(seeds), len(seeds)) if seeds else (0, 0)
         elif "-" in text.strip()[1:]:
             a, b = text.split("-", 1)
-            seeds = list(range(int(a), int(b) + 1))
+            low, count = int(a), int(b) - int(a) + 1
         else:
-            seeds = list(range(int(text)))
+            low, count = 0, int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected N, A-B or A,B,..., got {text!r}") from None
-    if not seeds or min(seeds) < 0:
-        raise argparse.ArgumentTypeError(f"expected seeds >= 0 (at least one), got {text!r}")
-    return seeds
+        raise argparse.ArgumentTypeError(f"expected N, A-B or A,B,..., got {shown(text)}") from None
+    if count < 1 or low < 0:
+        raise argparse.ArgumentTypeError(f"expected seeds >= 0 (at least one), got {shown(text)}")
+    # Counted before the list is made (10**400 seeds was an OverflowError from range).
+    if count > MAX_SEEDS:
+        raise argparse.ArgumentTypeError(f"at most {MAX_SEEDS:,} seeds, got {shown(text)}")
+    return seeds if "," in text else list(range(low, low + count))
 
 
 def expand_values(text: str) -> list[str]:
