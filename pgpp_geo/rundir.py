@@ -38,7 +38,14 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["MANIFEST_NAME", "OUTPUT_NAMES", "RESULT_NAME", "RunOutputs", "out_dir_value"]
+__all__ = [
+    "MANIFEST_NAME",
+    "OUTPUT_NAMES",
+    "RESULT_NAME",
+    "RunOutputs",
+    "out_dir_value",
+    "signals_held",
+]
 
 # Every file name a plan writes into --out; a commit removes the ones its run did not make.
 OUTPUT_NAMES = ("path.csv", "path.json", "plan.png", "result.json")
@@ -58,7 +65,7 @@ def out_dir_value(text: str) -> Path:
 
 
 @contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
+def signals_held() -> Iterator[None]:
     """SIGINT and SIGTERM wait (are blocked) inside; delivered when it ends."""
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -171,7 +178,7 @@ class RunOutputs:
         folders = [self.out] if self.out is not None else []
         if self._recording_tmp is not None:
             folders.append(self._recording_tmp.parent)
-        with _signals_held(), _locked(folders):
+        with signals_held(), _locked(folders):
             recorded = (
                 self._recording_tmp is not None
                 and self.recording is not None
@@ -214,7 +221,7 @@ class RunOutputs:
 
     def discard(self) -> None:
         """Remove every staged file: the folder keeps whatever it held before."""
-        with _signals_held():
+        with signals_held():
             self._cleanup()
             if self._recording_tmp is not None:
                 with contextlib.suppress(FileNotFoundError):

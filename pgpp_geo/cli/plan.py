@@ -31,7 +31,7 @@ from pgpp_geo.pathfile import save_path_csv, save_path_json
 from pgpp_geo.planners import check_options, get_planner, planner_names
 from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT
 from pgpp_geo.result import PlanResult
-from pgpp_geo.rundir import RunOutputs, out_dir_value
+from pgpp_geo.rundir import RunOutputs, out_dir_value, signals_held
 from pgpp_geo.worldfile import load_world
 
 if TYPE_CHECKING:
@@ -199,7 +199,10 @@ def _run(args: argparse.Namespace, staged: list[RunOutputs]) -> int:
     failures: list[str] = []
     if args.out is not None or args.rerun is not None:
         # Created now: an unwritable --out or --rerun folder fails before any planning.
-        staged.append(RunOutputs(args.out, args.rerun))
+        # Signals held until the run is in `staged`, whose owner discards it: a Ctrl-C
+        # between the staging folder's creation and the append left the folder behind.
+        with signals_held():
+            staged.append(RunOutputs(args.out, args.rerun))
     partial = staged[0].recording_target if staged else None
     try:
         recorder = _recorder(args, partial)
