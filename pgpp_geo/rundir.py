@@ -32,11 +32,11 @@ import json
 import os
 import secrets
 import shutil
-import signal
 import tempfile
-import threading
 from collections.abc import Iterator
 from pathlib import Path
+
+from pgpp_geo.signals import signals_held
 
 __all__ = [
     "MANIFEST_NAME",
@@ -44,7 +44,6 @@ __all__ = [
     "RESULT_NAME",
     "RunOutputs",
     "out_dir_value",
-    "signals_held",
 ]
 
 # Every file name a plan writes into --out; a commit removes the ones its run did not make.
@@ -62,20 +61,6 @@ def out_dir_value(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError("must be a folder, got an empty path")
     return Path(text)
-
-
-@contextlib.contextmanager
-def signals_held() -> Iterator[None]:
-    """SIGINT and SIGTERM wait (are blocked) inside; delivered when it ends."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    held = {signal.SIGINT, signal.SIGTERM}
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 @contextlib.contextmanager

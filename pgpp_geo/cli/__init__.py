@@ -7,15 +7,15 @@ of pgpp's own start ends with one line, not a traceback.
 
 from __future__ import annotations
 
-import contextlib
 import signal
 import sys
 import threading
 from typing import TYPE_CHECKING
 
+from pgpp_geo.signals import signals_held
+
 if TYPE_CHECKING:
     import argparse
-    from collections.abc import Iterator
 
 __all__ = ["EXIT_INTERRUPTED", "Interrupted", "main", "run"]
 
@@ -53,30 +53,6 @@ def _terminate(signum: int, frame: object) -> None:
     raise Interrupted
 
 
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM while the body runs, then raise the first that came.
-
-    The body is the imports: an import cut short is worse than a second's wait (numpy turns
-    a Ctrl-C during its own import into an ImportError, after printing a traceback)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield  # only the main thread may set handlers; a caller's thread keeps its own
-        return
-    came: list[int] = []
-
-    def hold(signum: int, frame: object) -> None:
-        came.append(signum)
-
-    previous = {s: signal.signal(s, hold) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-    if came:
-        raise Interrupted if came[0] == signal.SIGTERM else KeyboardInterrupt
-
-
 def _preload(args: argparse.Namespace) -> None:
     """Load now, with the signals held, what the command would otherwise load mid-run and
     where a Ctrl-C is lost: numba's compiled kernels (llvmlite's callbacks print and swallow
@@ -109,7 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         # Building the parser imports every sub-command (numpy, numba...): about a second.
         # argparse's exits (--help, a bad flag) pass through as SystemExit.
-        with _signals_deferred():
+        # Held: an import cut short is worse than a second's wait (numpy turns a Ctrl-C
+        # during its own import into an ImportError, after printing a traceback).
+        with signals_held():
             from pgpp_geo.errors import PGPPError
             from pgpp_geo.text import printable
 

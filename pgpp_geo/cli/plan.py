@@ -31,7 +31,8 @@ from pgpp_geo.pathfile import save_path_csv, save_path_json
 from pgpp_geo.planners import check_options, get_planner, planner_names
 from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT
 from pgpp_geo.result import PlanResult
-from pgpp_geo.rundir import RunOutputs, out_dir_value, signals_held
+from pgpp_geo.rundir import RunOutputs, out_dir_value
+from pgpp_geo.signals import signals_held
 from pgpp_geo.worldfile import load_world
 
 if TYPE_CHECKING:
