@@ -102,11 +102,22 @@ def test_an_interrupt_in_process_writes_nothing_and_says_one_line(tmp_path, caps
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
 
 
+def _default_sigint() -> None:
+    # A suite started in the background (`cmd &` without job control) ignores SIGINT, and a
+    # child would inherit that: Python keeps an ignored SIGINT ignored.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _pgpp(argv: list[str]) -> subprocess.Popen:
+    return subprocess.Popen(
+        [*PGPP, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+        preexec_fn=_default_sigint,
+    )  # fmt: skip
+
+
 def _plan(out: Path, seed: int) -> subprocess.Popen:
     argv = ["plan", WORLD, "--seed", str(seed), "--out", str(out), "--rerun", str(out / "plan.rrd")]
-    return subprocess.Popen(
-        [*PGPP, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
-    )
+    return _pgpp(argv)
 
 
 @pytest.mark.slow
@@ -158,10 +169,7 @@ def test_a_signal_at_any_time_of_the_start_ends_in_one_line(tmp_path: Path, plan
     out = tmp_path / "D"
     for k, delay in enumerate((0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2)):
         sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
-        process = subprocess.Popen(
-            [*PGPP, "plan", WORLD, "--planner", planner, "--out", str(out)],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-        )  # fmt: skip
+        process = _pgpp(["plan", WORLD, "--planner", planner, "--out", str(out)])
         time.sleep(delay)
         process.send_signal(sig)
         _, err = process.communicate(timeout=60)

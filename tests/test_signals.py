@@ -10,6 +10,15 @@ import pytest
 from pgpp_geo.signals import signals_held
 
 
+@pytest.fixture(autouse=True)
+def ctrl_c_raises():
+    """Python's own Ctrl-C handler, whatever this process inherited (a suite started in the
+    background ignores SIGINT)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def test_a_ctrl_c_inside_is_raised_when_the_block_ends() -> None:
     reached = []
     with pytest.raises(KeyboardInterrupt):
