@@ -46,6 +46,7 @@ from pgpp_geo.errors import GeometryError
 from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry, segment_gaps
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
 from pgpp_geo.limits import MAX_SPAN, coordinate_problem, to_float, world_size
+from pgpp_geo.signals import signals_held
 from pgpp_geo.world import World
 
 __all__ = [
@@ -173,19 +174,26 @@ class _FirstExactHit:
         self.d = d
         self.hit = False
         self.request = fcl.CollisionRequest(num_max_contacts=1)
+        self.interrupt: BaseException | None = None
 
 
 def _first_exact_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: Any) -> bool:
     # Broad-phase callback: narrow-phase one candidate pair with fcl; confirm a hit with the
     # exact test; stop the traversal at the first confirmed one. (python-fcl takes only a
     # plain function here, and hands back geometries, not the registered objects.)
-    result = fcl.CollisionResult()
-    if fcl.collide(o1, o2, state.request, result) and result.contacts:
-        c = result.contacts[0]
-        ids = state.checker._id_of
-        k = ids.get(id(c.o1), ids.get(id(c.o2)))
-        if k is not None and state.checker._touches(k, state.a, state.d):
-            state.hit = True
+    try:
+        result = fcl.CollisionResult()
+        if fcl.collide(o1, o2, state.request, result) and result.contacts:
+            c = result.contacts[0]
+            ids = state.checker._id_of
+            k = ids.get(id(c.o1), ids.get(id(c.o2)))
+            if k is not None and state.checker._touches(k, state.a, state.d):
+                state.hit = True
+    except KeyboardInterrupt as exc:
+        # fcl's C++ traversal would print and swallow it ("Exception ignored in
+        # CollisionCallBack") and go on: kept, the traversal stopped, raised by the caller.
+        state.interrupt = exc
+        return True
     return state.hit
 
 
@@ -351,6 +359,8 @@ class CollisionChecker:
         confirmed by :meth:`_touches`."""
         state = _FirstExactHit(self, a, b - a)
         self._manager.collide(self._segment_object(a, b), state, _first_exact_hit)
+        if state.interrupt is not None:
+            raise state.interrupt
         return state.hit
 
     def _colliding(self, a: np.ndarray, b: np.ndarray) -> list[int]:
@@ -360,7 +370,9 @@ class CollisionChecker:
         data = fcl.CollisionData(
             fcl.CollisionRequest(num_max_contacts=MAX_CONTACTS), fcl.CollisionResult()
         )
-        self._manager.collide(seg, data, fcl.defaultCollisionCallback)
+        # python-fcl's own callback is Python too: a Ctrl-C inside it would be swallowed.
+        with signals_held():
+            self._manager.collide(seg, data, fcl.defaultCollisionCallback)
         hit = set()
         for c in data.result.contacts:
             for g in (c.o1, c.o2):

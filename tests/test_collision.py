@@ -759,3 +759,17 @@ def test_validate_builds_polygons_only_for_the_nearest_boxes() -> None:
     assert report.valid
     assert math.isclose(report.min_clearance, 35.0)  # (5, 50) to the circle of radius 10 at x=50
     assert "shapes" not in world.__dict__ and len(checker._polygons) <= 2
+
+
+def test_a_ctrl_c_inside_fcls_callback_is_not_swallowed(monkeypatch) -> None:
+    """fcl's C++ traversal printed 'Exception ignored in CollisionCallBack' and went on (a
+    Ctrl-C during an A* plan's segment checks, found by the CI run of the interrupt tests)."""
+    world = World((0, 0, 100, 100), (5, 5), (95, 95), (Circle((50, 50), 10.0),))
+    checker = checker_for(world)
+
+    def interrupted(*args: object) -> bool:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(checker, "_touches", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        checker._segment_touches(np.array([5.0, 50.0]), np.array([95.0, 50.0]))
