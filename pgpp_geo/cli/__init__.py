@@ -7,6 +7,7 @@ of pgpp's own start ends with one line, not a traceback.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -82,6 +83,10 @@ def main(argv: list[str] | None = None) -> int:
     stopped by Ctrl-C or SIGTERM, with one line on stderr and no traceback)."""
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
+    # rerun's Rust side warns when an interrupted run drops its recording's unsent buffer
+    # ("Dropping data in MemorySink"): a second line after the one-line message. Its errors
+    # still show, and a RUST_LOG the user set is kept.
+    os.environ.setdefault("RUST_LOG", "error")
     try:
         # Building the parser imports every sub-command (numpy, numba...): about a second.
         # argparse's exits (--help, a bad flag) pass through as SystemExit.
@@ -119,8 +124,6 @@ def run() -> None:
     (``os._exit`` after the flush): an interrupt in a C callback can leave Python set to kill
     itself with SIGINT at shutdown (exit -2 after the one line, measured).
     """
-    import os
-
     in_main_thread = threading.current_thread() is threading.main_thread()
     if in_main_thread:
         # Kept across main(): its finally restores this one rather than the default.
