@@ -46,7 +46,6 @@ from pgpp_geo.errors import GeometryError
 from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry, segment_gaps
 from pgpp_geo.geometry import Circle, Obstacle, Rectangle
 from pgpp_geo.limits import MAX_SPAN, coordinate_problem, to_float, world_size
-from pgpp_geo.signals import signals_held
 from pgpp_geo.world import World
 
 __all__ = [
@@ -195,6 +194,24 @@ def _first_exact_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: An
         state.interrupt = exc
         return True
     return state.hit
+
+
+class _AllContacts:
+    """Broad-phase state: python-fcl's collision data, and an interrupt kept for the caller."""
+
+    def __init__(self, data: fcl.CollisionData) -> None:
+        self.data = data
+        self.interrupt: BaseException | None = None
+
+
+def _all_contacts(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: Any) -> bool:
+    # python-fcl's own callback, with a Ctrl-C kept as in _first_exact_hit (the traversal
+    # would swallow it).
+    try:
+        return bool(fcl.defaultCollisionCallback(o1, o2, state.data))
+    except KeyboardInterrupt as exc:
+        state.interrupt = exc
+        return True
 
 
 def _entry(a: np.ndarray, d: np.ndarray, o: Obstacle) -> float | None:
@@ -370,9 +387,10 @@ class CollisionChecker:
         data = fcl.CollisionData(
             fcl.CollisionRequest(num_max_contacts=MAX_CONTACTS), fcl.CollisionResult()
         )
-        # python-fcl's own callback is Python too: a Ctrl-C inside it would be swallowed.
-        with signals_held():
-            self._manager.collide(seg, data, fcl.defaultCollisionCallback)
+        state = _AllContacts(data)
+        self._manager.collide(seg, state, _all_contacts)
+        if state.interrupt is not None:
+            raise state.interrupt
         hit = set()
         for c in data.result.contacts:
             for g in (c.o1, c.o2):

@@ -773,3 +773,17 @@ def test_a_ctrl_c_inside_fcls_callback_is_not_swallowed(monkeypatch) -> None:
     monkeypatch.setattr(checker, "_touches", interrupted)
     with pytest.raises(KeyboardInterrupt):
         checker._segment_touches(np.array([5.0, 50.0]), np.array([95.0, 50.0]))
+
+
+def test_a_ctrl_c_inside_the_all_contacts_callback_is_not_swallowed(monkeypatch) -> None:
+    import fcl
+
+    world = World((0, 0, 100, 100), (5, 5), (95, 95), (Circle((50, 50), 10.0),))
+    checker = checker_for(world)
+
+    def interrupted(*args: object) -> bool:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(fcl, "defaultCollisionCallback", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        checker._colliding(np.array([5.0, 50.0]), np.array([95.0, 50.0]))
