@@ -56,10 +56,15 @@ __all__ = [
     "validate_path",
 ]
 
-# z-extent H shared by every prism, in world sizes. Any value works as long as all shapes
-# share it (a segment box thinner in z than an obstacle prism lets GJK stop at a z corner);
-# one world size keeps fcl's numbers of one magnitude at any world scale.
-PRISM_HEIGHT = 1.0
+# z-extent H shared by every box prism, in world sizes. Any value works for the verdicts as
+# long as the segment box and the rectangles share it (a segment box thinner in z than an
+# obstacle prism lets GJK stop at a z corner), and relative to the world it keeps fcl's
+# numbers of one magnitude at any scale. It must be far below every obstacle's size in x
+# and y: fcl's AABB tree splits each node along its longest extent, so prisms as tall as
+# the world made it split along z, where every centre is 0, and the tree degenerated into
+# a list (2000 obstacles: every segment query called back for about 1,600 of them, 11x
+# slower plans; benchmarks/guard.py counts the callbacks).
+PRISM_HEIGHT = 1e-6
 # Thickness of the box that models a segment, in world sizes (docs/worldfile.md,
 # "Tolerances"): fcl reports every obstacle within half of it, a broad phase only; the exact
 # closed-form test then confirms or rejects each hit. 5e-9 world sizes is far above fcl's
