@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint
+.PHONY: demo test lint guard
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,3 +24,9 @@ test: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
+
+# The benchmark guard (benchmarks/guard.py): work counters and time ratios of 19 plans
+# against benchmarks/guard_baseline.json; fails a change that makes a planner several times
+# slower. CI runs it after the tests.
+guard: $(STAMP)
+	$(BIN)/python benchmarks/guard.py

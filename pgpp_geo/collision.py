@@ -49,6 +49,7 @@ from pgpp_geo.limits import MAX_SPAN, coordinate_problem, to_float, world_size
 from pgpp_geo.world import World
 
 __all__ = [
+    "CheckCounts",
     "CollisionChecker",
     "PathValidation",
     "SegmentHit",
@@ -169,6 +170,32 @@ class PathValidation:
         }
 
 
+@dataclass
+class CheckCounts:
+    """Work a checker has done since it was built: deterministic counters for benchmarks.
+
+    ``benchmarks/guard.py`` compares them per plan with committed baselines, so a change that
+    makes the same plan do several times the work fails CI on any machine, however noisy its
+    clock. Each is one integer increment on a path that costs microseconds.
+
+    Attributes
+    ----------
+    points : int
+        :meth:`CollisionChecker.point_free` calls.
+    segments : int
+        Segment queries (free, clearance, validation) that reached fcl's broad phase.
+    pairs : int
+        Candidate pairs fcl's broad phase handed back (one narrow-phase call each).
+    exact : int
+        Exact closed-form confirmations of an fcl hit.
+    """
+
+    points: int = 0
+    segments: int = 0
+    pairs: int = 0
+    exact: int = 0
+
+
 class _FirstExactHit:
     """Broad-phase state: the segment, and whether an fcl hit has been confirmed exactly."""
 
@@ -186,6 +213,7 @@ def _first_exact_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: An
     # exact test; stop the traversal at the first confirmed one. (python-fcl takes only a
     # plain function here, and hands back geometries, not the registered objects.)
     try:
+        state.checker.counts.pairs += 1
         result = fcl.CollisionResult()
         if fcl.collide(o1, o2, state.request, result) and result.contacts:
             c = result.contacts[0]
@@ -204,8 +232,9 @@ def _first_exact_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: An
 class _AllContacts:
     """Broad-phase state: python-fcl's collision data, and an interrupt kept for the caller."""
 
-    def __init__(self, data: fcl.CollisionData) -> None:
+    def __init__(self, data: fcl.CollisionData, counts: CheckCounts) -> None:
         self.data = data
+        self.counts = counts
         self.interrupt: BaseException | None = None
 
 
@@ -213,6 +242,7 @@ def _all_contacts(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: Any) 
     # python-fcl's own callback, with a Ctrl-C kept as in _first_exact_hit (the traversal
     # would swallow it).
     try:
+        state.counts.pairs += 1
         return bool(fcl.defaultCollisionCallback(o1, o2, state.data))
     except KeyboardInterrupt as exc:
         state.interrupt = exc
@@ -253,6 +283,7 @@ class CollisionChecker:
         if not (isinstance(eps, int | float) and math.isfinite(to_float(eps)) and eps > 0):
             raise GeometryError(f"eps: must be a finite number > 0, got {eps!r}")
         self.world = world
+        self.counts = CheckCounts()
         self.eps = float(eps)
         self._height = PRISM_HEIGHT * size
         self._obstacles = world.obstacles
@@ -343,6 +374,7 @@ class CollisionChecker:
         Exact (closed shapes), through the world's grid of obstacle boxes
         (:meth:`World.point_free`): the cost grows with the obstacles near ``xy``.
         """
+        self.counts.points += 1
         return self.world.point_free(xy)
 
     # -- segments ----------------------------------------------------------------------------
@@ -374,11 +406,13 @@ class CollisionChecker:
     def _touches(self, k: int, a: np.ndarray, d: np.ndarray) -> bool:
         """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets the
         closed obstacle ``k`` (closed form: ray-circle, or slabs in the rectangle's frame)."""
+        self.counts.exact += 1
         return _entry(a, d, self._obstacles[k]) is not None
 
     def _segment_touches(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether the segment ``a -> b`` (``a != b``) meets any obstacle: fcl's hits, each
         confirmed by :meth:`_touches`."""
+        self.counts.segments += 1
         state = _FirstExactHit(self, a, b - a)
         self._manager.collide(self._segment_object(a, b), state, _first_exact_hit)
         if state.interrupt is not None:
@@ -392,7 +426,8 @@ class CollisionChecker:
         data = fcl.CollisionData(
             fcl.CollisionRequest(num_max_contacts=MAX_CONTACTS), fcl.CollisionResult()
         )
-        state = _AllContacts(data)
+        self.counts.segments += 1
+        state = _AllContacts(data, self.counts)
         self._manager.collide(seg, state, _all_contacts)
         if state.interrupt is not None:
             raise state.interrupt

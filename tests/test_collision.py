@@ -787,3 +787,35 @@ def test_a_ctrl_c_inside_the_all_contacts_callback_is_not_swallowed(monkeypatch)
     monkeypatch.setattr(fcl, "defaultCollisionCallback", interrupted)
     with pytest.raises(KeyboardInterrupt):
         checker._colliding(np.array([5.0, 50.0]), np.array([95.0, 50.0]))
+
+
+def test_broad_phase_hands_back_only_the_obstacles_near_a_segment():
+    # fcl's AABB tree splits along a node's longest extent: prisms as tall as the world made
+    # it split along z (every centre 0) and hand every obstacle to every query (issue 17).
+    # Counted, not timed: a short segment among 400 obstacles meets a handful of boxes.
+    obstacles = [
+        Circle((10.0 + 20 * i, 10.0 + 20 * j), 3.0, id=f"c{i}-{j}")
+        if (i + j) % 2
+        else Rectangle((10.0 + 20 * i, 10.0 + 20 * j), (6.0, 4.0), angle=30.0, id=f"r{i}-{j}")
+        for i in range(20)
+        for j in range(20)
+    ]
+    world = World((0, 0, 400, 400), (1, 1), (399, 399), tuple(obstacles))
+    checker = CollisionChecker(world)
+    assert checker.segment_free((0.5, 20.0), (6.0, 20.0))  # between r0-0 and c0-1
+    assert not checker.segment_free((195.0, 210.0), (215.0, 210.0))  # through c10-10's row
+    assert checker.counts.segments == 2
+    assert 1 <= checker.counts.pairs <= 6
+    assert checker.counts.exact >= 1
+    checker.validate(np.array([[0.5, 20.0], [6.0, 20.0], [6.0, 25.0]]))
+    assert checker.counts.pairs <= 12
+
+
+def test_counts_count_each_kind_of_query():
+    world = World((0, 0, 10, 10), (1, 1), (9, 9), (Circle((5, 5), 1, id="c"),))
+    checker = CollisionChecker(world)
+    checker.point_free((2.0, 2.0))
+    checker.point_free((5.0, 5.0))
+    checker.segment_free((1.0, 5.0), (9.0, 5.0))
+    assert (checker.counts.points, checker.counts.segments) == (2, 1)
+    assert (checker.counts.pairs, checker.counts.exact) == (1, 1)
