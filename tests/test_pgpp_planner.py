@@ -391,3 +391,43 @@ def test_a_world_that_has_planned_pickles_without_its_caches():
     copy = pickle.loads(pickle.dumps(world))
     assert copy == world and "_collision_checker" not in copy.__dict__
     np.testing.assert_array_equal(plan_pgpp(copy, seed=2).path, first.path)
+
+
+def test_default_wakes_dormant_buds_where_the_papers_plant_gives_up():
+    # A fresh world (issue 17) where every bud of the paper's plant dies on seed 1.
+    from pgpp_geo.worldgen import random_world
+
+    world = random_world((130, 90), 11, 503)
+    stop = plan_pgpp(world, seed=1, exhausted_rule="stop")
+    assert stop.status is PlanStatus.NO_LIVE_BUDS
+    default = plan_pgpp(world, seed=1)
+    assert default.status is PlanStatus.SOLVED and default.valid
+    assert PGPPParams().exhausted_rule == "resprout"
+    assert PGPPParams.preset("paper").exhausted_rule == "stop"
+
+
+def test_dormant_buds_leave_a_plan_the_papers_rule_solves_unchanged(circles1):
+    for seed in range(5):
+        stop = plan_pgpp(circles1, seed=seed, exhausted_rule="stop")
+        default = plan_pgpp(circles1, seed=seed)
+        assert stop.status is PlanStatus.SOLVED
+        assert np.array_equal(stop.path, default.path)
+        assert (stop.iterations, stop.cell_divisions) == (
+            default.iterations,
+            default.cell_divisions,
+        )
+
+
+@pytest.mark.parametrize(
+    ("shape", "given", "budget"),
+    [((131, 91), None, 500), ((1001, 1001), None, 4004), ((1001, 1001), 7, 7)],
+)
+def test_iteration_budget_grows_with_the_grid_unless_given(shape, given, budget):
+    assert PGPPParams(max_iterations=given).iteration_budget(shape) == budget
+
+
+def test_the_budget_in_use_is_recorded_and_holds(circles1):
+    result = plan_pgpp(circles1, seed=1, max_iterations=3)
+    assert result.status is PlanStatus.ITERATION_LIMIT
+    assert result.iterations == 3 and result.extra["iteration_budget"] == 3
+    assert plan_pgpp(circles1, seed=1).extra["iteration_budget"] == 500

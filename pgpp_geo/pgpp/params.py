@@ -14,6 +14,10 @@ from pgpp_geo.text import shown
 
 __all__ = ["CELL_SIZE_NAMES", "PRESETS", "PGPPParams"]
 
+# The least default iteration budget (PGPPParams.iteration_budget): the paper's maps on a
+# unit grid take 24-66 iterations.
+DEFAULT_MIN_ITERATIONS = 500
+
 # Named resolutions: chosen from the world, or the paper's grid of one world unit.
 CELL_SIZE_NAMES = ("auto", "unit")
 
@@ -21,13 +25,16 @@ CELL_SIZE_NAMES = ("auto", "unit")
 # "Presets", gives every value's reason).
 PRESETS: dict[str, dict[str, Any]] = {
     # The most literal reading that reproduces the paper's tables: the cell chain of Step 6,
-    # Eq. 10's raw sums, and the paper's maps on a grid of half a map unit.
+    # Eq. 10's raw sums, the paper's maps on a grid of half a map unit, and a plant that
+    # stops when its last bud dies.
     "paper": {
         "path_output": "cells",
         "sector_weighting": "count",
         "cell_size": 0.5,
+        "exhausted_rule": "stop",
     },
-    # This package's defaults: chords between growth points, area-weighted sectors.
+    # This package's defaults: chords between growth points, area-weighted sectors, dormant
+    # buds that wake when the last bud dies (complete on the grid).
     "default": {},
     # Beyond the paper: never gives up while the plant borders unexplored space, and pulls
     # its path taut against the exact shapes.
@@ -84,13 +91,15 @@ class PGPPParams:
     sector_weighting: Literal["area", "count"] = "area"  # Eq. 10 sums per sector area, or raw
     # step 6 polyline: the cell chain, chords between growth points, or those pulled taut
     path_output: Literal["growth_points", "cells", "taut"] = "growth_points"
-    max_iterations: int = 500  # iteration budget; the plan then ends with ITERATION_LIMIT
+    # iteration budget, then ITERATION_LIMIT; None: grows with the grid (iteration_budget)
+    max_iterations: int | None = None
+    # every bud dead, light not reached: stop (the paper's plant, preset "paper"), or wake
+    # dormant buds on the plant cells nearest the light that still border free cells, so the
+    # search is complete on the grid (beyond the paper; docs/algorithm.md, "Dormant buds")
+    exhausted_rule: Literal["stop", "resprout"] = "resprout"
     # --- beyond the paper (off by default) ---
     shortcut: bool = False  # shorten the output path with exactly checked straight shortcuts
     stuck_rule: Literal["die", "slide"] = "die"  # Fig. 5c: a blocked bud dies, or slides on
-    # every bud dead, light not reached: stop (the paper), or wake dormant buds on the plant
-    # cells nearest the light that still border free cells (docs/algorithm.md)
-    exhausted_rule: Literal["stop", "resprout"] = "stop"
     preset_name: str = "default"  # the preset these values started from (PGPPParams.preset)
 
     def __post_init__(self) -> None:
@@ -126,11 +135,12 @@ class PGPPParams:
         )
         self._check("branch_top_sectors", 1 <= self.branch_top_sectors <= 12, "must be in [1, 12]")
         # At most MAX_COUNT: the kernel counts in int64 (2**63 failed numba's typing).
-        self._check(
-            "max_iterations",
-            1 <= self.max_iterations <= MAX_COUNT,
-            f"must be in [1, {MAX_COUNT}]",
-        )
+        if self.max_iterations is not None:
+            self._check(
+                "max_iterations",
+                1 <= self.max_iterations <= MAX_COUNT,
+                f"must be in [1, {MAX_COUNT}]",
+            )
         if self.max_growth_rate is not None:
             self._check("max_growth_rate", self.max_growth_rate > 0, "must be > 0")
         if self.goal_tolerance is not None:
@@ -203,7 +213,7 @@ class PGPPParams:
             value, kind = getattr(self, f.name), str(f.type)
             if value is None and kind.endswith("| None"):
                 continue
-            if kind == "int":
+            if kind in ("int", "int | None"):
                 ok, what = isinstance(value, Integral) and not isinstance(value, bool), "an int"
             elif kind.startswith("float"):
                 ok = isinstance(value, Real) and not isinstance(value, bool)
@@ -231,6 +241,20 @@ class PGPPParams:
         if self.max_growth_rate is not None:
             return self.max_growth_rate
         return self.rate_rise_slope * self.best_auxin + self.rate_rise_intercept
+
+    def iteration_budget(self, grid_shape: tuple[int, int]) -> int:
+        """Iterations a plan may take on a grid of ``grid_shape`` (columns, rows) cells.
+
+        ``max_iterations`` when given; otherwise ``max(500, 2 * (columns + rows))``. A bud
+        grows at least one cell an iteration, so a route across the grid takes about its
+        length in cells at the slowest; a budget fixed at 500 cut large worlds short (1000
+        x 1000 cells: 384-469 iterations on fresh 10000 x 10000 worlds), and one as big as
+        the free cells would let a hopeless plan run for hours. Twice the half-perimeter
+        leaves room for a route that winds round obstacles and for dormant buds' detours.
+        """
+        if self.max_iterations is not None:
+            return int(self.max_iterations)
+        return max(DEFAULT_MIN_ITERATIONS, 2 * (int(grid_shape[0]) + int(grid_shape[1])))
 
     def reach_tolerance(self, cell_size: float) -> float:
         """Distance (world units) from a cell centre to the goal that reaches the light."""

@@ -171,6 +171,7 @@ class _Growth:
         self.cell_size = resolve_cell_size(world, params)
         self.raster = raster_for(world, self.cell_size, params.raster_mode)
         self.tolerance = params.reach_tolerance(self.cell_size)
+        self.budget = params.iteration_budget(self.raster.shape)
         self.reach = int(np.abs(disk_offsets(params.reference_radius)).max(initial=0))
         self.plant: Plant | None = None  # until the seed germinates
         self.iterations = 0
@@ -223,6 +224,7 @@ class _Growth:
                 "extra": {
                     "plant_cells": len(plant) if plant is not None else 0,
                     "cell_size": self.cell_size,
+                    "iteration_budget": self.budget,
                     "preset": self.params.preset_name,
                     "params": dataclasses.asdict(self.params),
                 },
@@ -310,7 +312,7 @@ class _Growth:
         stepwise = self.recorder is not None or p.shadow_model != "exact"
         given = None
         while True:
-            left = p.max_iterations - int(plant.counts[kernel.C_ITERATIONS])
+            left = self.budget - int(plant.counts[kernel.C_ITERATIONS])
             if left <= 0:
                 live = plant.bud_alive.any()
                 return (PlanStatus.ITERATION_LIMIT if live else PlanStatus.NO_LIVE_BUDS), None
