@@ -62,6 +62,13 @@ _COUNT_SLACK = 1e-9
 # Obstacles tested together in one broadcast: bounds the (k, tile, tile) temporaries.
 _OBSTACLE_CHUNK = 64
 
+# Cells of one vectorised step of _compute_block (obstacles x their windows): about 10 MB
+# of temporaries.
+_BLOCK_CELLS = 2**18
+# _fill_dense rasterises a batch of at least this many tiles obstacle by obstacle
+# (_compute_block) when they fill at least half of their bounding block of tiles.
+_BLOCK_MIN_TILES = 16
+
 _MODES = ("center", "conservative")
 
 # cell_size="auto" (auto_cell_size): at least this many cells along the longer side (100 to
@@ -342,13 +349,28 @@ class Raster:
     # ----------------------------------------------------------------- tile store
 
     def _fill_dense(self, tiles: np.ndarray) -> None:
-        """Rasterise the not yet computed ones of ``tiles`` (k, 2) into the flat array."""
-        assert self._grid is not None
+        """Rasterise the not yet computed ones of ``tiles`` (k, 2) into the flat array.
+
+        Many tiles at once (a whole grid, for :func:`connects`) go obstacle by obstacle
+        (:meth:`_compute_block`): 1024 tiles of a 1000 x 1000 grid with 2000 obstacles took
+        0.4 s tile by tile, each tile testing every cell against each obstacle near it.
+        """
+        grid = self._grid
+        assert grid is not None
         t = self.tile_size
-        for ti, tj in tiles.tolist():
-            block = self._grid[ti * t : ti * t + t, tj * t : tj * t + t]
-            if block[0, 0] < 0:
-                block[...] = self._compute_tile(ti, tj)
+        todo = [(ti, tj) for ti, tj in tiles.tolist() if grid[ti * t, tj * t] < 0]
+        if len(todo) >= _BLOCK_MIN_TILES:
+            lo, hi = np.min(todo, axis=0), np.max(todo, axis=0)
+            span = hi - lo + 1
+            if 2 * len(todo) >= span[0] * span[1]:
+                block = self._compute_block(lo[0] * t, lo[1] * t, span[0] * t, span[1] * t)
+                for ti, tj in todo:
+                    a, b = (ti - lo[0]) * t, (tj - lo[1]) * t
+                    grid[ti * t : ti * t + t, tj * t : tj * t + t] = block[a : a + t, b : b + t]
+                self._tiles_computed += len(todo)
+                return
+        for ti, tj in todo:
+            grid[ti * t : ti * t + t, tj * t : tj * t + t] = self._compute_tile(ti, tj)
 
     def _tile(self, ti: int, tj: int) -> np.ndarray:
         """Tile ``(ti, tj)`` from the dict store, rasterised on first use: (t, t) bool."""
@@ -367,6 +389,88 @@ class Raster:
         keys, inverse = np.unique(ti * self._tiles_shape[1] + tj, return_inverse=True)
         stack = np.stack([self._tile(*divmod(int(k), self._tiles_shape[1])) for k in keys])
         return stack[inverse, i - ti * t, j - tj * t]
+
+    def _cell_span(
+        self, low: np.ndarray, high: np.ndarray, origin: float, start: int, n: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per obstacle, the cells ``start .. start + n - 1`` along one axis whose test
+        square may meet the interval ``[low, high]`` (one cell of slack each side: the exact
+        test decides); an empty span has ``lo > hi``. (k,) int64 each."""
+        s, h = self.cell_size, self._half
+        lo = np.clip(np.floor((low - h - origin) / s) - 1, start, start + n)
+        hi = np.clip(np.ceil((high + h - origin) / s) + 1, start - 1, start + n - 1)
+        return lo.astype(np.int64), hi.astype(np.int64)
+
+    def _compute_block(self, i0: int, j0: int, ni: int, nj: int) -> np.ndarray:
+        """Rasterise cells ``i0 <= i < i0 + ni``, ``j0 <= j < j0 + nj``: (ni, nj) bool.
+
+        The tests of :meth:`_compute_tile`, written the same way cell for cell (so the same
+        bits), but each obstacle meets only the cells of its own bounding box, in batches of
+        obstacles of similar window sizes (sorted by area, at most :data:`_BLOCK_CELLS`
+        cells a batch; a window larger than that goes in strips of rows).
+        """
+        s, h = self.cell_size, self._half
+        ox, oy = self._origin
+        out = np.zeros((ni, nj), dtype=bool)
+        for is_circle, bounds in ((True, self._circ_bounds), (False, self._rect_bounds)):
+            lo_i, hi_i = self._cell_span(bounds[:, 0], bounds[:, 2], ox, i0, ni)
+            lo_j, hi_j = self._cell_span(bounds[:, 1], bounds[:, 3], oy, j0, nj)
+            keep = np.flatnonzero((lo_i <= hi_i) & (lo_j <= hi_j))
+            width_j = hi_j[keep] - lo_j[keep] + 1
+            rows = np.maximum(1, _BLOCK_CELLS // width_j)  # rows of a strip
+            pieces = -(-(hi_i[keep] - lo_i[keep] + 1) // rows)
+            obs = np.repeat(keep, pieces)
+            first = np.repeat(np.cumsum(pieces) - pieces, pieces)
+            p_lo = lo_i[obs] + (np.arange(len(obs)) - first) * np.repeat(rows, pieces)
+            p_hi = np.minimum(p_lo + np.repeat(rows, pieces) - 1, hi_i[obs])
+            order = np.argsort((p_hi - p_lo + 1) * (hi_j[obs] - lo_j[obs] + 1), kind="stable")
+            obs, p_lo, p_hi = obs[order], p_lo[order], p_hi[order]
+            w_all, h_all = p_hi - p_lo + 1, hi_j[obs] - lo_j[obs] + 1
+            start = 0
+            while start < len(obs):
+                # Grow the batch while it stays within the cell budget (sorted by area, the
+                # last piece has the largest window).
+                stop = start + 1
+                while (
+                    stop < len(obs)
+                    and (stop + 1 - start) * w_all[start : stop + 1].max()
+                    * h_all[start : stop + 1].max() <= _BLOCK_CELLS
+                ):  # fmt: skip
+                    stop += 1
+                sel = obs[start:stop]
+                ii = p_lo[start:stop, None] + np.arange(w_all[start:stop].max())
+                jj = lo_j[sel, None] + np.arange(h_all[start:stop].max())
+                valid = (ii <= p_hi[start:stop, None])[:, :, None] & (jj <= hi_j[sel, None])[
+                    :, None, :
+                ]
+                xs = ox + ii * s
+                ys = oy + jj * s
+                x_lo, x_hi = (xs - h)[:, :, None], (xs + h)[:, :, None]
+                y_lo, y_hi = (ys - h)[:, None, :], (ys + h)[:, None, :]
+                if is_circle:
+                    cx = self._circ_center[sel, 0][:, None, None]
+                    cy = self._circ_center[sel, 1][:, None, None]
+                    dx = np.clip(cx, x_lo, x_hi) - cx
+                    dy = np.clip(cy, y_lo, y_hi) - cy
+                    hit = dx * dx + dy * dy <= self._circ_r2[sel][:, None, None]
+                else:
+                    b = self._rect_bounds[sel][:, :, None, None]
+                    hit = (
+                        (x_hi >= b[:, 0]) & (x_lo <= b[:, 2]) & (y_hi >= b[:, 1])
+                        & (y_lo <= b[:, 3])
+                    )  # fmt: skip
+                    x_mid, y_mid = xs[:, :, None], ys[:, None, :]
+                    for e in range(4):
+                        ax = self._rect_start[sel, e, 0][:, None, None]
+                        ay = self._rect_start[sel, e, 1][:, None, None]
+                        ex = self._rect_edge[sel, e, 0][:, None, None]
+                        ey = self._rect_edge[sel, e, 1][:, None, None]
+                        reach = h * self._rect_reach[sel, e][:, None, None]
+                        hit &= ex * (y_mid - ay) - ey * (x_mid - ax) + reach >= 0
+                k, a, c = np.nonzero(hit & valid)
+                out[ii[k, a] - i0, jj[k, c] - j0] = True
+                start = stop
+        return out
 
     def _compute_tile(self, ti: int, tj: int) -> np.ndarray:
         """Rasterise tile ``(ti, tj)``: (t, t) bool (cells past the grid edge are never read)."""
@@ -450,12 +554,15 @@ def obstacle_gaps(world: World) -> np.ndarray:
     ]
     if len(near) < 2:
         return np.empty(0)
-    shapes = [
-        shapely.Point(o.center).buffer(o.radius, quad_segs=4)
-        if isinstance(o, Circle)
-        else o.to_shapely()
-        for o in near
-    ]
+    is_circle = np.array([isinstance(o, Circle) for o in near])
+    shapes = np.empty(len(near), dtype=object)
+    circles = [o for o in near if isinstance(o, Circle)]
+    rects = [o for o in near if not isinstance(o, Circle)]
+    if circles:
+        centres = shapely.points([o.center for o in circles])
+        shapes[is_circle] = shapely.buffer(centres, [o.radius for o in circles], quad_segs=4)
+    if rects:
+        shapes[~is_circle] = shapely.polygons(np.array([o.corners for o in rects]))
     _, gaps = shapely.STRtree(shapes).query_nearest(shapes, exclusive=True, return_distance=True)
     return gaps[gaps > 0]
 

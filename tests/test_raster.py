@@ -10,6 +10,7 @@ import pytest
 import shapely
 
 from pgpp_geo import Circle, ParameterError, Rectangle, World
+from pgpp_geo import raster as raster_module
 from pgpp_geo.raster import Raster
 
 
@@ -251,3 +252,38 @@ def test_obstacles_outside_the_bounds_do_not_choose_the_grid() -> None:
     np.testing.assert_array_equal(obstacle_gaps(crowded), obstacle_gaps(plain))
     assert len(obstacle_gaps(plain)) == len(inside) + 1
     assert auto_cell_size(crowded) == auto_cell_size(plain)
+
+
+def _tile_by_tile(raster: Raster) -> np.ndarray:
+    nx, ny = raster.shape
+    t = raster.tile_size
+    rows = [[raster._compute_tile(a, b) for b in range(-(-ny // t))] for a in range(-(-nx // t))]
+    return np.block(rows)[:nx, :ny]
+
+
+@pytest.mark.parametrize("budget", [None, 3000])
+@pytest.mark.parametrize("mode", ["conservative", "center"])
+@pytest.mark.parametrize("seed", range(4))
+def test_block_rasterisation_equals_tile_by_tile_bit_for_bit(mode, seed, budget, monkeypatch):
+    # The whole-grid path (obstacle by obstacle) must give the tiles' verdicts exactly,
+    # obstacles cut by the border, rotated, tiny and huge alike; a small cell budget
+    # splits every window into strips of rows.
+    if budget is not None:
+        monkeypatch.setattr(raster_module, "_BLOCK_CELLS", budget)
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for _ in range(int(rng.integers(1, 40))):
+        centre = tuple(rng.uniform(-30, 160, 2))
+        if rng.random() < 0.5:
+            obstacles.append(Circle(centre, float(rng.choice([0.05, 3.0, 40.0, 300.0]))))
+        else:
+            size = tuple(rng.choice([0.05, 4.0, 60.0, 500.0], 2))
+            obstacles.append(Rectangle(centre, size, angle=float(rng.uniform(0, 360))))
+    world = World((0, 0, 130, 90), (-1e3, 0), (0, 0), tuple(obstacles))
+    for cell in (1.0, 0.37):
+        raster = Raster(world, cell, mode)
+        nx, ny = raster.shape
+        reference = _tile_by_tile(raster)
+        assert np.array_equal(raster._compute_block(0, 0, nx, ny), reference)
+        assert np.array_equal(raster._compute_block(5, 3, nx - 9, ny - 4), reference[5:-4, 3:-1])
+        assert np.array_equal(Raster(world, cell, mode).dense(), reference)
