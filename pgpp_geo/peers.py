@@ -1,14 +1,27 @@
 """OMPL planners (RRTConnect + path simplifier, BIT*) behind the common planner interface.
 
 The state space is a ``RealVectorStateSpace(2)`` over the world's bounds. OMPL asks two
-questions, and both are answered by the same exact fcl model that validates every result:
-"is this point free?" (``checker_for(world).point_free``) and "is this segment free?"
-(a Python subclass of ``ompl.base.MotionValidator`` calling ``segment_free``), so OMPL
-never interpolates states along a motion and no resolution setting is involved. Both
-questions go through spatial indexes (the world's grid of obstacle boxes, fcl's broad-phase
-tree), so they cost about the same at 10 obstacles as at 2000 (benchmarks/bench_checks.py).
-The final path is still checked by :func:`~pgpp_geo.result.validated_result` like every
-planner's.
+questions, one state or one motion per call from C++, and both are answered exactly by the
+plain-Python tests of :mod:`pgpp_geo.bucket_grid` over a bucket grid of the obstacles:
+"is this point free?" (``point_free``, handed to OMPL as the validity checker itself, which
+reads the state's coordinates) and "is this segment free?" (a Python subclass of
+``ompl.base.MotionValidator`` calling ``segment_free``), so OMPL never interpolates states
+along a motion and no resolution setting is involved. Their verdicts are those of
+:meth:`World.point_free` and of validation's exact kernels (the segment test was the fcl
+checker's ``segment_free`` until issue 17: the same verdicts, so the same paths for the same
+seed, checked on 97 plans of every family; six to eight times faster a query, since fcl's
+Python bindings cost a segment object and a Python callback per broad-phase pair). Both
+cost about the same at 10 obstacles as at 2000. The final path is still checked by
+:func:`~pgpp_geo.result.validated_result` like every planner's.
+
+The wiring against the yardstick of issue 17 (benchmarks/peer_wiring.py: a bucket-grid
+point checker and OMPL's discrete motion checks at a quarter of the smallest obstacle, the
+way a careful Python user wires it): the exact segment test is cheaper than the discrete
+checks of one motion (a valid motion of RRTConnect's default range is hundreds of states,
+against a few cells and the obstacles in them), and never clips an obstacle between two
+checked states, which the discrete wiring did on 20-53 % of the runs (the simplified path
+runs tangent to obstacles). docs/benchmarks.md, "The peer's wiring", has the table
+(benchmarks/bench_peer.py).
 
 OMPL draws its random numbers from one global generator: each plan calls
 ``ompl.util.RNG.setSeed`` first. OMPL rejects the seed 0, so the seed given to OMPL is
@@ -35,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.baselines.common import check_positive
-from pgpp_geo.collision import checker_for
+from pgpp_geo.bucket_grid import bucket_checks_for
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.limits import check_int
@@ -100,16 +113,17 @@ def _plan(
 
     def search(active: Recorder | None) -> Outcome:
         t0 = time.perf_counter()
-        checker = checker_for(world)
-        checks = [0]
+        checks = bucket_checks_for(world)
+        segment_free = checks.segment_free
+        motions = [0]
 
         # ompl's classes come from a runtime import: a base the checker cannot see.
-        class FclMotionValidator(ob.MotionValidator):  # type: ignore[name-defined]
-            """A motion is valid when its straight segment is free (exact fcl test)."""
+        class ExactMotionValidator(ob.MotionValidator):  # type: ignore[name-defined]
+            """A motion is valid when its straight segment is free (the exact test)."""
 
             def checkMotion(self, a: Any, b: Any, *last_valid: Any) -> bool:
-                checks[0] += 1
-                return checker.segment_free((a[0], a[1]), (b[0], b[1]))
+                motions[0] += 1
+                return segment_free(a, b)
 
         previous_level = ou.getLogLevel()
         ou.setLogLevel(ou.LOG_NONE)  # OMPL logs to stdout; it also warns on every re-seed
@@ -125,12 +139,12 @@ def _plan(
             space.setBounds(bounds)
             ss = og.SimpleSetup(space)
             si = ss.getSpaceInformation()
-            ss.setStateValidityChecker(lambda s: checker.point_free((s[0], s[1])))
+            ss.setStateValidityChecker(checks.point_free)  # takes the state itself
             # Built on a spare SpaceInformation: the validator keeps its constructor argument
             # alive, and ``si`` keeps its validator, so passing ``si`` makes a cycle through
             # C++ that Python's collector cannot break (every plan would leak). It never
             # reads it.
-            validator = FclMotionValidator(ob.SpaceInformation(space))
+            validator = ExactMotionValidator(ob.SpaceInformation(space))
             si.setMotionValidator(validator)
             start, goal = space.allocState(), space.allocState()
             start[0], start[1] = world.start
@@ -144,12 +158,12 @@ def _plan(
             stop = ob.timedPlannerTerminationCondition(float(time_limit))
             if max_iterations is not None:
                 budget = ob.PlannerTerminationCondition(
-                    lambda: iteration_count(planner, checks[0]) >= max_iterations
+                    lambda: iteration_count(planner, motions[0]) >= max_iterations
                 )
                 stop = ob.plannerOrTerminationCondition(stop, budget)
             ompl_status = ss.solve(stop)
             solve_time = time.perf_counter() - t0
-            planner_checks = checks[0]
+            planner_checks = motions[0]
             iterations = iteration_count(planner, planner_checks)
             path = None
             simplify_time = 0.0

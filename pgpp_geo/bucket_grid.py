@@ -1,0 +1,297 @@
+"""Exact point and segment tests in plain Python, one query at a time, for callers such as OMPL.
+
+OMPL (:mod:`pgpp_geo.peers`) asks from C++ about one state or one motion per call, so the
+cost of a query is the cost of a Python call: numpy's per-call overhead (microseconds for a
+(1, 2) array) and fcl's (building a segment object, one Python callback per broad-phase
+pair) dominate it. The tests here are plain float arithmetic over a bucket grid of the
+obstacles: a :class:`~pgpp_geo.world.BoxGrid` over their bounding boxes, padded by
+:func:`~pgpp_geo.exact.box_slack`, whose cells hold each obstacle's parameters as tuples of
+floats, split into circles and rectangles so the inner loops do not branch on the kind.
+
+The verdicts are those of the package's exact tests, not approximations of them:
+
+- a point is free as :meth:`World.point_free` says (closed shapes, closed bounds);
+- a segment is free as :meth:`CollisionChecker.segment_free
+  <pgpp_geo.collision.CollisionChecker.segment_free>` and validation say: both ends in the
+  bounds, and no obstacle for which the exact kernels :func:`~pgpp_geo.exact.circle_entry` /
+  :func:`~pgpp_geo.exact.rectangle_entry` find an entry.
+
+The plain-float test of an obstacle is a filter around those: it decides alone when the
+query is farther than a margin (:func:`~pgpp_geo.exact.box_slack` of the world's
+coordinates, about 1e-9 of them) from the obstacle's boundary, on either side, since both
+computations are within a few ulps of the truth; a query within the margin goes to the
+package's own test. A segment visits the cells it crosses column by column (the rows of
+its extent within each column's slab, widened by the margin), so its cost grows with its
+length in cells and the obstacles met there, not with the obstacle count.
+
+Examples
+--------
+>>> from pgpp_geo import Circle, World
+>>> world = World((0, 0, 10, 10), (1, 1), (9, 9), (Circle((5, 5), 1),))
+>>> checks = bucket_checks_for(world)
+>>> checks.point_free((5, 6)), checks.point_free((5, 6.5))
+(False, True)
+>>> checks.segment_free((1, 3.5), (9, 3.5)), checks.segment_free((1, 4), (9, 4))  # touches
+(True, False)
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry
+from pgpp_geo.geometry import Circle, Obstacle
+from pgpp_geo.world import BoxGrid, World
+
+__all__ = ["BucketChecks", "bucket_checks_for"]
+
+# Anything indexable as p[0], p[1]: a tuple, a (2,) array, an OMPL state.
+Point = Sequence[float]
+
+
+class BucketChecks:
+    """Exact point and segment tests of one world, as plain-Python closures.
+
+    Parameters
+    ----------
+    world : World
+
+    Attributes
+    ----------
+    point_free : callable (p) -> bool
+        Whether the point ``p`` (``p[0], p[1]``: a (2,) float sequence, array or OMPL
+        state) is in the closed bounds and in no obstacle: :meth:`World.point_free`'s answer.
+    segment_free : callable (a, b) -> bool
+        Whether the closed segment ``a -> b`` (each as ``p`` above) stays in the bounds and
+        meets no obstacle: :meth:`CollisionChecker.segment_free
+        <pgpp_geo.collision.CollisionChecker.segment_free>`'s answer.
+    grid : BoxGrid
+        The cells (over the world's bounds) of the obstacles' padded boxes.
+    margin : float
+        Distance from a boundary within which the package's own test decides.
+
+    Notes
+    -----
+    The tests are closures over local variables rather than methods: OMPL calls them
+    hundreds of thousands of times a plan, and attribute look-ups cost about a seventh of a
+    point test (measured with benchmarks/peer_wiring.py's checker).
+    """
+
+    def __init__(self, world: World) -> None:
+        obstacles = world.obstacles
+        xmin, ymin, xmax, ymax = world.bounds
+        boxes = np.array([o.bounds for o in obstacles], dtype=float).reshape(-1, 4)
+        margin = box_slack(*world.bounds, *boxes.ravel().tolist())
+        self.margin = margin
+        self.grid = grid = BoxGrid(
+            boxes + np.array([-margin, -margin, margin, margin]), world.bounds
+        )
+        # Per obstacle, the floats of its plain test and the obstacle itself (for the exact
+        # kernel): circles (cx, cy, (r + m)^2, (r - m)^2 or -1, r^2, o), rectangles (cx, cy,
+        # cos, sin, hx, hy, o); each cell's circles and rectangles as two tuples of those, cut
+        # from the grid's CSR arrays kind by kind.
+        params: list[tuple[Any, ...]] = []
+        for o in obstacles:
+            cx, cy = o.center
+            if isinstance(o, Circle):
+                r = o.radius
+                inner2 = (r - margin) ** 2 if r > margin else -1.0
+                params.append((cx, cy, (r + margin) ** 2, inner2, r**2, o))
+            else:
+                t = math.radians(o.angle)  # Rectangle.axes's own cos and sin
+                params.append((cx, cy, math.cos(t), math.sin(t), o.size[0] / 2, o.size[1] / 2, o))
+        is_circle = np.array([isinstance(o, Circle) for o in obstacles], dtype=bool)
+
+        def per_cell(kind: np.ndarray) -> list[tuple[tuple[Any, ...], ...]]:
+            chosen = kind[grid.items]
+            items = grid.items[chosen].tolist()
+            starts = np.concatenate(([0], np.cumsum(chosen)))[grid.starts].tolist()
+            entries = [params[k] for k in items]
+            return [tuple(entries[s:e]) for s, e in itertools.pairwise(starts)]
+
+        circle_cells = per_cell(is_circle)
+        rect_cells = per_cell(~is_circle)
+        x0, y0, cell, nx, ny = grid.x0, grid.y0, grid.cell, grid.nx, grid.ny
+        last_x, last_y = nx - 1, ny - 1
+        exact_point = world.point_free
+        # math.floor, not int(): int is a type and its call the slow path (1.2x a point
+        # test, benchmarks/peer_wiring.py); the same cells for the coordinates in the bounds.
+        floor = math.floor
+
+        def point_free(p: Point) -> bool:
+            x = p[0]
+            y = p[1]
+            if not (xmin <= x <= xmax and ymin <= y <= ymax):
+                return False
+            # BoxGrid.cell_of, written out: a call costs as much as the rest of a free point.
+            ix = floor((x - x0) / cell)
+            iy = floor((y - y0) / cell)
+            c = (ix if ix < last_x else last_x) * ny + (iy if iy < last_y else last_y)
+            for cx, cy, _, _, r2, _ in circle_cells[c]:
+                dx = x - cx
+                dy = y - cy
+                # in_disk's arithmetic (World.point_free's): the same answer, no margin needed.
+                if dx * dx + dy * dy <= r2:
+                    return False
+            for cx, cy, cs, sn, hx, hy, _ in rect_cells[c]:
+                dx = x - cx
+                dy = y - cy
+                lx = abs(dx * cs + dy * sn)
+                ly = abs(dy * cs - dx * sn)
+                if lx > hx + margin or ly > hy + margin:
+                    continue
+                if lx < hx - margin and ly < hy - margin:
+                    return False
+                # Within rounding of the boundary, where World rounds its own way.
+                return bool(exact_point((x, y)))
+            return True
+
+        def exact_hit(ax: float, ay: float, dx: float, dy: float, o: Obstacle) -> bool:
+            # The package's kernels on validation's operands (a, b - a), for a segment
+            # within the margin of the obstacle's boundary.
+            a, d = np.array((ax, ay)), np.array((dx, dy))
+            if isinstance(o, Circle):
+                return circle_entry(a, d, o.center, o.radius) is not None
+            half = (o.size[0] / 2, o.size[1] / 2)
+            return rectangle_entry(a, d, o.center, o.axes, half) is not None
+
+        def segment_free(a: Point, b: Point) -> bool:
+            ax = a[0]
+            ay = a[1]
+            bx = b[0]
+            by = b[1]
+            # The bounds are convex: the segment stays inside iff both ends do.
+            if not (
+                xmin <= ax <= xmax
+                and ymin <= ay <= ymax
+                and xmin <= bx <= xmax
+                and ymin <= by <= ymax
+            ):
+                return False
+            dx = bx - ax
+            dy = by - ay
+            dd = dx * dx + dy * dy
+            if dd == 0.0:
+                return point_free((ax, ay))
+            # Columns from the end with the smaller x; in each, the rows the segment's slab
+            # of x covers, everything widened by the margin so rounding never skips a cell.
+            # (One function, clamps written out: a call per cell cost a third of the test.)
+            if dx >= 0.0:
+                sx, sy, ex, step_x, step_y = ax, ay, bx, dx, dy
+            else:
+                sx, sy, ex, step_x, step_y = bx, by, ax, -dx, -dy
+            first = floor((sx - margin - x0) / cell)
+            first = 0 if first < 0 else (last_x if first > last_x else first)
+            last = floor((ex + margin - x0) / cell)
+            last = last_x if last > last_x else last
+            for col in range(first, last + 1):
+                if step_x == 0.0 or first == last:
+                    t0, t1 = 0.0, 1.0
+                else:
+                    t0 = 0.0 if col == first else (x0 + col * cell - margin - sx) / step_x
+                    t1 = 1.0 if col == last else (x0 + (col + 1) * cell + margin - sx) / step_x
+                    t0 = 0.0 if t0 < 0.0 else t0
+                    t1 = 1.0 if t1 > 1.0 else t1
+                y_lo = sy + t0 * step_y
+                y_hi = sy + t1 * step_y
+                if y_lo > y_hi:
+                    y_lo, y_hi = y_hi, y_lo
+                row_lo = floor((y_lo - margin - y0) / cell)
+                row_lo = 0 if row_lo < 0 else (last_y if row_lo > last_y else row_lo)
+                row_hi = floor((y_hi + margin - y0) / cell)
+                row_hi = last_y if row_hi > last_y else row_hi
+                base = col * ny
+                for c in range(base + row_lo, base + row_hi + 1):
+                    for cx, cy, outer2, inner2, _, o in circle_cells[c]:
+                        fx = ax - cx
+                        fy = ay - cy
+                        t = -(fx * dx + fy * dy) / dd  # the segment's point nearest the centre
+                        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+                        gx = fx + t * dx
+                        gy = fy + t * dy
+                        g2 = gx * gx + gy * gy
+                        if g2 > outer2:
+                            continue
+                        if g2 < inner2 or exact_hit(ax, ay, dx, dy, o):
+                            return False
+                    for cx, cy, cs, sn, hx, hy, o in rect_cells[c]:
+                        fx = ax - cx
+                        fy = ay - cy
+                        # Start and direction in the rectangle's frame, then slabs.
+                        px = fx * cs + fy * sn
+                        py = fy * cs - fx * sn
+                        qx = dx * cs + dy * sn
+                        qy = dy * cs - dx * sn
+                        # The slabs of the box grown by the margin, written out (the
+                        # common case: most candidates are missed).
+                        gx = hx + margin
+                        gy = hy + margin
+                        if qx == 0.0:
+                            if abs(px) > gx:
+                                continue
+                            t0, t1 = 0.0, 1.0
+                        else:
+                            t0 = (-gx - px) / qx
+                            t1 = (gx - px) / qx
+                            if t0 > t1:
+                                t0, t1 = t1, t0
+                            t0 = 0.0 if t0 < 0.0 else t0
+                            t1 = 1.0 if t1 > 1.0 else t1
+                            if t0 > t1:
+                                continue
+                        if qy == 0.0:
+                            if abs(py) > gy:
+                                continue
+                        else:
+                            ta = (-gy - py) / qy
+                            tb = (gy - py) / qy
+                            if ta > tb:
+                                ta, tb = tb, ta
+                            if (t0 if t0 > ta else ta) > (t1 if t1 < tb else tb):
+                                continue
+                        if (
+                            hx > margin
+                            and hy > margin
+                            and _slabs(px, py, qx, qy, hx - margin, hy - margin)
+                        ) or exact_hit(ax, ay, dx, dy, o):
+                            return False
+            return True
+
+        self.point_free: Callable[[Point], bool] = point_free
+        self.segment_free: Callable[[Point, Point], bool] = segment_free
+
+
+def _slabs(px: float, py: float, qx: float, qy: float, hx: float, hy: float) -> bool:
+    """Whether ``p + t q``, t in [0, 1], meets the closed box ``|x| <= hx, |y| <= hy``."""
+    t0, t1 = 0.0, 1.0
+    for p, q, h in ((px, qx, hx), (py, qy, hy)):
+        if q == 0.0:
+            if abs(p) > h:
+                return False
+            continue
+        ta = (-h - p) / q
+        tb = (h - p) / q
+        if ta > tb:
+            ta, tb = tb, ta
+        if ta > t0:
+            t0 = ta
+        if tb < t1:
+            t1 = tb
+        if t0 > t1:
+            return False
+    return True
+
+
+def bucket_checks_for(world: World) -> BucketChecks:
+    """The :class:`BucketChecks` of ``world``, built once and cached on the world instance."""
+    checks = world.__dict__.get("_bucket_checks")
+    if checks is None:
+        checks = BucketChecks(world)
+        # World is frozen; its __dict__ still takes a cache entry (as cached_property does).
+        world.__dict__["_bucket_checks"] = checks
+    return checks
