@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pgpp_geo.bucket_grid import bucket_checks_for
 from pgpp_geo.collision import checker_for
 from pgpp_geo.world import World
 
@@ -27,12 +28,14 @@ def shortcut_path(world: World, path: np.ndarray) -> np.ndarray:
     p = np.asarray(path, dtype=float).reshape(-1, 2)
     if len(p) <= 2:
         return p
-    checker = checker_for(world)
+    # The plain-Python exact test (bucket_grid): the fcl checker's verdicts at a fifth of
+    # the cost a query.
+    segment_free = bucket_checks_for(world).segment_free
     kept = [0]
     while kept[-1] < len(p) - 1:
         i = kept[-1]
         j = len(p) - 1
-        while j > i + 1 and not checker.segment_free(p[i], p[j]):
+        while j > i + 1 and not segment_free(p[i], p[j]):
             j -= 1
         kept.append(j)
     return p[kept]
@@ -76,6 +79,7 @@ def taut_path(
     (m, 2) float
     """
     checker = checker_for(world)
+    segment_free = bucket_checks_for(world).segment_free
     xmin, ymin, xmax, ymax = world.bounds
     margin = TAUT_CLEARANCE * max(xmax - xmin, ymax - ymin)
 
@@ -102,7 +106,7 @@ def taut_path(
                 for _ in range(steps):
                     mid = (lo + hi) / 2
                     q = b + mid * (target - b)
-                    if checker.segment_free(a, q) and checker.segment_free(q, c):
+                    if segment_free(a, q) and segment_free(q, c):
                         lo = mid
                     else:
                         hi = mid
