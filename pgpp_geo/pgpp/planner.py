@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from pgpp_geo.collision import checker_for
+from pgpp_geo.bucket_grid import bucket_checks_for
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.pgpp import kernel
@@ -167,7 +167,8 @@ class _Growth:
         self.goal = np.asarray(world.goal, dtype=float)
         self.start = np.asarray(world.start, dtype=float)
         self.origin = np.asarray(world.bounds[:2], dtype=float)
-        self.checker = checker_for(world)
+        # The plain-Python exact segment test: fcl's verdicts at a fifth of its cost a query.
+        self.segment_free = bucket_checks_for(world).segment_free
         self.cell_size = resolve_cell_size(world, params)
         self.raster = raster_for(world, self.cell_size, params.raster_mode)
         self.tolerance = params.reach_tolerance(self.cell_size)
@@ -261,7 +262,7 @@ class _Growth:
         centres = self.raster.cell_centers(cells)
         blocked = self.raster.blocked(cells)
         for k in np.argsort(np.hypot(*(centres - self.start).T), kind="stable"):
-            if not blocked[k] and self.checker.segment_free(self.start, centres[k]):
+            if not blocked[k] and self.segment_free(self.start, centres[k]):
                 return int(cells[k, 0]), int(cells[k, 1])
         return None
 
@@ -285,7 +286,7 @@ class _Growth:
             c
             for c, centre in zip(cells, self.raster.cell_centers(cells), strict=True)
             if math.dist(centre, self.goal) <= self.tolerance
-            and self.checker.segment_free(centre, self.goal)
+            and self.segment_free(centre, self.goal)
         ]
         return np.array(keep, dtype=np.int64).reshape(-1, 2)
 
@@ -387,7 +388,7 @@ class _Growth:
         index = np.flatnonzero(knots)
         out = [points[0]]
         for a, b in itertools.pairwise(index):
-            if self.checker.segment_free(points[a], points[b]):
+            if self.segment_free(points[a], points[b]):
                 out.append(points[b])
             else:
                 out.extend(points[a + 1 : b + 1])
