@@ -18,9 +18,11 @@ grid's construction, which it repeats on every call where a user would keep it. 
 - ``stop``: the same with the paper's ``exhausted_rule="stop"`` (the default before issue
   17), for the length comparison only (not timed);
 - ``peer``: the reference wiring of ``peer_wiring.py`` (OMPL RRTConnect + simplify, a
-  pure-Python bucket-grid point checker, OMPL's discrete motion checks), the yardstick of
-  every ratio;
-- ``rrt``: the package's ``ompl-rrtconnect``.
+  pure-Python bucket-grid point checker, OMPL's discrete motion checks): the wiring a
+  careful Python user builds, the yardstick of the package's own;
+- ``rrt``: the package's ``ompl-rrtconnect`` (exact motion checks on a bucket grid): the
+  fastest valid wiring measured (faster than ``peer``, and never invalid), so PGPP's
+  ratios are against it.
 
 Ratios are per (world, seed) and their median is reported; success is status ``solved``
 and a path valid on the exact shapes; length / best known uses the exact optimum
@@ -247,13 +249,13 @@ def family_rows(family: str, data: dict[str, Any]) -> list[str]:
         if r.column == "pgpp" and r.ok and (r.world, r.seed) in stop
     ]
     vs_stop = _fmt(_median([a / b for a, b in both]), ".4f") if both else "-"
-    peer_solved = {(r.world, r.seed) for r in warm if r.column == "peer" and r.ok}
+    peer_solved = {(r.world, r.seed) for r in warm if r.column in ("peer", "rrt") and r.ok}
     pgpp_solved = {(r.world, r.seed) for r in warm if r.column == "pgpp" and r.ok}
     missed = len(peer_solved - pgpp_solved)
     cells = [
         family, str(n), solved("pgpp"), solved("peer"), solved("rrt"),
-        _fmt(_median(ratios(runs, "pgpp", "peer", "warm")), ".2f"),
-        _fmt(_median(ratios(runs, "pgpp", "peer", "cold")), ".2f"),
+        _fmt(_median(ratios(runs, "pgpp", "rrt", "warm")), ".2f"),
+        _fmt(_median(ratios(runs, "pgpp", "rrt", "cold")), ".2f"),
         _fmt(_median(ratios(runs, "rrt", "peer", "warm")), ".2f"),
         _fmt(_median(ratios(runs, "rrt", "peer", "cold")), ".2f"),
         length("pgpp"), length("peer"), length("rrt"), vs_stop, str(missed),
@@ -263,9 +265,9 @@ def family_rows(family: str, data: dict[str, Any]) -> list[str]:
 
 
 HEAD = (
-    "| family | runs | PGPP ok | peer ok | rrt ok | PGPP/peer warm | PGPP/peer cold "
+    "| family | runs | PGPP ok | peer ok | rrt ok | PGPP/rrt warm | PGPP/rrt cold "
     "| rrt/peer warm | rrt/peer cold | PGPP len/best | peer len/best | rrt len/best "
-    "| PGPP len / stop len | peer-solved PGPP missed | peak MB PGPP | peak MB peer "
+    "| PGPP len / stop len | RRT-solved PGPP missed | peak MB PGPP | peak MB peer "
     "| peak MB rrt |"
 )
 
