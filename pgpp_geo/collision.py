@@ -352,15 +352,16 @@ class CollisionChecker:
         return fcl.Transform(np.array([math.cos(half), 0.0, 0.0, math.sin(half)]), centre)
 
     def _segment_object(self, a: np.ndarray, b: np.ndarray) -> fcl.CollisionObject:
-        d = b - a
-        length = math.hypot(d[0], d[1])
-        half = math.atan2(d[1], d[0]) / 2
-        box = fcl.Box(length + self.eps, self.eps, self._height)
-        tf = fcl.Transform(
-            np.array([math.cos(half), 0.0, 0.0, math.sin(half)]),
-            np.array([(a[0] + b[0]) / 2, (a[1] + b[1]) / 2, 0.0]),
-        )
-        return fcl.CollisionObject(box, tf)
+        ax, ay = float(a[0]), float(a[1])
+        bx, by = float(b[0]), float(b[1])
+        dx, dy = bx - ax, by - ay
+        half = math.atan2(dy, dx) / 2
+        obj = fcl.CollisionObject(fcl.Box(math.hypot(dx, dy) + self.eps, self.eps, self._height))
+        # The setters (each recomputes the AABB) cost half of an fcl.Transform's construction,
+        # the larger part of a segment query (10 -> 4.5 us).
+        obj.setQuatRotation(np.array([math.cos(half), 0.0, 0.0, math.sin(half)]))
+        obj.setTranslation(np.array([(ax + bx) / 2, (ay + by) / 2, 0.0]))
+        return obj
 
     def _in_bounds(self, p: np.ndarray) -> bool:
         xmin, ymin, xmax, ymax = self.world.bounds
