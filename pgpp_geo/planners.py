@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import importlib
 import inspect
-from importlib.metadata import entry_points
 from typing import TYPE_CHECKING, Any, Protocol
 
 from pgpp_geo.errors import ParameterError
@@ -74,6 +73,8 @@ PLANNERS: dict[str, str] = {
 
 def _installed() -> dict[str, Any]:
     """Entry points of :data:`ENTRY_POINT_GROUP` by name, built-in names left out."""
+    from importlib.metadata import entry_points  # 20 ms: a built-in planner needs none
+
     return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP) if ep.name not in PLANNERS}
 
 

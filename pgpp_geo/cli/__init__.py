@@ -1,8 +1,10 @@
-"""The ``pgpp`` command: one sub-module per sub-command, each with ``register(subparsers)``.
+"""The ``pgpp`` command: one sub-module per sub-command, each with ``add_arguments(parser)``.
 
 Only a few standard modules load before :func:`main` takes over SIGINT and SIGTERM; the rest
-(argparse, numpy, numba...) loads inside it with the signals held, so a Ctrl-C at any point
-of pgpp's own start ends with one line, not a traceback.
+(argparse, numpy...) loads inside it with the signals held, so a Ctrl-C at any point of
+pgpp's own start ends with one line, not a traceback. A sub-command's module, and what it
+imports, loads only when the command line names it: ``pgpp --version`` and ``pgpp --help``
+load no numpy, and ``pgpp plan`` none of the other commands' libraries (dask, tqdm...).
 """
 
 from __future__ import annotations
@@ -11,28 +13,68 @@ import os
 import signal
 import sys
 import threading
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from pgpp_geo.signals import signals_held
 
 if TYPE_CHECKING:
     import argparse
+    from collections.abc import Sequence
 
-__all__ = ["EXIT_INTERRUPTED", "Interrupted", "main", "run"]
+__all__ = ["EXIT_INTERRUPTED", "Interrupted", "build_parser", "main", "run"]
 
-# Sub-command modules, in the order `pgpp --help` lists them.
-COMMANDS = ("world", "validate", "plan", "bench", "sweep", "report")
+# Sub-command -> its line in `pgpp --help`, in the order listed there; its module is
+# pgpp_geo.cli.<name>.
+COMMANDS = {
+    "world": "check world files, show one, make random ones",
+    "validate": "check a path against a world exactly (exit 0 valid, 1 invalid, 2 bad input)",
+    "plan": "plan a path on a world file",
+    "bench": "re-run the paper's comparison (Tables 2-8) and write tables and figures",
+    "sweep": "plan a grid of worlds, planners, presets, parameters and seeds on Dask",
+    "report": "tables and figures of a sweep's results, grouped by any column",
+}
 
 # Exit code of a run stopped by Ctrl-C or SIGTERM (the shell's 128 + SIGINT).
 EXIT_INTERRUPTED = 130
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser (every sub-command registered)."""
+def build_parser(*, lazy: bool = False) -> argparse.ArgumentParser:
+    """The argument parser of ``pgpp``.
+
+    Parameters
+    ----------
+    lazy : bool
+        Give a sub-command its arguments, importing its module, only when a command line
+        being parsed names it (how :func:`main` parses); by default every sub-command gets
+        them at once, for a parser to be read.
+    """
     import argparse
     import importlib
 
     from pgpp_geo._version import __version__
+
+    class Commands(argparse._SubParsersAction):
+        """The sub-commands, each given its arguments the first time it is needed."""
+
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.complete: set[str] = set()
+
+        def add_arguments(self, name: str) -> None:
+            if name in COMMANDS and name not in self.complete:
+                importlib.import_module(f"pgpp_geo.cli.{name}").add_arguments(self.choices[name])
+                self.complete.add(name)
+
+        def __call__(
+            self,
+            parser: argparse.ArgumentParser,
+            namespace: argparse.Namespace,
+            values: str | Sequence[Any] | None,
+            option_string: str | None = None,
+        ) -> None:
+            if values:
+                self.add_arguments(values[0])  # an unknown name: argparse's own error next
+            super().__call__(parser, namespace, values, option_string)
 
     parser = argparse.ArgumentParser(
         prog="pgpp", description="Plant-growth path planning over exact 2-D geometry."
@@ -40,9 +82,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--version", action="version", version=f"%(prog)s {__version__}", help="print the version"
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMANDS:
-        importlib.import_module(f"pgpp_geo.cli.{name}").register(sub)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", action=Commands)
+    for name, help in COMMANDS.items():
+        sub.add_parser(name, help=help)
+    assert isinstance(sub, Commands)
+    if not lazy:
+        for name in COMMANDS:
+            sub.add_arguments(name)
     return parser
 
 
@@ -56,8 +102,10 @@ def _terminate(signum: int, frame: object) -> None:
 
 def _preload(args: argparse.Namespace) -> None:
     """Load now, with the signals held, what the command would otherwise load mid-run and
-    where a Ctrl-C is lost: numba's compiled kernels (llvmlite's callbacks print and swallow
-    it) and matplotlib (its import turns it into a warning); the run then went on, exit 0."""
+    where a Ctrl-C is lost: the PGPP kernels (their prebuilt module, built first on a new
+    machine; numba's compiled code where there is none, whose llvmlite callbacks print and
+    swallow it) and matplotlib (its import turns it into a warning); the run then went on,
+    exit 0."""
     if args.command not in ("plan", "bench", "sweep"):
         return
     if args.command != "plan" or getattr(args, "out", None) is not None:
@@ -88,15 +136,16 @@ def main(argv: list[str] | None = None) -> int:
     # still show, and a RUST_LOG the user set is kept.
     os.environ.setdefault("RUST_LOG", "error")
     try:
-        # Building the parser imports every sub-command (numpy, numba...): about a second.
-        # argparse's exits (--help, a bad flag) pass through as SystemExit.
-        # Held: an import cut short is worse than a second's wait (numpy turns a Ctrl-C
-        # during its own import into an ImportError, after printing a traceback).
+        # Parsing imports the named sub-command's module (numpy, shapely...) and _preload
+        # what its run would load mid-way. argparse's exits (--help, a bad flag) pass
+        # through as SystemExit. Held: an import cut short is worse than a moment's wait
+        # (numpy turns a Ctrl-C during its own import into an ImportError, after printing
+        # a traceback).
         with signals_held():
             from pgpp_geo.errors import PGPPError
             from pgpp_geo.text import printable
 
-            args = build_parser().parse_args(argv)
+            args = build_parser(lazy=True).parse_args(argv)
             _preload(args)
         try:
             return int(args.func(args))

@@ -21,20 +21,16 @@ from pgpp_geo.cli.args import (
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.pgpp.params import PGPPParams
 
-__all__ = ["register"]
+__all__ = ["add_arguments"]
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``bench``."""
-    p = subparsers.add_parser(
-        "bench",
-        help="re-run the paper's comparison (Tables 2-8) and write tables and figures",
-        description=(
-            "Plan every world with every planner and seed; write per-world tables (Tables "
-            "2-6 layout) and figures, Table 7 (validity), Table 8 (time and time ratios), "
-            "runs.csv and report.md. Deterministic planners (astar, astar8, optimal) plan "
-            "once per world, timed as the median of --timing-repeats identical plans."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``bench``."""
+    p.description = (
+        "Plan every world with every planner and seed; write per-world tables (Tables "
+        "2-6 layout) and figures, Table 7 (validity), Table 8 (time and time ratios), "
+        "runs.csv and report.md. Deterministic planners (astar, astar8, optimal) plan "
+        "once per world, timed as the median of --timing-repeats identical plans."
     )
     p.add_argument(
         "worlds",

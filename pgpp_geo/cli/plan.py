@@ -28,7 +28,7 @@ from pgpp_geo.cli.replay import (
 )
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.pathfile import save_path_csv, save_path_json
-from pgpp_geo.planners import check_options, get_planner, planner_names
+from pgpp_geo.planners import PLANNERS, check_options, get_planner, planner_names
 from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT
 from pgpp_geo.result import PlanResult
 from pgpp_geo.rundir import RunOutputs, out_dir_value
@@ -36,19 +36,22 @@ from pgpp_geo.signals import signals_held
 from pgpp_geo.worldfile import load_world
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
+
     from pgpp_geo.rerun_recorder import RerunRecorder
     from pgpp_geo.world import World
 
-__all__ = ["iteration_value", "register", "seed_value"]
+__all__ = ["add_arguments", "iteration_value", "seed_value"]
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``plan``."""
-    p = subparsers.add_parser("plan", help="plan a path on a world file")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``plan``."""
     p.add_argument(
         "world", nargs="?", metavar="WORLD", help="TOML or JSON world file (--replay: optional)"
     )
-    p.add_argument("--planner", default="pgpp", choices=planner_names(), help="default: pgpp")
+    planner = p.add_argument("--planner", default="pgpp", help="default: pgpp")
+    # Set after add_argument, which would list them at once.
+    planner.choices = _PlannerNames()
     p.add_argument("--seed", type=seed_value, default=None, help="seed (an int >= 0)")
     add_max_iterations(p)
     add_repeated(
@@ -101,6 +104,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--rerun-web-port", type=int, default=9090, metavar="PORT", help="default: 9090")
     add_replay_argument(p)
     p.set_defaults(func=run)
+
+
+class _PlannerNames:
+    """``--planner``'s choices, :func:`pgpp_geo.planners.planner_names`, read only when they
+    are listed (the help, an error) or a name is not built in: the installed packages' entry
+    points take 25 ms to read, a tenth of the start of a plan."""
+
+    def __contains__(self, name: object) -> bool:
+        return name in PLANNERS or name in planner_names()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(planner_names())
 
 
 def _nonnegative_int(text: str, what: str) -> int:

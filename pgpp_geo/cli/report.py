@@ -8,20 +8,16 @@ from pathlib import Path
 from pgpp_geo.cli.args import add_names, add_out, names
 from pgpp_geo.report import DEFAULT_GROUPS, load_runs, write_report
 
-__all__ = ["register"]
+__all__ = ["add_arguments"]
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``report``."""
-    p = subparsers.add_parser(
-        "report",
-        help="tables and figures of a sweep's results, grouped by any column",
-        description=(
-            "Summarise runs.csv files (a sweep's folder or the file): success rate, length / "
-            "exact optimum and time per group of --by columns (any runs.csv column, or any "
-            "planner setting such as branch_probability). With world among the columns it "
-            "also writes pgpp bench's tables (per world, Table 7, Table 8)."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``report``."""
+    p.description = (
+        "Summarise runs.csv files (a sweep's folder or the file): success rate, length / "
+        "exact optimum and time per group of --by columns (any runs.csv column, or any "
+        "planner setting such as branch_probability). With world among the columns it "
+        "also writes pgpp bench's tables (per world, Table 7, Table 8)."
     )
     p.add_argument("results", nargs="+", metavar="RESULTS", help="sweep folders or runs.csv files")
     add_names(p, "--by", DEFAULT_GROUPS, metavar="COLUMN,...", what="grouping columns")

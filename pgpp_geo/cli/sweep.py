@@ -28,25 +28,21 @@ from pgpp_geo.resources import FAMILIES, world_files
 from pgpp_geo.sweep import SweepInterrupted, run_sweep, sweep_specs
 from pgpp_geo.text import shown
 
-__all__ = ["expand_values", "parse_seeds", "register"]
+__all__ = ["add_arguments", "expand_values", "parse_seeds"]
 
 # What a folder given as a world contributes: its world files (not recursive).
 _WORLD_SUFFIXES = (".toml", ".json")
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``sweep``."""
-    p = subparsers.add_parser(
-        "sweep",
-        help="plan a grid of worlds, planners, presets, parameters and seeds on Dask",
-        description=(
-            "Plan every combination of the worlds, planners, PGPP presets, --param and "
-            "--option values and seeds, on a local Dask cluster (--jobs) or an existing one "
-            "(--scheduler). Each run's row is appended to OUT/runs.csv as it finishes; "
-            "--resume continues an interrupted sweep without planning a finished run again. "
-            "Rows carry the worker count: times measured in parallel say so. "
-            "`pgpp report OUT` makes the tables."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``sweep``."""
+    p.description = (
+        "Plan every combination of the worlds, planners, PGPP presets, --param and "
+        "--option values and seeds, on a local Dask cluster (--jobs) or an existing one "
+        "(--scheduler). Each run's row is appended to OUT/runs.csv as it finishes; "
+        "--resume continues an interrupted sweep without planning a finished run again. "
+        "Rows carry the worker count: times measured in parallel say so. "
+        "`pgpp report OUT` makes the tables."
     )
     p.add_argument(
         "worlds",

@@ -13,18 +13,14 @@ from pgpp_geo.pathfile import load_path
 from pgpp_geo.text import printable, shown
 from pgpp_geo.worldfile import load_world
 
-__all__ = ["register", "report"]
+__all__ = ["add_arguments", "report"]
 
 # Obstacle ids listed per hit in the text report (``--json`` lists them all).
 MAX_IDS_SHOWN = 10
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``validate``."""
-    p = subparsers.add_parser(
-        "validate",
-        help="check a path against a world exactly (exit 0 valid, 1 invalid, 2 bad input)",
-    )
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments of ``validate``."""
     p.add_argument("world", metavar="WORLD", help="TOML or JSON world file")
     p.add_argument("path", metavar="PATHFILE", help="CSV (x,y lines) or JSON path file")
     p.add_argument(

@@ -15,12 +15,11 @@ from pgpp_geo.text import printable, shown
 from pgpp_geo.world import World
 from pgpp_geo.worldfile import load_world
 
-__all__ = ["register"]
+__all__ = ["add_arguments"]
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``world`` with its ``check``, ``show`` and ``random`` sub-commands."""
-    parser = subparsers.add_parser("world", help="check world files, show one, make random ones")
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The ``check``, ``show`` and ``random`` sub-commands of ``world``."""
     sub = parser.add_subparsers(dest="world_command", required=True, metavar="ACTION")
 
     check = sub.add_parser("check", help="validate world files (exit 1 if any is broken)")
