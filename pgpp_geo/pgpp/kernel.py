@@ -14,20 +14,40 @@ The kernels read a local window of the grid (:class:`pgpp_geo.pgpp.plant.Plant` 
 plant cell there, -1 if none) describe cell ``window0 + (a, b)``. :func:`grow` checks at
 the start of every iteration that the window and the arrays hold it, and returns ROOM
 (with what it needs) otherwise, before it has drawn or changed anything.
+
+Loading. Importing this module loads no numba: starting numba and reading its cache takes
+0.5-1 s, several times a short plan's whole start. Every kernel is compiled (or read from
+numba's cache) when one first runs under numba, all at once. :func:`grow`, the one kernel a
+plan calls, also runs from an extension module built ahead of time (``numba.pycc``) for the
+types of its arguments, in numba's cache folder: a process that finds it loads it in about
+a millisecond and never imports numba. :func:`building_ahead` builds a missing one
+(``pgpp_geo.pgpp.planner.load_kernels``, which the ``pgpp`` command calls first); anything
+it does not cover (other argument types, no C compiler, ``NUMBA_DISABLE_JIT``) runs under
+numba as before. The module is machine code of the same source by the same numba, for the
+processor's x86-64 level: the same plans, tested against numba's own.
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import hashlib
+import importlib.machinery
+import importlib.util
 import math
+import os
+import sys
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba import njit
 
 from pgpp_geo.geometry import Circle, Rectangle
 
 if TYPE_CHECKING:
+    from collections.abc import Callable, Iterator
+
     from pgpp_geo.pgpp.params import PGPPParams
     from pgpp_geo.pgpp.plant import Plant
     from pgpp_geo.raster import Raster
@@ -43,6 +63,7 @@ __all__ = [
     "ROOM",
     "KernelObstacles",
     "LightKernel",
+    "building_ahead",
     "fparams_for",
     "grow",
     "kernel_obstacles",
@@ -82,8 +103,240 @@ C_PLANT, C_BUDS, C_ITERATIONS, C_BRANCHES, C_LIVE, C_GROWING = range(6)
 # The eight neighbour steps in growth._MOVES order (stable tie order when sliding).
 _MOVES = np.array([(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b], dtype=np.int64)
 
+# -- loading (module notes) ------------------------------------------------------------------
 
-@njit(cache=True, inline="always")
+# Kernel name -> its Python function and numba.njit options, for _jit.
+_SOURCES: dict[str, tuple[Callable[..., Any], dict[str, Any]]] = {}
+
+
+def _kernel(*, prebuilt: bool = False, **options: Any) -> Callable[[Callable[..., Any]], Any]:
+    """``numba.njit(cache=True, **options)``, applied when a kernel first runs (:func:`_jit`);
+    ``prebuilt``: the kernel also runs from a module built ahead of time (:class:`_Prebuilt`).
+    """
+
+    def register(func: Callable[..., Any]) -> Any:
+        _SOURCES[func.__name__] = (func, options)
+        return _Prebuilt(func) if prebuilt else _Pending(func)
+
+    return register
+
+
+class _Pending:
+    """A kernel before numba has started: its first call starts it (:func:`_jit`)."""
+
+    def __init__(self, func: Callable[..., Any]) -> None:
+        functools.update_wrapper(self, func)
+        self.name = func.__name__
+
+    def __call__(self, *args: Any) -> Any:
+        return _jit()[self.name](*args)
+
+
+@functools.cache
+def _jit() -> dict[str, Any]:
+    """Every kernel as numba's dispatcher, by name; bound in this module too (but for the
+    prebuilt ones, whose name keeps their :class:`_Prebuilt`), where a kernel's calls find
+    the others."""
+    from numba import njit
+
+    jitted = {}
+    for name, (func, options) in _SOURCES.items():
+        jitted[name] = njit(cache=True, **options)(func)
+        if isinstance(globals()[name], _Pending):
+            globals()[name] = jitted[name]
+    return jitted
+
+
+class _Prebuilt:
+    """A kernel that runs from the module built ahead of time for the types of its arguments
+    when there is one (found, or built inside :func:`building_ahead`), else under numba."""
+
+    def __init__(self, func: Callable[..., Any]) -> None:
+        functools.update_wrapper(self, func)
+        self.name = func.__name__
+        self._modules: dict[str | None, Callable[..., Any] | None] = {}
+
+    def __call__(self, *args: Any) -> Any:
+        key = _type_key(args)
+        if self._modules.get(key) is None and (key not in self._modules or _building):
+            self._modules[key] = _prebuilt(self.name, key, args)
+        func = self._modules[key]
+        return (func or _jit()[self.name])(*args)
+
+
+_building = False
+
+
+@contextlib.contextmanager
+def building_ahead() -> Iterator[None]:
+    """Inside, a call of :func:`grow` whose argument types have no prebuilt module builds
+    it (5-20 s, once a machine and version of this file), unless a build of it failed
+    before (``<name>.failed`` beside it says why); outside, such a call runs under numba.
+    """
+    global _building
+    before, _building = _building, True
+    try:
+        yield
+    finally:
+        _building = before
+
+
+def _type_key(value: Any) -> str | None:
+    """A string equal for two values only when numba types them alike (it also tells an
+    unaligned array apart, which numba does not); None for a value it does not cover."""
+    if isinstance(value, tuple):
+        keys = [_type_key(v) for v in value]
+        return None if None in keys else f"({','.join(map(str, keys))})"
+    kind = type(value)
+    if kind is np.ndarray:
+        f = value.flags
+        layout = "C" if f.c_contiguous else "F" if f.f_contiguous else "A"
+        if value.dtype.kind not in "biuf" or not value.dtype.isnative:
+            return None
+        return f"{value.dtype.str}{value.ndim}{layout}{'w' * f.writeable}{'a' * f.aligned}"
+    if kind is bool or kind is np.bool_:
+        return "b"
+    if kind is int:
+        return "i8" if -(2**63) <= value < 2**63 else None
+    if kind is float:
+        return "f8"
+    if kind is np.random.Generator:
+        return "G"
+    return None
+
+
+def _prebuilt(name: str, key: str | None, args: tuple) -> Callable[..., Any] | None:
+    """Kernel ``name`` from its module for argument types ``key``; None when there is none
+    (it is built first inside :func:`building_ahead`)."""
+    if key is None or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+        return None
+    # Where numba caches this file's kernels.
+    here = Path(__file__).parent
+    folder = (
+        Path(os.environ["NUMBA_CACHE_DIR"], *here.parts[1:])
+        if os.environ.get("NUMBA_CACHE_DIR")
+        else here / "__pycache__"
+    )
+    stem = f"pgpp_{name}_{_digest(key)}"
+    path = folder / (stem + _SUFFIX)
+    if not path.exists() and _building and not _failed(path).exists():
+        _build(name, args, path)
+    if not path.exists():
+        return None
+    spec = importlib.util.spec_from_file_location(stem, path)
+    if spec is None or spec.loader is None:
+        return None
+    try:
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    except ImportError:
+        return None  # not a module of this Python (a torn copy): numba then
+    return getattr(module, name, None)
+
+
+# The file name ending of this Python's extension modules.
+_SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
+
+
+def _failed(path: Path) -> Path:
+    """Where a failed build of the module ``path`` says why."""
+    return path.with_name(path.name + ".failed")
+
+
+def _digest(key: str) -> str:
+    """Of what a prebuilt module depends on: this file, the argument types, the Python and
+    numpy versions, the numba installed (its file's size and time: importlib.metadata's
+    version takes 20 ms to import) and the processor level it targets."""
+    spec = importlib.util.find_spec("numba")
+    numba = os.stat(spec.origin) if spec is not None and spec.origin else None
+    installed = f"{numba.st_size} {numba.st_mtime_ns}" if numba else ""
+    h = hashlib.sha256(Path(__file__).read_bytes())
+    for part in (key, sys.version, np.__version__, installed, _target_cpu()):
+        h.update(part.encode() + b"\0")
+    return h.hexdigest()[:20]
+
+
+# x86-64 levels (the psABI's) and the /proc/cpuinfo flags each adds to the one below.
+_X86_LEVELS = (
+    ("x86-64-v2", {"cx16", "lahf_lm", "popcnt", "pni", "sse4_1", "sse4_2", "ssse3"}),
+    ("x86-64-v3", {"abm", "avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "movbe", "xsave"}),
+)
+
+
+@functools.cache
+def _target_cpu() -> str:
+    """The processor model the prebuilt code is for: the highest x86-64 level this one has
+    (its code runs on any processor of that level, about as fast as numba's own code for
+    this exact model; the generic model was 10 % slower), '' (LLVM's generic) elsewhere."""
+    if os.uname().machine != "x86_64":
+        return ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((line for line in f if line.startswith("flags")), "").split()
+    except OSError:
+        return ""
+    level, need = "", set()
+    for name, more in _X86_LEVELS:
+        need |= more
+        if not need <= set(flags):
+            break
+        level = name
+    return level
+
+
+def _build(name: str, args: tuple, path: Path) -> None:
+    """Build the module of ``path``: kernel ``name`` for the types of ``args``, compiled by
+    numba, in place of this kernel's older modules for this Python. A failure is written to
+    :func:`_failed`, which stops later attempts."""
+    import signal
+    import tempfile
+    import warnings
+
+    jitted = _jit()[name]
+    # Blocked here, and so in the compiler's processes: a Ctrl-C at the terminal reaches
+    # them too and would fail the build for good. It comes when the build is over.
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=path.parent, prefix=f".{path.name}-") as tmp:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # numba.pycc's deprecation, distutils'
+                import numba
+                from numba.pycc import CC
+
+                types = tuple(numba.typeof(a) for a in args)
+                jitted.compile(types)
+                returns = jitted.overloads[types].signature.return_type
+                cc = CC(path.name.removesuffix(_SUFFIX), source_module=__name__)
+                cc.output_dir, cc.output_file, cc.target_cpu = tmp, path.name, _target_cpu()
+                # The export only calls the kernel: pycc compiles an export with its own
+                # defaults (error_model="python"), the kernel keeps its numba options.
+                cc.export(name, returns(*types))(_calling(jitted, jitted.py_func))
+                cc.compile()
+            os.replace(Path(tmp) / path.name, path)
+    except Exception as exc:  # no compiler, no Python headers, a full disk: numba then
+        with contextlib.suppress(OSError):
+            _failed(path).write_text(f"{type(exc).__name__}: {exc}\n")
+        return
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    for old in path.parent.glob(f"pgpp_{name}_*{_SUFFIX}*"):  # modules and failures
+        if old != path:
+            old.unlink(missing_ok=True)  # an earlier version's: never loaded again
+
+
+def _calling(kernel: Any, func: Callable[..., Any]) -> Callable[..., Any]:
+    """A function of ``func``'s parameters that returns ``kernel`` called with them (pycc
+    exports a function of as many parameters as its signature has types)."""
+    import inspect
+
+    names = ", ".join(inspect.signature(func).parameters)
+    namespace = {"kernel": kernel}
+    exec(f"def call({names}):\n    return kernel({names})", namespace)
+    return namespace["call"]
+
+
+@_kernel(inline="always")
 def _sector(theta: float) -> tuple[int, int, float]:
     """Eq. 9: (sector index, the second sector or -1, weight) of a cell at polar angle theta.
 
@@ -97,7 +350,7 @@ def _sector(theta: float) -> tuple[int, int, float]:
     return min(max(math.floor(u), 0), SECTORS - 1), -1, 1.0
 
 
-@njit(cache=True, inline="always")
+@_kernel(inline="always")
 def _segment_hits_circle(px, py, dx, dy, cx, cy, r) -> bool:
     """The closed segment p + t d, t in [0, 1], meets the closed disk (c, r)."""
     dd = dx * dx + dy * dy
@@ -108,7 +361,7 @@ def _segment_hits_circle(px, py, dx, dy, cx, cy, r) -> bool:
     return ex * ex + ey * ey <= r * r
 
 
-@njit(cache=True, inline="always")
+@_kernel(inline="always")
 def _segment_hits_rectangle(px, py, dx, dy, center, axes, half) -> bool:
     """The closed segment p + t d meets the closed rotated rectangle (slabs, Liang-Barsky)."""
     t0, t1 = 0.0, 1.0
@@ -128,7 +381,7 @@ def _segment_hits_rectangle(px, py, dx, dy, center, axes, half) -> bool:
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@_kernel(error_model="numpy")
 def _bud_light(
     bi, bj, occupied, plant, window0, light, fparams, stamp, candidates, stamp_value, sums
 ):
@@ -247,7 +500,7 @@ def _bud_light(
     return alpha, best if ties == 1 else -1
 
 
-@njit(cache=True)
+@_kernel()
 def _tie_break(sums, rng):
     """light.best_sector for an exact tie: one of the tied sectors nearest the axis."""
     best_value = sums.max()
@@ -257,7 +510,7 @@ def _tie_break(sums, rng):
     return top[rng.integers(0, len(top))]  # as rng.choice(top)
 
 
-@njit(cache=True, error_model="numpy")
+@_kernel(error_model="numpy")
 def light_fields(cells, occupied, plant, window0, light, fparams, sums_out, alpha_out, best_out):
     """Step 2 for the buds on ``cells`` (n, 2) int64: Eqs. 3-10, exact shadows.
 
@@ -286,7 +539,7 @@ def light_fields(cells, occupied, plant, window0, light, fparams, sums_out, alph
         )  # fmt: skip
 
 
-@njit(cache=True)
+@_kernel()
 def _add_forward_moves(candidates, px, py):
     """Append to ``candidates[:3]`` the other steps leading forwards, most forward first.
 
@@ -314,7 +567,7 @@ def _add_forward_moves(candidates, px, py):
     return n
 
 
-@njit(cache=True)
+@_kernel()
 def _divide(bud, end_i, end_j, px, py, state, fparams, iparams, candidates):
     """Fig. 5 for one bud from its cell to the end cell (growth.divide); returns (outcome, cells).
 
@@ -397,7 +650,7 @@ def _divide(bud, end_i, end_j, px, py, state, fparams, iparams, candidates):
     return outcome, grown
 
 
-@njit(cache=True)
+@_kernel()
 def _room(state, fparams, iparams, scratch, need, n_live):
     """Whether the window and the arrays hold a whole iteration of the ``n_live`` buds.
 
@@ -444,7 +697,7 @@ def _room(state, fparams, iparams, scratch, need, n_live):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@_kernel(error_model="numpy", prebuilt=True)
 def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
     """Steps 2-5 of PGPP for up to ``iterations`` iterations (paper Fig. 2).
 
@@ -598,7 +851,7 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
     return BUDGET, -1
 
 
-@njit(cache=True)
+@_kernel()
 def _room_to_resprout(state, scratch, need):
     """Whether the arrays hold RESPROUT_BUDS more buds and cells (else ``need`` says)."""
     bud_last, cells, counts = state[5], state[7], state[14]
@@ -609,7 +862,7 @@ def _room_to_resprout(state, scratch, need):
     return need[4] <= len(bud_last) and need[5] <= len(cells) and need[6] <= len(scratch[1])
 
 
-@njit(cache=True)
+@_kernel()
 def _resprout(state, fparams, iparams, live):
     """Wake dormant buds: up to RESPROUT_BUDS plant cells nearest the light that border a
     free cell each put out a new bud there, one division long (exhausted_rule="resprout").
@@ -664,7 +917,7 @@ def _resprout(state, fparams, iparams, live):
     return n_live
 
 
-@njit(cache=True)
+@_kernel()
 def _free_neighbour(i, j, occupied, index, window0, iparams, gx, gy, fparams):
     """The free 8-neighbour of cell (i, j) nearest the goal, or (-1, -1)."""
     best_i, best_j, best = -1, -1, math.inf
@@ -691,7 +944,7 @@ def _free_neighbour(i, j, occupied, index, window0, iparams, gx, gy, fparams):
     return best_i, best_j
 
 
-@njit(cache=True)
+@_kernel()
 def _nth_brightest(sums, n):
     """The ``n``-th brightest sector, ties in sector order (np.argsort(-sums, "stable")[n])."""
     taken = np.zeros(SECTORS, dtype=np.bool_)

@@ -106,14 +106,17 @@ def plan_pgpp(
 
 
 def load_kernels() -> None:
-    """Load numba's compiled PGPP kernels now (compiled on the first call ever, read from
-    numba's cache after: about half a second) by planning an empty 4 x 4 world.
+    """Load the compiled PGPP kernels now, by planning an empty 4 x 4 world: the module of
+    :func:`pgpp_geo.pgpp.kernel.grow` built ahead of time (about a millisecond), built first
+    if this machine has none (:func:`pgpp_geo.pgpp.kernel.building_ahead`, 5-20 s once);
+    numba's compiled kernels where it cannot be built (read from numba's cache: 0.5-1 s).
 
     For a caller that must not be interrupted while they load: the ``pgpp`` command calls it
     with SIGINT held, because a Ctrl-C that lands in llvmlite's callbacks is printed and
     swallowed, and the run went on as if nothing had happened.
     """
-    plan_pgpp(World((0.0, 0.0, 4.0, 4.0), (0.5, 0.5), (3.5, 3.5)), seed=0, max_iterations=2)
+    with kernel.building_ahead():
+        plan_pgpp(World((0.0, 0.0, 4.0, 4.0), (0.5, 0.5), (3.5, 3.5)), seed=0, max_iterations=2)
 
 
 def check_for_world(world: World, params: PGPPParams) -> None:
