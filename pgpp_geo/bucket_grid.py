@@ -51,7 +51,7 @@ from pgpp_geo.world import BoxGrid, World
 __all__ = ["BucketChecks", "bucket_checks_for"]
 
 # Anything indexable as p[0], p[1]: a tuple, a (2,) array, an OMPL state.
-Point = Sequence[float]
+Point = Sequence[float] | np.ndarray
 
 
 class BucketChecks:
