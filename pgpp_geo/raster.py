@@ -39,6 +39,7 @@ __all__ = [
     "AUTO_REFINEMENTS",
     "DENSE_CELL_LIMIT",
     "DENSE_RESULT_LIMIT",
+    "FLOOD_FILL_CELLS",
     "Raster",
     "auto_cell_size",
     "check_grid_size",
@@ -62,6 +63,11 @@ _COUNT_SLACK = 1e-9
 # Obstacles tested together in one broadcast: bounds the (k, tile, tile) temporaries.
 _OBSTACLE_CHUNK = 64
 
+# connects fills grids of at most this many cells in Python (a few ms on the paper's maps)
+# and labels larger ones with scipy.ndimage, whose import alone (0.25-0.3 s) was most of a
+# small world's first plan from the command line.
+FLOOD_FILL_CELLS = 2**16
+
 # Cells of one vectorised step of _compute_block (obstacles x their windows): about 10 MB
 # of temporaries.
 _BLOCK_CELLS = 2**18
@@ -76,10 +82,11 @@ _MODES = ("center", "conservative")
 # similar share of the world.
 AUTO_CELLS_ACROSS = 100
 # ... but fine enough that the median gap between neighbouring obstacles spans this many
-# cells, so the conservative raster leaves typical gaps open and the buds room to turn (with
-# 2 cells, 8-obstacle clutter killed 1 plan in 8 that 3 cells solve; connectivity decides
-# the rest).
-AUTO_GAP_CELLS = 3.0
+# cells, so the conservative raster leaves typical gaps open and the buds room to turn
+# (connectivity decides the rest). 3 while the plant died with its last bud (2 cells killed
+# 1 plan in 8 of 8-obstacle clutter); with dormant buds, 2 loses no plan, halves to thirds
+# the time on large worlds and costs 1-2 % of length before the shortcut (issue 17).
+AUTO_GAP_CELLS = 2.0
 # ... and never finer than a grid of this many cells over the bounds (bounded memory).
 AUTO_MAX_CELLS = 4_000_000
 # Nice steps tried below that size for a start-goal connection (1 -> 0.5 -> 0.2 -> 0.1).
@@ -637,13 +644,41 @@ def connects(raster: Raster, a: tuple[float, float], b: tuple[float, float]) -> 
     cell's closed square, and the move between two free 8-neighbours stays in their
     squares); False means none at this resolution, not that none exists.
     """
-    from scipy import ndimage
-
     ends = raster.cell_of(np.array([a, b], dtype=float))
     if not raster.in_grid(ends).all() or raster.blocked(ends).any():
         return False
-    labels, _ = ndimage.label(~raster.dense(), structure=np.ones((3, 3), dtype=bool))
+    free = ~raster.dense()
+    if free.size <= FLOOD_FILL_CELLS:
+        return _flood_reaches(
+            free, (int(ends[0, 0]), int(ends[0, 1])), (int(ends[1, 0]), int(ends[1, 1]))
+        )
+    from scipy import ndimage
+
+    labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
     return bool(labels[ends[0, 0], ends[0, 1]] == labels[ends[1, 0], ends[1, 1]])
+
+
+def _flood_reaches(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
+    """Whether free cell ``b`` is 8-connected to free cell ``a`` on ``free`` (nx, ny) bool:
+    a depth-first fill from ``a`` that stops at ``b``."""
+    nx, ny = free.shape
+    flat = free.ravel().tolist()
+    seen = bytearray(nx * ny)
+    start, target = a[0] * ny + a[1], b[0] * ny + b[1]
+    seen[start] = 1
+    stack = [start]
+    while stack:
+        c = stack.pop()
+        if c == target:
+            return True
+        i, j = divmod(c, ny)
+        for ii in (i - 1, i, i + 1):
+            if 0 <= ii < nx:
+                for k in range(ii * ny + max(j - 1, 0), ii * ny + min(j + 1, ny - 1) + 1):
+                    if flat[k] and not seen[k]:
+                        seen[k] = 1
+                        stack.append(k)
+    return False
 
 
 def raster_for(

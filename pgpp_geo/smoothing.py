@@ -12,7 +12,15 @@ __all__ = ["TAUT_CLEARANCE", "shortcut_path", "taut_path"]
 
 
 def shortcut_path(world: World, path: np.ndarray) -> np.ndarray:
-    """Greedy shortcutting: from each kept vertex, jump to the farthest one in free sight.
+    """Greedy shortcutting: from each kept vertex, jump to a far vertex in free sight.
+
+    From vertex ``i`` the search gallops (``i + 2``, ``i + 4``, ``i + 8``, ... while
+    each is in sight) and then bisects between the last vertex in sight and the first
+    not: about ``2 log2(n)`` exact segment checks a kept vertex, where scanning back from
+    the last vertex cost up to ``n`` (a 300-vertex path on a 10000 x 10000 world: tens of
+    thousands of checks). Sight is not monotone along a path, so the vertex found is far,
+    not always the farthest; each jump replaces a free sub-path by a free straight segment,
+    so the path never gets longer.
 
     Parameters
     ----------
@@ -26,18 +34,27 @@ def shortcut_path(world: World, path: np.ndarray) -> np.ndarray:
         A sub-sequence of ``path`` with the same ends, m <= n, never longer.
     """
     p = np.asarray(path, dtype=float).reshape(-1, 2)
-    if len(p) <= 2:
+    n = len(p)
+    if n <= 2:
         return p
     # The plain-Python exact test (bucket_grid): the fcl checker's verdicts at a fifth of
     # the cost a query.
     segment_free = bucket_checks_for(world).segment_free
     kept = [0]
-    while kept[-1] < len(p) - 1:
+    while kept[-1] < n - 1:
         i = kept[-1]
-        j = len(p) - 1
-        while j > i + 1 and not segment_free(p[i], p[j]):
-            j -= 1
-        kept.append(j)
+        seen, step = i + 1, 1  # the next vertex is in sight: the path's own segment
+        while seen + step < n and segment_free(p[i], p[seen + step]):
+            seen += step
+            step *= 2
+        hidden = min(seen + step, n)  # not in sight, or one past the end
+        while hidden - seen > 1:
+            mid = (seen + hidden) // 2
+            if segment_free(p[i], p[mid]):
+                seen = mid
+            else:
+                hidden = mid
+        kept.append(seen)
     return p[kept]
 
 

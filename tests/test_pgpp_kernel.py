@@ -241,6 +241,6 @@ def test_compiled_planner_reproduces_the_previous_implementation(name: str) -> N
     # With the previous default's polygon shadows the compiled plan is the same plan.
     world = load_world(f"worlds/paper/{name}.toml")
     for seed, (iterations, buds, divisions, length) in enumerate(PREVIOUS[name]):
-        r = plan_pgpp(world, seed=seed, shadow_model="polygon", cell_size="unit")
+        r = plan_pgpp(world, seed=seed, shadow_model="polygon", cell_size="unit", shortcut=False)
         assert (r.iterations, r.buds, r.cell_divisions) == (iterations, buds, divisions)
         assert math.isclose(r.length, length, abs_tol=1e-8)

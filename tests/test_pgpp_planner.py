@@ -233,6 +233,7 @@ def test_options_run(circles1, path_output, shadow_model, raster_mode, sector_we
         shadow_model=shadow_model,
         raster_mode=raster_mode,
         sector_weighting=sector_weighting,
+        shortcut=False,  # the literal chain (the default shortcuts it)
     )
     assert_sound(circles1, result, 300)
     if result.status is PlanStatus.SOLVED and path_output == "cells":
@@ -246,8 +247,8 @@ def test_options_run(circles1, path_output, shadow_model, raster_mode, sector_we
 def test_cells_output_is_the_growth_points_path_unchorded(circles1):
     # Same seed, same growth: the chords of "growth_points" only drop cells from the
     # lineage, so every vertex of that path is a vertex of the "cells" path.
-    cells = plan_pgpp(circles1, seed=4, path_output="cells")
-    points = plan_pgpp(circles1, seed=4, path_output="growth_points")
+    cells = plan_pgpp(circles1, seed=4, path_output="cells", shortcut=False)
+    points = plan_pgpp(circles1, seed=4, path_output="growth_points", shortcut=False)
     assert cells.status is points.status is PlanStatus.SOLVED
     vertices = {tuple(p) for p in cells.path}
     assert all(tuple(p) in vertices for p in points.path)
@@ -255,10 +256,16 @@ def test_cells_output_is_the_growth_points_path_unchorded(circles1):
 
 
 def test_shortcut_option(circles1):
-    plain = plan_pgpp(circles1, seed=2)
-    short = plan_pgpp(circles1, seed=2, shortcut=True)
+    plain = plan_pgpp(circles1, seed=2, shortcut=False)
+    short = plan_pgpp(circles1, seed=2)
+    assert PGPPParams().shortcut and not PGPPParams.preset("paper").shortcut
     assert short.status is PlanStatus.SOLVED and short.valid
     assert short.length <= plain.length + 1e-9
+    assert len(short.path) < len(plain.path)
+    # A sub-sequence of the unshortened path, with its ends.
+    vertices = {tuple(p) for p in plain.path}
+    assert all(tuple(p) in vertices for p in short.path)
+    assert np.array_equal(short.path[[0, -1]], plain.path[[0, -1]])
 
 
 # --- random worlds (property test) --------------------------------------------------------

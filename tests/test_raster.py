@@ -11,7 +11,7 @@ import shapely
 
 from pgpp_geo import Circle, ParameterError, Rectangle, World
 from pgpp_geo import raster as raster_module
-from pgpp_geo.raster import Raster
+from pgpp_geo.raster import Raster, connects
 
 
 def reference_grid(world: World, cell_size: float, mode: str) -> np.ndarray:
@@ -287,3 +287,25 @@ def test_block_rasterisation_equals_tile_by_tile_bit_for_bit(mode, seed, budget,
         assert np.array_equal(raster._compute_block(0, 0, nx, ny), reference)
         assert np.array_equal(raster._compute_block(5, 3, nx - 9, ny - 4), reference[5:-4, 3:-1])
         assert np.array_equal(Raster(world, cell, mode).dense(), reference)
+
+
+def test_connects_flood_fill_agrees_with_scipys_labels(monkeypatch):
+    # Small grids are filled in Python, large ones labelled by scipy: the same verdicts,
+    # connected pairs and separated ones alike.
+    verdicts = {True: 0, False: 0}
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        obstacles = tuple(
+            Circle(tuple(rng.uniform(0, 60, 2)), float(rng.uniform(0.5, 6))) for _ in range(40)
+        )
+        raster = Raster(World((0, 0, 60, 40), (-1e3, 0), (0, 0), obstacles), 0.5)
+        free = np.argwhere(~raster.dense())
+        pairs = raster.cell_centers(free[rng.choice(len(free), size=24)]).reshape(-1, 2, 2)
+        monkeypatch.setattr(raster_module, "FLOOD_FILL_CELLS", 2**16)
+        small = [connects(raster, tuple(p[0]), tuple(p[1])) for p in pairs]
+        monkeypatch.setattr(raster_module, "FLOOD_FILL_CELLS", 0)
+        large = [connects(raster, tuple(p[0]), tuple(p[1])) for p in pairs]
+        assert small == large
+        for v in small:
+            verdicts[v] += 1
+    assert verdicts[True] and verdicts[False]

@@ -32,9 +32,10 @@ PRESETS: dict[str, dict[str, Any]] = {
         "sector_weighting": "count",
         "cell_size": 0.5,
         "exhausted_rule": "stop",
+        "shortcut": False,
     },
-    # This package's defaults: chords between growth points, area-weighted sectors, dormant
-    # buds that wake when the last bud dies (complete on the grid).
+    # This package's defaults: chords between growth points, shortcut; area-weighted
+    # sectors; dormant buds that wake when the last bud dies (complete on the grid).
     "default": {},
     # Beyond the paper: never gives up while the plant borders unexplored space, and pulls
     # its path taut against the exact shapes.
@@ -97,8 +98,10 @@ class PGPPParams:
     # dormant buds on the plant cells nearest the light that still border free cells, so the
     # search is complete on the grid (beyond the paper; docs/algorithm.md, "Dormant buds")
     exhausted_rule: Literal["stop", "resprout"] = "resprout"
+    # shorten the output path with exactly checked straight shortcuts (beyond the paper;
+    # off in the paper preset)
+    shortcut: bool = True
     # --- beyond the paper (off by default) ---
-    shortcut: bool = False  # shorten the output path with exactly checked straight shortcuts
     stuck_rule: Literal["die", "slide"] = "die"  # Fig. 5c: a blocked bud dies, or slides on
     preset_name: str = "default"  # the preset these values started from (PGPPParams.preset)
 
