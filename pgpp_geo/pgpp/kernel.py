@@ -37,7 +37,7 @@ import importlib.util
 import math
 import os
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -99,6 +99,9 @@ I_COUNT = 8
 RESPROUT_BUDS = 4
 # ... and counts, the running totals grow() updates.
 C_PLANT, C_BUDS, C_ITERATIONS, C_BRANCHES, C_LIVE, C_GROWING = range(6)
+
+# Most windows' buckets KernelObstacles keeps (each a few kB to a few MB on large worlds).
+_BUCKET_CACHE = 64
 
 # The eight neighbour steps in growth._MOVES order (stable tie order when sliding).
 _MOVES = np.array([(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b], dtype=np.int64)
@@ -980,6 +983,11 @@ class KernelObstacles:
     rect_axes: np.ndarray
     rect_half: np.ndarray
     bounds: np.ndarray
+    # Buckets by (cell size, box, bucket size): plans on one world start from the same few
+    # windows (0.1-0.3 ms each, a tenth of a paper-map plan). Cleared when full.
+    _buckets: dict[tuple[float, tuple[int, int, int, int], float], tuple] = field(
+        default_factory=dict, compare=False, repr=False
+    )
 
     def buckets(
         self, raster: Raster, box: tuple[int, int, int, int], size: float
@@ -994,8 +1002,19 @@ class KernelObstacles:
         start : (q + 1,) int64
         items : (e,) int64
             Bucket ``k`` holds ``items[start[k]:start[k + 1]]``: every obstacle whose box
-            meets it (CSR).
+            meets it (CSR). Shared between calls: read, never written.
         """
+        key = (raster.cell_size, box, size)
+        cached = self._buckets.get(key)
+        if cached is None:
+            if len(self._buckets) >= _BUCKET_CACHE:
+                self._buckets.clear()
+            cached = self._buckets[key] = self._make_buckets(raster, box, size)
+        return cached
+
+    def _make_buckets(
+        self, raster: Raster, box: tuple[int, int, int, int], size: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         lo = raster.cell_centers(np.array(box[:2])) - raster.cell_size
         hi = raster.cell_centers(np.array(box[2:])) + raster.cell_size
         shape = np.maximum(np.ceil((hi - lo) / size).astype(np.int64), 1)
@@ -1087,7 +1106,9 @@ class LightKernel:
         self.obstacles = kernel_obstacles(world)
         self.origin = np.asarray(world.bounds[:2], dtype=float)
         self.target = np.asarray(world.goal, dtype=float)
-        self.offsets = disk_offsets(params.reference_radius)
+        # A writeable copy: numba types a read-only array apart (another compilation, and
+        # no match for the module built ahead of time).
+        self.offsets = disk_offsets(params.reference_radius).copy()
         self.angles = offset_angles(self.offsets)
         self.fparams = fparams_for(params, world, raster.cell_size, np.zeros(2), 0.0)
         self._box: tuple[int, ...] = ()

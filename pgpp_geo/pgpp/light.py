@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -386,17 +387,21 @@ class LightModel:
         return in_sorted(cell_keys(cells), shaded_keys)
 
 
+@functools.lru_cache(maxsize=16)
 def disk_offsets(radius: float) -> np.ndarray:
     """Cell offsets of the full disk 0 < rho < R around a bud (Eq. 9), (m, 2) int.
 
     ``radius`` is R in cells; the order (row-major over the square) fixes the order of
-    the sums.
+    the sums. Read-only, made once per radius (every plan asked for it twice: 0.3 ms of
+    a 3 ms plan on the paper's maps).
     """
     k = math.ceil(radius)
     di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
     offsets = np.column_stack([di.ravel(), dj.ravel()])
     rho = np.hypot(offsets[:, 0], offsets[:, 1])
-    return offsets[(rho > 0) & (rho < radius)]
+    inside = offsets[(rho > 0) & (rho < radius)]
+    inside.flags.writeable = False
+    return inside
 
 
 def offset_angles(offsets: np.ndarray) -> np.ndarray:

@@ -230,7 +230,11 @@ class _Growth:
                     "cell_size": self.cell_size,
                     "iteration_budget": self.budget,
                     "preset": self.params.preset_name,
-                    "params": dataclasses.asdict(self.params),
+                    # Flat fields: asdict's deep copy of each cost 0.25 ms a plan.
+                    "params": {
+                        f.name: getattr(self.params, f.name)
+                        for f in dataclasses.fields(self.params)
+                    },
                 },
                 "explored": self._branches() if plant is not None else (),
             },
