@@ -13,7 +13,7 @@ from pgpp_geo.result import PlanResult
 from pgpp_geo.text import shown
 from pgpp_geo.world import World
 
-__all__ = ["plot_results"]
+__all__ = ["load_matplotlib", "plot_results"]
 
 # Obstacle ids drawn at most (the rest are drawn without a label), and characters of each.
 MAX_LABELS = 200
@@ -102,6 +102,20 @@ def plot_results(
     except (ValueError, OverflowError, MemoryError, RuntimeError, OSError) as exc:
         raise PlotError(f"plot: {out}: cannot draw the picture: {shown(str(exc))}") from exc
     return out
+
+
+def load_matplotlib() -> None:
+    """Import the matplotlib modules :func:`plot_results` draws with, now (ImportError
+    without it).
+
+    For a caller that must not be interrupted while they load: the ``pgpp`` command calls it
+    with SIGINT held, because a Ctrl-C during matplotlib's import (its classes' set-up) is
+    turned into a RuntimeError, and the picture into a warning.
+    """
+    import matplotlib.backends.backend_agg
+    import matplotlib.collections
+    import matplotlib.figure
+    import matplotlib.patches  # noqa: F401
 
 
 def _draw(

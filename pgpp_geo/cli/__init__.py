@@ -109,8 +109,10 @@ def _preload(args: argparse.Namespace) -> None:
     if args.command not in ("plan", "bench", "sweep"):
         return
     if args.command != "plan" or getattr(args, "out", None) is not None:
+        from pgpp_geo.plot import load_matplotlib
+
         try:
-            import matplotlib.backends.backend_agg  # noqa: F401 (loaded, not used here)
+            load_matplotlib()
         except ImportError:
             pass  # the plot says it is missing, later and apart from the plan's status
     if args.command != "plan" or getattr(args, "planner", "pgpp") == "pgpp":
