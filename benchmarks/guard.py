@@ -12,6 +12,8 @@ gives two kinds of numbers, each compared with ``benchmarks/guard_baseline.json`
   :data:`REPEATS` warm runs) over a calibration workload's (pure Python, numpy and fcl,
   nothing of this package; the best of its runs, interleaved with the check's). Above
   :data:`TIME_FACTOR` times its baseline fails: generous, since these machines are shared.
+  A ``cold`` check times the first plan on a fresh copy of the world instead (its raster,
+  grid choice, collision model and kernel arrays built inside the call).
 
 The worlds are the paper's circles-1 and combination and fresh random worlds of issue 17's
 families (``families.py``, the first world of each), drawn in about 3 s.
@@ -32,6 +34,7 @@ import argparse
 import json
 import math
 import os
+import pickle
 import sys
 import tempfile
 import time
@@ -74,6 +77,7 @@ class Check:
     world: str
     seed: int = 1
     options: dict[str, Any] = field(default_factory=dict)
+    cold: bool = False
 
 
 def _pgpp(preset: str) -> dict[str, Any]:
@@ -91,6 +95,9 @@ CHECKS: list[Check] = [
     Check("pgpp-default-10000n2000", "pgpp", "10000-n2000", options=_pgpp("default")),
     Check("pgpp-default-cluttered", "pgpp", "cluttered", options=_pgpp("default")),
     Check("pgpp-extended-1000n100", "pgpp", "1000-n100", options=_pgpp("extended")),
+    Check("pgpp-cold-10000n2000", "pgpp", "10000-n2000", options=_pgpp("default"), cold=True),
+    Check("pgpp-cold-cluttered", "pgpp", "cluttered", options=_pgpp("default"), cold=True),
+    Check("rrtconnect-cold-10000n2000", "ompl-rrtconnect", "10000-n2000", cold=True),
     Check("astar-circles1", "astar", "circles-1"),
     Check("astar8-1000n100", "astar8", "1000-n100"),
     Check("de-circles1", "de", "circles-1", options={"max_iterations": 30}),
@@ -158,8 +165,10 @@ def run_check(check: Check, world: World, repeats: int = REPEATS) -> dict[str, A
     plan_times, cal_times = [], []
     for _ in range(repeats):
         cal_times.append(calibration())
+        # A fresh copy has none of the caches (World.__getstate__ keeps the fields only).
+        target = pickle.loads(pickle.dumps(world)) if check.cold else world
         t0 = time.perf_counter()
-        plan(world, seed=check.seed, **check.options)
+        plan(target, seed=check.seed, **check.options)
         plan_times.append(time.perf_counter() - t0)
     cal_times.append(calibration())
     return {
