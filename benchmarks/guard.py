@@ -53,6 +53,7 @@ from families import family_worlds
 from pgpp_geo import World, get_planner, load_world
 from pgpp_geo.collision import checker_for
 from pgpp_geo.pgpp.params import PGPPParams
+from pgpp_geo.raster import Raster
 
 BASELINE = Path(__file__).resolve().parent / "guard_baseline.json"
 ROOT = Path(__file__).resolve().parent.parent
@@ -80,6 +81,10 @@ class Check:
     cold: bool = False
 
 
+# The planner name of a raster check.
+RASTER = "raster"
+
+
 def _pgpp(preset: str) -> dict[str, Any]:
     return {"params": PGPPParams.preset(preset)}
 
@@ -98,6 +103,9 @@ CHECKS: list[Check] = [
     Check("pgpp-cold-10000n2000", "pgpp", "10000-n2000", options=_pgpp("default"), cold=True),
     Check("pgpp-cold-cluttered", "pgpp", "cluttered", options=_pgpp("default"), cold=True),
     Check("rrtconnect-cold-10000n2000", "ompl-rrtconnect", "10000-n2000", cold=True),
+    # Not a plan: the whole conservative raster of a fresh 1000 x 1000-cell grid (auto_cell_size's
+    # connectivity test; obstacle by obstacle, a seventh of the tiles' way's time).
+    Check("raster-dense-10000n2000", RASTER, "10000-n2000", options={"cell_size": 10.0}),
     Check("astar-circles1", "astar", "circles-1"),
     Check("astar8-1000n100", "astar8", "1000-n100"),
     Check("de-circles1", "de", "circles-1", options={"max_iterations": 30}),
@@ -179,6 +187,27 @@ def run_check(check: Check, world: World, repeats: int = REPEATS) -> dict[str, A
     }
 
 
+def run_raster_check(check: Check, world: World, repeats: int = REPEATS) -> dict[str, Any]:
+    """A raster check: tiles computed, and the time of a fresh raster's dense() over the
+    calibration's (best of ``repeats``)."""
+    cell = check.options["cell_size"]
+    Raster(world, cell).dense()  # warm-up
+    times, cal_times = [], []
+    for _ in range(repeats):
+        cal_times.append(calibration())
+        raster = Raster(world, cell)
+        t0 = time.perf_counter()
+        raster.dense()
+        times.append(time.perf_counter() - t0)
+    cal_times.append(calibration())
+    return {
+        "status": "dense",
+        "valid": True,
+        "counts": {"tiles": raster.tiles_computed},
+        "time_ratio": min(times) / min(cal_times),
+    }
+
+
 def verdicts(name: str, got: dict[str, Any], base: dict[str, Any] | None) -> list[str]:
     """The failures of one check against its baseline (empty: it passes)."""
     if base is None:
@@ -227,7 +256,8 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, Any] = {}
     failures: list[str] = []
     for check in checks:
-        got = run_check(check, worlds[check.world])
+        run = run_raster_check if check.planner == RASTER else run_check
+        got = run(check, worlds[check.world])
         results[check.name] = got
         fails = [] if args.update else verdicts(check.name, got, baselines.get(check.name))
         failures += fails
