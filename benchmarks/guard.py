@@ -51,6 +51,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from families import family_worlds
 
 from pgpp_geo import World, get_planner, load_world
+from pgpp_geo.bucket_grid import bucket_checks_for
 from pgpp_geo.collision import checker_for
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.raster import Raster
@@ -164,9 +165,27 @@ def run_check(check: Check, world: World, repeats: int = REPEATS) -> dict[str, A
     checker = checker_for(world)
     plan(world, seed=check.seed, **check.options)  # warm-up: caches, raster, compiled code
     before = dict(vars(checker.counts))
-    result = plan(world, seed=check.seed, **check.options)
+    # The plain-Python checks count nothing themselves (OMPL calls them 1e5 times a plan):
+    # counted here, by wrapping the world's instance for the one counted run.
+    checks = bucket_checks_for(world)
+    bucket = {"bucket_points": 0, "bucket_segments": 0}
+    plain = checks.point_free, checks.segment_free
+
+    def point_free(p: Any) -> bool:
+        bucket["bucket_points"] += 1
+        return plain[0](p)
+
+    def segment_free(a: Any, b: Any) -> bool:
+        bucket["bucket_segments"] += 1
+        return plain[1](a, b)
+
+    checks.point_free, checks.segment_free = point_free, segment_free
+    try:
+        result = plan(world, seed=check.seed, **check.options)
+    finally:
+        checks.point_free, checks.segment_free = plain
     after = vars(checker.counts)
-    counts = {f"checker_{k}": after[k] - before[k] for k in before}
+    counts = {f"checker_{k}": after[k] - before[k] for k in before} | bucket
     counts["iterations"] = int(result.iterations)
     counts["cell_divisions"] = int(result.cell_divisions)
     counts["plant_cells"] = int(result.extra.get("plant_cells", 0))
