@@ -25,8 +25,10 @@ test: $(STAMP)
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
 
-# The benchmark guard (benchmarks/guard.py): work counters and time ratios of 19 plans
+# The benchmark guard (benchmarks/guard.py): work counters and time ratios of 23 checks
 # against benchmarks/guard_baseline.json; fails a change that makes a planner several times
-# slower. CI runs it after the tests.
+# slower. And the command's start-up against `python -c "import numpy, shapely, fcl"`
+# (benchmarks/bench_startup.py). CI runs both after the tests.
 guard: $(STAMP)
 	$(BIN)/python benchmarks/guard.py
+	$(BIN)/python benchmarks/bench_startup.py --check
