@@ -20,6 +20,7 @@ Examples
 
 from __future__ import annotations
 
+import heapq
 import math
 import operator
 from typing import Literal
@@ -37,9 +38,9 @@ __all__ = [
     "AUTO_GAP_CELLS",
     "AUTO_MAX_CELLS",
     "AUTO_REFINEMENTS",
+    "CONNECT_SEARCH_CELLS",
     "DENSE_CELL_LIMIT",
     "DENSE_RESULT_LIMIT",
-    "FLOOD_FILL_CELLS",
     "Raster",
     "auto_cell_size",
     "check_grid_size",
@@ -63,10 +64,9 @@ _COUNT_SLACK = 1e-9
 # Obstacles tested together in one broadcast: bounds the (k, tile, tile) temporaries.
 _OBSTACLE_CHUNK = 64
 
-# connects fills grids of at most this many cells in Python (a few ms on the paper's maps)
-# and labels larger ones with scipy.ndimage, whose import alone (0.25-0.3 s) was most of a
-# small world's first plan from the command line.
-FLOOD_FILL_CELLS = 2**16
+# connects' best-first search expands at most this many cells (about 0.2 s) before it
+# labels the whole grid with scipy instead.
+CONNECT_SEARCH_CELLS = 2**16
 
 # Cells of one vectorised step of _compute_block (obstacles x their windows): about 10 MB
 # of temporaries.
@@ -74,6 +74,8 @@ _BLOCK_CELLS = 2**18
 # _fill_dense rasterises a batch of at least this many tiles obstacle by obstacle
 # (_compute_block) when they fill at least half of their bounding block of tiles.
 _BLOCK_MIN_TILES = 16
+# ... and a grid of at most this many cells (padded) whole, on its first query.
+_BLOCK_WHOLE_CELLS = 2**16
 
 _MODES = ("center", "conservative")
 
@@ -365,8 +367,13 @@ class Raster:
         grid = self._grid
         assert grid is not None
         t = self.tile_size
+        whole = grid.size <= _BLOCK_WHOLE_CELLS and grid[0, 0] < 0 and bool((grid < 0).all())
+        if whole:
+            # A small grid: all of it in one pass (the paper's maps: 1 ms, against 4 ms for
+            # the 15 tiles a plan touches one by one).
+            tiles = np.argwhere(np.ones(self._tiles_shape, dtype=bool))
         todo = [(ti, tj) for ti, tj in tiles.tolist() if grid[ti * t, tj * t] < 0]
-        if len(todo) >= _BLOCK_MIN_TILES:
+        if whole or len(todo) >= _BLOCK_MIN_TILES:
             lo, hi = np.min(todo, axis=0), np.max(todo, axis=0)
             span = hi - lo + 1
             if 2 * len(todo) >= span[0] * span[1]:
@@ -643,42 +650,62 @@ def connects(raster: Raster, a: tuple[float, float], b: tuple[float, float]) -> 
     On a conservative raster that proves a free path from ``a`` to ``b`` (each lies in its
     cell's closed square, and the move between two free 8-neighbours stays in their
     squares); False means none at this resolution, not that none exists.
+
+    A best-first search from ``a``'s cell, nearest to ``b``'s first, reading the raster tile
+    by tile, answers most worlds after a few hundred cells (paper maps: 100-140, under a
+    millisecond); one that expands :data:`CONNECT_SEARCH_CELLS` cells without an answer (a
+    walled-in goal) hands over to scipy's labels of the whole grid. Labelling every world's
+    grid cost scipy's import (0.25-0.3 s, most of a small world's first plan from the
+    command line) and the whole raster.
     """
     ends = raster.cell_of(np.array([a, b], dtype=float))
     if not raster.in_grid(ends).all() or raster.blocked(ends).any():
         return False
-    free = ~raster.dense()
-    if free.size <= FLOOD_FILL_CELLS:
-        return _flood_reaches(
-            free, (int(ends[0, 0]), int(ends[0, 1])), (int(ends[1, 0]), int(ends[1, 1]))
-        )
+    found = _best_first(
+        raster, (int(ends[0, 0]), int(ends[0, 1])), (int(ends[1, 0]), int(ends[1, 1]))
+    )
+    if found is not None:
+        return found
     from scipy import ndimage
 
-    labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
+    labels, _ = ndimage.label(~raster.dense(), structure=np.ones((3, 3), dtype=bool))
     return bool(labels[ends[0, 0], ends[0, 1]] == labels[ends[1, 0], ends[1, 1]])
 
 
-def _flood_reaches(free: np.ndarray, a: tuple[int, int], b: tuple[int, int]) -> bool:
-    """Whether free cell ``b`` is 8-connected to free cell ``a`` on ``free`` (nx, ny) bool:
-    a depth-first fill from ``a`` that stops at ``b``."""
-    nx, ny = free.shape
-    flat = free.ravel().tolist()
-    seen = bytearray(nx * ny)
-    start, target = a[0] * ny + a[1], b[0] * ny + b[1]
-    seen[start] = 1
-    stack = [start]
-    while stack:
-        c = stack.pop()
+def _best_first(raster: Raster, a: tuple[int, int], b: tuple[int, int]) -> bool | None:
+    """Whether free cell ``b`` is 8-connected to free cell ``a``, by a best-first search
+    (squared distance to ``b``); None after :data:`CONNECT_SEARCH_CELLS` expansions."""
+    nx, ny = raster.shape
+    t = raster.tile_size
+    tiles: dict[tuple[int, int], bytes] = {}  # each tile's blocked flags, row-major
+    bi, bj = b
+    start, target = a[0] * ny + a[1], bi * ny + bj
+    seen = {start}
+    heap = [(0, start)]
+    for _ in range(CONNECT_SEARCH_CELLS):
+        if not heap:
+            return False
+        c = heapq.heappop(heap)[1]
         if c == target:
             return True
         i, j = divmod(c, ny)
         for ii in (i - 1, i, i + 1):
-            if 0 <= ii < nx:
-                for k in range(ii * ny + max(j - 1, 0), ii * ny + min(j + 1, ny - 1) + 1):
-                    if flat[k] and not seen[k]:
-                        seen[k] = 1
-                        stack.append(k)
-    return False
+            if not 0 <= ii < nx:
+                continue
+            for jj in (j - 1, j, j + 1):
+                k = ii * ny + jj
+                if not 0 <= jj < ny or k in seen:
+                    continue
+                ti, tj = ii // t, jj // t
+                tile = tiles.get((ti, tj))
+                if tile is None:
+                    window = raster.blocked_window(ti * t, tj * t, ti * t + t - 1, tj * t + t - 1)
+                    tile = tiles[(ti, tj)] = window.tobytes()
+                if tile[(ii - ti * t) * t + jj - tj * t]:
+                    continue
+                seen.add(k)
+                heapq.heappush(heap, ((ii - bi) ** 2 + (jj - bj) ** 2, k))
+    return None
 
 
 def raster_for(

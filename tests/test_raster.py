@@ -289,9 +289,10 @@ def test_block_rasterisation_equals_tile_by_tile_bit_for_bit(mode, seed, budget,
         assert np.array_equal(Raster(world, cell, mode).dense(), reference)
 
 
-def test_connects_flood_fill_agrees_with_scipys_labels(monkeypatch):
-    # Small grids are filled in Python, large ones labelled by scipy: the same verdicts,
-    # connected pairs and separated ones alike.
+def test_connects_search_agrees_with_scipys_labels(monkeypatch):
+    # The best-first search and scipy's labels (after the search's budget): the same
+    # verdicts, connected pairs and separated ones alike; a budget of 40 cells ends some
+    # searches early and hands them over.
     verdicts = {True: 0, False: 0}
     for seed in range(6):
         rng = np.random.default_rng(seed)
@@ -301,11 +302,12 @@ def test_connects_flood_fill_agrees_with_scipys_labels(monkeypatch):
         raster = Raster(World((0, 0, 60, 40), (-1e3, 0), (0, 0), obstacles), 0.5)
         free = np.argwhere(~raster.dense())
         pairs = raster.cell_centers(free[rng.choice(len(free), size=24)]).reshape(-1, 2, 2)
-        monkeypatch.setattr(raster_module, "FLOOD_FILL_CELLS", 2**16)
-        small = [connects(raster, tuple(p[0]), tuple(p[1])) for p in pairs]
-        monkeypatch.setattr(raster_module, "FLOOD_FILL_CELLS", 0)
-        large = [connects(raster, tuple(p[0]), tuple(p[1])) for p in pairs]
-        assert small == large
+        got = {}
+        for budget in (2**16, 40, 0):
+            monkeypatch.setattr(raster_module, "CONNECT_SEARCH_CELLS", budget)
+            got[budget] = [connects(raster, tuple(p[0]), tuple(p[1])) for p in pairs]
+        small = got[2**16]
+        assert small == got[40] == got[0]
         for v in small:
             verdicts[v] += 1
     assert verdicts[True] and verdicts[False]
