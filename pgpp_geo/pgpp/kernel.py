@@ -2,12 +2,14 @@
 
 :func:`grow` runs whole iterations: the light of every live bud (Eqs. 3-10, exact analytic
 shadows of the true circles and rectangles), branching (Eq. 11), growth vectors (Eqs. 12-15)
-and cell division (Eq. 16, Fig. 5). It is compiled once per machine (``cache=True`` keeps
-the machine code beside this file). Its references, which the tests hold it to, are the
-readable per-bud code: :meth:`pgpp_geo.pgpp.light.LightModel.field` with
-``shadow_model="exact"`` (identical sector sums), :func:`pgpp_geo.pgpp.growth.divide`, and
-the growth-vector functions of :mod:`pgpp_geo.pgpp.growth`. The plan's generator is drawn
-here in the order those steps draw it, so a seed gives the same plan with any light model.
+and cell division (Eq. 16, Fig. 5); a bud that has not moved, with no plant cell grown in its
+range since, keeps its last light (the same numbers, not computed again). It is compiled
+once per machine (``cache=True`` keeps the machine code beside this file). Its references,
+which the tests hold it to, are the readable per-bud code:
+:meth:`pgpp_geo.pgpp.light.LightModel.field` with ``shadow_model="exact"`` (identical sector
+sums), :func:`pgpp_geo.pgpp.growth.divide`, and the growth-vector functions of
+:mod:`pgpp_geo.pgpp.growth`. The plan's generator is drawn here in the order those steps
+draw it, so a seed gives the same plan with any light model.
 
 The kernels read a local window of the grid (:class:`pgpp_geo.pgpp.plant.Plant` owns it):
 ``occupied[a, b]`` (int8, 1 = obstacle or off the grid) and ``index[a, b]`` (int64, the
@@ -748,6 +750,19 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
     candidates = np.empty((11, 2), dtype=np.int64)
     mids = math.pi / 2 - (np.arange(SECTORS) + 0.5) * SECTOR_WIDTH
     top_count = iparams[I_TOP]
+    # Each bud's last light in this call: its cell, the result, and the plant cells it saw.
+    # The light is a function of the bud's cell and the plant cells in its disk only, so a
+    # bud that has not moved, with no cell grown in its disk since, gets the same light.
+    n_capacity = len(bud_last)
+    lit_cell = np.empty((n_capacity, 2), dtype=np.int64)
+    lit_sums = np.empty((n_capacity, SECTORS))
+    lit_alpha = np.empty(n_capacity)
+    lit_best = np.empty(n_capacity, dtype=np.int64)
+    lit_plant = np.full(n_capacity, -1, dtype=np.int64)  # plant cells then; -1: not lit
+    offsets = light[2]
+    reach = 0
+    for m in range(len(offsets)):
+        reach = max(reach, abs(offsets[m, 0]), abs(offsets[m, 1]))
     for _ in range(iterations):
         n_live = 0
         for b in range(counts[C_BUDS]):
@@ -766,13 +781,28 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
         counts[C_ITERATIONS] += 1
         # Step 2: light in every live bud's reference range.
         if not given:
+            n_plant = counts[C_PLANT]
             for r in range(n_live):
                 b = live[r]
-                stamp_value = counts[C_ITERATIONS] * len(live) + r
-                alpha[r], best[r] = _bud_light(
-                    bud_cell[b, 0], bud_cell[b, 1], occupied, index, window0, light, fparams,
-                    stamp, obstacle_list, stamp_value, sums[r],
-                )  # fmt: skip
+                i, j = bud_cell[b, 0], bud_cell[b, 1]
+                if (
+                    lit_plant[b] >= 0
+                    and lit_cell[b, 0] == i
+                    and lit_cell[b, 1] == j
+                    and not _grown_near(state[7], lit_plant[b], n_plant, i, j, reach)
+                ):
+                    sums[r, :] = lit_sums[b]
+                    alpha[r], best[r] = lit_alpha[b], lit_best[b]
+                else:
+                    stamp_value = counts[C_ITERATIONS] * len(live) + r
+                    alpha[r], best[r] = _bud_light(
+                        i, j, occupied, index, window0, light, fparams, stamp, obstacle_list,
+                        stamp_value, sums[r],
+                    )  # fmt: skip
+                    lit_cell[b, 0], lit_cell[b, 1] = i, j
+                    lit_sums[b] = sums[r]
+                    lit_alpha[b], lit_best[b] = alpha[r], best[r]
+                lit_plant[b] = n_plant
                 if best[r] < 0:
                     best[r] = _tie_break(sums[r], rng)
         # Step 3: random branching (Eq. 11); a new bud takes one of its parent's brightest
@@ -852,6 +882,16 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
                 counts[C_GROWING] = k + 1
                 return REACHED_LIGHT, counts[C_PLANT] - 1
     return BUDGET, -1
+
+
+@_kernel(inline="always")
+def _grown_near(cells, start, stop, i, j, reach):
+    """Whether a plant cell of rows ``start:stop`` lies within ``reach`` cells (both axes)
+    of cell (i, j)."""
+    for row in range(start, stop):
+        if abs(cells[row, 0] - i) <= reach and abs(cells[row, 1] - j) <= reach:
+            return True
+    return False
 
 
 @_kernel()
