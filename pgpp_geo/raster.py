@@ -577,7 +577,25 @@ def obstacle_gaps(world: World) -> np.ndarray:
         shapes[is_circle] = shapely.buffer(centres, [o.radius for o in circles], quad_segs=4)
     if rects:
         shapes[~is_circle] = shapely.polygons(np.array([o.corners for o in rects]))
-    _, gaps = shapely.STRtree(shapes).query_nearest(shapes, exclusive=True, return_distance=True)
+    # Each obstacle's nearest other one as STRtree.query_nearest(exclusive=True) gives it,
+    # ties repeated (tested equal): from the pairs whose boxes come within `reach`, where
+    # most nearest neighbours are, and from the tree's nearest query only for the obstacles
+    # with none there. Querying the nearest of every obstacle took 0.15 s for 2000 of them.
+    tree = shapely.STRtree(shapes)
+    box = shapely.bounds(shapes)
+    reach = 0.5 * math.sqrt((xmax - xmin) * (ymax - ymin) / len(shapes))
+    a, b = tree.query(
+        shapely.box(box[:, 0] - reach, box[:, 1] - reach, box[:, 2] + reach, box[:, 3] + reach)
+    )
+    a, b = a[a != b], b[a != b]
+    d = shapely.distance(shapes[a], shapes[b])
+    keep = (d <= reach) & ~shapely.equals(shapes[a], shapes[b])
+    a, d = a[keep], d[keep]
+    best = np.full(len(shapes), np.inf)
+    np.minimum.at(best, a, d)
+    far = np.flatnonzero(np.isinf(best))
+    _, rest = tree.query_nearest(shapes[far], exclusive=True, return_distance=True)
+    gaps = np.concatenate([d[d == best[a]], rest])
     return gaps[gaps > 0]
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tracemalloc
 
@@ -311,3 +312,32 @@ def test_connects_search_agrees_with_scipys_labels(monkeypatch):
         for v in small:
             verdicts[v] += 1
     assert verdicts[True] and verdicts[False]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_obstacle_gaps_are_the_nearest_neighbour_query(seed):
+    # The pairs-within-reach shortcut gives the multiset of shapely's nearest query: ties
+    # repeated, an identical twin skipped (exclusive), touching pairs left out.
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for k in range(int(rng.integers(2, 120))):
+        centre = tuple(rng.uniform(0, 100, 2))
+        if rng.random() < 0.5:
+            obstacles.append(Circle(centre, float(rng.uniform(0.2, 8)), id=f"c{k}"))
+        else:
+            size = tuple(rng.uniform(0.2, 12, 2))
+            obstacles.append(Rectangle(centre, size, angle=float(rng.uniform(0, 90)), id=f"r{k}"))
+    twin = obstacles[0]
+    obstacles.append(dataclasses.replace(twin, id="twin"))  # a duplicate shape
+    world = World((0, 0, 100, 100), (-1e3, 0), (0, 0), tuple(obstacles))
+    shapes = [
+        shapely.Point(o.center).buffer(o.radius, quad_segs=4)
+        if isinstance(o, Circle)
+        else o.to_shapely()
+        for o in obstacles
+    ]
+    _, expected = shapely.STRtree(shapes).query_nearest(
+        shapes, exclusive=True, return_distance=True
+    )
+    expected = expected[expected > 0]
+    assert np.array_equal(np.sort(raster_module.obstacle_gaps(world)), np.sort(expected))
