@@ -133,8 +133,9 @@ class Rectangle:
     @functools.cached_property
     def bounds(self) -> tuple[float, float, float, float]:
         """Axis-aligned bounding box (xmin, ymin, xmax, ymax)."""
-        c = self.corners
-        return (c[:, 0].min(), c[:, 1].min(), c[:, 0].max(), c[:, 1].max())
+        # Python's min and max of the same floats: numpy's reductions cost 10 us a box.
+        xs, ys = self.corners.T.tolist()
+        return (min(xs), min(ys), max(xs), max(ys))
 
     def contains_points(self, points: np.ndarray) -> np.ndarray:
         """Closed-rectangle membership of ``points`` (n, 2) float; returns (n,) bool."""
