@@ -15,8 +15,9 @@ Times are wall seconds around the whole call, exact validation included for ever
 grid's construction, which it repeats on every call where a user would keep it. Columns:
 
 - ``pgpp``: the ``default`` preset (the package's default, beyond the paper: dormant buds);
-- ``stop``: the same with the paper's ``exhausted_rule="stop"`` (the default before issue
-  17), for the length comparison only (not timed);
+- ``stop``: the default as it was before issue 17 (the paper's ``exhausted_rule="stop"``,
+  no shortcut, the auto grid at a third of the median gap), for the length comparison only
+  (not timed);
 - ``peer``: the reference wiring of ``peer_wiring.py`` (OMPL RRTConnect + simplify, a
   pure-Python bucket-grid point checker, OMPL's discrete motion checks): the wiring a
   careful Python user builds, the yardstick of the package's own;
@@ -46,6 +47,7 @@ import argparse
 import datetime
 import json
 import os
+import pickle
 import platform
 import shlex
 import subprocess
@@ -66,7 +68,7 @@ from families import FAMILIES, family_worlds
 from peer_wiring import plan_reference
 
 import pgpp_geo
-from pgpp_geo import PGPPParams, World, get_planner, load_world, save_world
+from pgpp_geo import PGPPParams, World, get_planner, load_world, raster, save_world
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("pgpp", "peer", "rrt")
@@ -110,17 +112,29 @@ def _planner(column: str) -> Callable[[World, int], Outcome]:
         return peer
     name, options = {
         "pgpp": ("pgpp", {"params": PGPPParams.preset("default")}),
-        "stop": ("pgpp", {"params": PGPPParams.preset("default", exhausted_rule="stop")}),
+        "stop": ("pgpp", {"exhausted_rule": "stop", "shortcut": False}),
         "rrt": ("ompl-rrtconnect", {}),
     }[column]
     plan = get_planner(name)
 
     def project(world: World, seed: int) -> Outcome:
-        result = plan(world, seed=seed, **options)
+        extra = {"cell_size": _pre_issue_cell(world)} if column == "stop" else {}
+        result = plan(world, seed=seed, **options, **extra)
         length = result.length if result.solved else None
         return result.status.value, bool(result.valid), length, 0.0
 
     return project
+
+
+def _pre_issue_cell(world: World) -> float:
+    """The auto grid before issue 17 (a third of the median gap), on a copy of ``world``
+    (auto_cell_size caches its answer on the World)."""
+    before = raster.AUTO_GAP_CELLS
+    raster.AUTO_GAP_CELLS = 3.0
+    try:
+        return raster.auto_cell_size(pickle.loads(pickle.dumps(world)))
+    finally:
+        raster.AUTO_GAP_CELLS = before
 
 
 def timed(family: str, world: World, column: str, seed: int, mode: str) -> Run:
@@ -241,7 +255,7 @@ def family_rows(family: str, data: dict[str, Any]) -> list[str]:
             return "-" if not m else f"error: {m['error']}"
         return f"{m['hwm_kb'] / 1024:.0f} (+{(m['hwm_kb'] - m['rss_before_kb']) / 1024:.0f})"
 
-    # The default against its pre-issue-17 self, where both solve (same world and seed).
+    # The default against the pre-issue-17 default, where both solve (same world and seed).
     stop = {(r.world, r.seed): r.length for r in warm if r.column == "stop" and r.ok}
     both = [
         (r.length, stop[r.world, r.seed])
@@ -267,7 +281,7 @@ def family_rows(family: str, data: dict[str, Any]) -> list[str]:
 HEAD = (
     "| family | runs | PGPP ok | peer ok | rrt ok | PGPP/rrt warm | PGPP/rrt cold "
     "| rrt/peer warm | rrt/peer cold | PGPP len/best | peer len/best | rrt len/best "
-    "| PGPP len / stop len | RRT-solved PGPP missed | peak MB PGPP | peak MB peer "
+    "| PGPP len / pre-issue default len | RRT-solved PGPP missed | peak MB PGPP | peak MB peer "
     "| peak MB rrt |"
 )
 
