@@ -237,14 +237,21 @@ class Plant:
 
     def branches(self) -> list[np.ndarray]:
         """Each bud's cells from its germination cell, (k, 2) int64, for buds that grew."""
+        return [self.cells[rows] for rows in self.branch_rows()]
+
+    def branch_rows(self) -> list[np.ndarray]:
+        """:meth:`branches` as plant-cell rows, (k,) int64 each."""
         grower = self.grower
-        order = np.argsort(grower, kind="stable")
-        splits = np.searchsorted(grower[order], np.arange(self.n_buds + 1))
-        out = []
-        for b in range(self.n_buds):
-            rows = order[splits[b] : splits[b + 1]]
-            if b == 0:
-                rows = rows[rows > 0]  # the seed row is bud 0's origin, listed below
-            if len(rows):
-                out.append(self.cells[np.concatenate([[self._bud_origin[b]], rows])])
-        return out
+        # Rows in bud order, each bud's after its germination cell: one sort of (bud, row)
+        # keys, then one split (a concatenation per bud cost 2.7 ms of a cluttered plan).
+        rows = np.arange(1, len(grower))  # the seed row is bud 0's origin, listed below
+        buds = grower[1:]
+        origin = self._bud_origin[: self.n_buds]
+        grew = np.unique(buds)
+        keys = np.concatenate([buds, grew])
+        items = np.concatenate([rows, origin[grew]])
+        # Origins first within a bud (second key 0), then its cells in row order.
+        first = np.concatenate([np.ones(len(rows), dtype=np.int64), np.zeros(len(grew), np.int64)])
+        order = np.lexsort((np.concatenate([rows, np.zeros(len(grew), np.int64)]), first, keys))
+        bounds = np.searchsorted(keys[order], grew, side="right")
+        return np.split(items[order], bounds[:-1])

@@ -83,7 +83,8 @@ _LABEL_MAX_BUDS = 3
 
 def branch_lines(plant: Plant, raster: Raster) -> tuple[np.ndarray, ...]:
     """Each bud's cells from its germination cell, as world polylines (k, 2) float."""
-    return tuple(raster.cell_centers(cells) for cells in plant.branches())
+    centres = raster.cell_centers(plant.cells)  # once: a call per branch cost 2 ms a plan
+    return tuple(centres[rows] for rows in plant.branch_rows())
 
 
 def new_segments(plant: Plant, start: int) -> list[np.ndarray]:
