@@ -386,14 +386,34 @@ def _segment_hits_rectangle(px, py, dx, dy, center, axes, half) -> bool:
     return True
 
 
+@_kernel()
+def _bounding_disks(light, fparams):
+    """Each obstacle's bounding disk (centre x, y, radius), circles first, for the rejections
+    in :func:`_bud_light`: the radius is padded far above the rounding of either test."""
+    target, circles, rect_center, rect_half = light[1], light[3], light[4], light[6]
+    n_circles = len(circles)
+    disks = np.empty((n_circles + len(rect_center), 3))
+    scale = abs(target[0]) + abs(target[1]) + 8.0 * fparams[F_RADIUS]
+    for k in range(len(disks)):
+        if k < n_circles:
+            x, y, rho = circles[k, 0], circles[k, 1], circles[k, 2]
+        else:
+            j = k - n_circles
+            x, y = rect_center[j, 0], rect_center[j, 1]
+            rho = math.hypot(rect_half[j, 0], rect_half[j, 1])
+        disks[k, 0], disks[k, 1] = x, y
+        disks[k, 2] = rho * (1.0 + 1e-6) + 1e-9 * (2.0 * (abs(x) + abs(y)) + scale + rho)
+    return disks
+
+
 @_kernel(error_model="numpy")
 def _bud_light(
-    bi, bj, occupied, plant, window0, light, fparams, stamp, candidates, stamp_value, sums
+    bi, bj, occupied, plant, window0, light, fparams, stamp, candidates, stamp_value, sums, disks
 ):
     """Eqs. 3-10 for the bud on cell (bi, bj): fills ``sums`` (12,); returns (alpha, best).
 
     ``best`` is -1 when two sectors equally near the axis tie exactly (the caller breaks
-    the tie with the generator, as light.best_sector does).
+    the tie with the generator, as light.best_sector does). ``disks``: _bounding_disks.
     """
     origin, target, offsets, circles, rect_center, rect_axes, rect_half, bounds = light[:8]
     bucket_origin, bucket_shape, bucket_start, bucket_items, angles = light[8:]
@@ -403,6 +423,10 @@ def _bud_light(
     by = origin[1] + bj * cell_size
     alpha = math.atan2(target[1] - by, target[0] - bx)
     bud_d2 = (target[0] - bx) ** 2 + (target[1] - by) ** 2
+    # A point of a lit cell's segment is no farther behind the bud, along the way to the
+    # light, than the cell (<= R sin(BOUNDARY_EPS)): an obstacle all farther is no candidate.
+    bud_distance = math.sqrt(bud_d2)
+    behind = 1e-6 * radius
     # Obstacles whose box meets the bud's disk, from the buckets the disk's box touches.
     n_cand = 0
     size = fparams[F_BUCKET]
@@ -423,6 +447,11 @@ def _bud_light(
                     and bounds[k, 2] >= bx - radius
                     and bounds[k, 1] <= by + radius
                     and bounds[k, 3] >= by - radius
+                    and not (
+                        (disks[k, 0] - bx) * (target[0] - bx)
+                        + (disks[k, 1] - by) * (target[1] - by)
+                        < -(disks[k, 2] + behind) * bud_distance
+                    )
                 ):
                     candidates[n_cand] = k
                     n_cand += 1
@@ -464,8 +493,16 @@ def _bud_light(
             qc = fx * fx + fy * fy - radius * radius
             t = min((-qb + math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))) / (2.0 * qa), 1.0)
             dx, dy = t * ex, t * ey
+            length = math.sqrt(qa)
             for w in range(n_cand):
                 k = candidates[w]
+                # The segment misses the obstacle's bounding disk: off its line, or all of it
+                # before the segment's start or beyond its end.
+                gx, gy = disks[k, 0] - cx, disks[k, 1] - cy
+                reach = disks[k, 2] * length
+                along = gx * ex + gy * ey
+                if abs(ex * gy - ey * gx) > reach or along < -reach or along > t * qa + reach:
+                    continue
                 if k < n_circles:
                     hit = _segment_hits_circle(
                         cx, cy, dx, dy, circles[k, 0], circles[k, 1], circles[k, 2]
@@ -537,10 +574,11 @@ def light_fields(cells, occupied, plant, window0, light, fparams, sums_out, alph
     n_obstacles = len(light[7])
     stamp = np.full(n_obstacles, -1, dtype=np.int64)
     candidates = np.empty(n_obstacles, dtype=np.int64)
+    disks = _bounding_disks(light, fparams)
     for b in range(len(cells)):
         alpha_out[b], best_out[b] = _bud_light(
             cells[b, 0], cells[b, 1], occupied, plant, window0, light, fparams, stamp,
-            candidates, b, sums_out[b],
+            candidates, b, sums_out[b], disks,
         )  # fmt: skip
 
 
@@ -747,6 +785,7 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
     n_obstacles = len(light[7])
     stamp = np.full(n_obstacles, -1, dtype=np.int64)
     obstacle_list = np.empty(n_obstacles, dtype=np.int64)
+    disks = _bounding_disks(light, fparams)
     candidates = np.empty((11, 2), dtype=np.int64)
     mids = math.pi / 2 - (np.arange(SECTORS) + 0.5) * SECTOR_WIDTH
     top_count = iparams[I_TOP]
@@ -797,7 +836,7 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
                     stamp_value = counts[C_ITERATIONS] * len(live) + r
                     alpha[r], best[r] = _bud_light(
                         i, j, occupied, index, window0, light, fparams, stamp, obstacle_list,
-                        stamp_value, sums[r],
+                        stamp_value, sums[r], disks,
                     )  # fmt: skip
                     lit_cell[b, 0], lit_cell[b, 1] = i, j
                     lit_sums[b] = sums[r]
