@@ -74,6 +74,35 @@ def test_compiled_light_equals_the_numpy_reference(seed: int, weighting: str) ->
             assert field.best in top and len(top) > 1
 
 
+@pytest.mark.parametrize("offset", [0.0, 1e5])
+def test_compiled_light_equals_the_reference_in_clutter_far_from_the_origin(offset: float) -> None:
+    # Many small circles and rotated rectangles, also far from the origin: the kernel's
+    # rejections before the exact shadow tests (padded bounding disks) change no sum.
+    rng = np.random.default_rng(11)
+    obstacles: list[Circle | Rectangle] = []
+    for k in range(120):
+        c = (offset + rng.uniform(0, 60), offset + rng.uniform(0, 45))
+        if k % 2:
+            obstacles.append(Circle(c, rng.uniform(0.2, 1.5)))
+        else:
+            obstacles.append(Rectangle(c, tuple(rng.uniform(0.2, 3, 2)), rng.uniform(0, 180)))
+    goal = (offset + rng.uniform(5, 55), offset + rng.uniform(5, 40))
+    world = World((offset, offset, offset + 60, offset + 45), (offset, offset), goal, obstacles)
+    p = PGPPParams(cell_size=0.5)
+    raster = Raster(world, 0.5)
+    free = np.argwhere(~raster.dense())
+    plant = whole_grid_plant(raster, free[rng.choice(len(free), 40, replace=False)])
+    alpha, sums, _ = kernel.LightKernel(world, raster, p).fields(free, plant)
+    reference = LightModel(world, raster, p)
+    rows = plant.index >= 0
+    cells = np.argwhere(rows) + plant.window0
+    keys = np.sort((cells[:, 0] << 32) + cells[:, 1])
+    for k in range(0, len(free), 7):
+        field = reference.field(free[k], keys, np.random.default_rng(0))
+        np.testing.assert_array_equal(sums[k], field.sums)
+        assert alpha[k] == field.alpha
+
+
 def test_exact_shadows_differ_from_polygons_only_at_their_edges() -> None:
     # The exact disk and circle against shapely's 64-segment arc and 256-gon: over every
     # free cell of circles-1 as a bud, few shaded cells differ (46 of 1.38e6 measured).
