@@ -408,12 +408,14 @@ def _bounding_disks(light, fparams):
 
 @_kernel(error_model="numpy")
 def _bud_light(
-    bi, bj, occupied, plant, window0, light, fparams, stamp, candidates, stamp_value, sums, disks
-):
+    bi, bj, occupied, plant, window0, light, fparams, stamp, candidates, stamp_value, sums, disks,
+    tally,
+):  # fmt: skip
     """Eqs. 3-10 for the bud on cell (bi, bj): fills ``sums`` (12,); returns (alpha, best).
 
     ``best`` is -1 when two sectors equally near the axis tie exactly (the caller breaks
-    the tie with the generator, as light.best_sector does). ``disks``: _bounding_disks.
+    the tie with the generator, as light.best_sector does). ``disks``: _bounding_disks;
+    ``tally`` (3, 12): work space.
     """
     origin, target, offsets, circles, rect_center, rect_axes, rect_half, bounds = light[:8]
     bucket_origin, bucket_shape, bucket_start, bucket_items, angles = light[8:]
@@ -455,9 +457,8 @@ def _bud_light(
                 ):
                     candidates[n_cand] = k
                     n_cand += 1
-    main = np.zeros(SECTORS)
-    extra = np.zeros(SECTORS)
-    counted = np.zeros(SECTORS)
+    main, extra, counted = tally[0], tally[1], tally[2]
+    tally[:] = 0.0
     half_pi = math.pi / 2
     for m in range(len(offsets)):
         ci = bi + offsets[m, 0]
@@ -575,10 +576,11 @@ def light_fields(cells, occupied, plant, window0, light, fparams, sums_out, alph
     stamp = np.full(n_obstacles, -1, dtype=np.int64)
     candidates = np.empty(n_obstacles, dtype=np.int64)
     disks = _bounding_disks(light, fparams)
+    tally = np.empty((3, SECTORS))
     for b in range(len(cells)):
         alpha_out[b], best_out[b] = _bud_light(
             cells[b, 0], cells[b, 1], occupied, plant, window0, light, fparams, stamp,
-            candidates, b, sums_out[b], disks,
+            candidates, b, sums_out[b], disks, tally,
         )  # fmt: skip
 
 
@@ -786,6 +788,7 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
     stamp = np.full(n_obstacles, -1, dtype=np.int64)
     obstacle_list = np.empty(n_obstacles, dtype=np.int64)
     disks = _bounding_disks(light, fparams)
+    tally = np.empty((3, SECTORS))
     candidates = np.empty((11, 2), dtype=np.int64)
     mids = math.pi / 2 - (np.arange(SECTORS) + 0.5) * SECTOR_WIDTH
     top_count = iparams[I_TOP]
@@ -836,7 +839,7 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
                     stamp_value = counts[C_ITERATIONS] * len(live) + r
                     alpha[r], best[r] = _bud_light(
                         i, j, occupied, index, window0, light, fparams, stamp, obstacle_list,
-                        stamp_value, sums[r], disks,
+                        stamp_value, sums[r], disks, tally,
                     )  # fmt: skip
                     lit_cell[b, 0], lit_cell[b, 1] = i, j
                     lit_sums[b] = sums[r]
