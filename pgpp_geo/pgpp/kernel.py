@@ -429,6 +429,8 @@ def _bud_light(
     # light, than the cell (<= R sin(BOUNDARY_EPS)): an obstacle all farther is no candidate.
     bud_distance = math.sqrt(bud_d2)
     behind = 1e-6 * radius
+    # Every segment lies in the bud's disk (its ends do): an obstacle must meet the disk.
+    around = radius * (1.0 + 1e-6)
     # Obstacles whose box meets the bud's disk, from the buckets the disk's box touches.
     n_cand = 0
     size = fparams[F_BUCKET]
@@ -449,6 +451,8 @@ def _bud_light(
                     and bounds[k, 2] >= bx - radius
                     and bounds[k, 1] <= by + radius
                     and bounds[k, 3] >= by - radius
+                    and (disks[k, 0] - bx) ** 2 + (disks[k, 1] - by) ** 2
+                    <= (disks[k, 2] + around) ** 2
                     and not (
                         (disks[k, 0] - bx) * (target[0] - bx)
                         + (disks[k, 1] - by) * (target[1] - by)
