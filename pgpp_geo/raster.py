@@ -462,25 +462,11 @@ class Raster:
                 x_lo, x_hi = (xs - h)[:, :, None], (xs + h)[:, :, None]
                 y_lo, y_hi = (ys - h)[:, None, :], (ys + h)[:, None, :]
                 if is_circle:
-                    cx = self._circ_center[sel, 0][:, None, None]
-                    cy = self._circ_center[sel, 1][:, None, None]
-                    dx = np.clip(cx, x_lo, x_hi) - cx
-                    dy = np.clip(cy, y_lo, y_hi) - cy
-                    hit = dx * dx + dy * dy <= self._circ_r2[sel][:, None, None]
+                    hit = self._circle_hits(sel, x_lo, x_hi, y_lo, y_hi)
                 else:
-                    b = self._rect_bounds[sel][:, :, None, None]
-                    hit = (
-                        (x_hi >= b[:, 0]) & (x_lo <= b[:, 2]) & (y_hi >= b[:, 1])
-                        & (y_lo <= b[:, 3])
-                    )  # fmt: skip
-                    x_mid, y_mid = xs[:, :, None], ys[:, None, :]
-                    for e in range(4):
-                        ax = self._rect_start[sel, e, 0][:, None, None]
-                        ay = self._rect_start[sel, e, 1][:, None, None]
-                        ex = self._rect_edge[sel, e, 0][:, None, None]
-                        ey = self._rect_edge[sel, e, 1][:, None, None]
-                        reach = h * self._rect_reach[sel, e][:, None, None]
-                        hit &= ex * (y_mid - ay) - ey * (x_mid - ax) + reach >= 0
+                    hit = self._rect_hits(
+                        sel, x_lo, x_hi, y_lo, y_hi, xs[:, :, None], ys[:, None, :]
+                    )
                 k, a, c = np.nonzero(hit & valid)
                 out[ii[k, a] - i0, jj[k, c] - j0] = True
                 start = stop
@@ -511,31 +497,48 @@ class Raster:
         circles = near(self._circ_bounds)
         for k in range(0, len(circles), _OBSTACLE_CHUNK):
             sel = circles[k : k + _OBSTACLE_CHUNK]
-            cx = self._circ_center[sel, 0][:, None, None]
-            cy = self._circ_center[sel, 1][:, None, None]
-            # Nearest point of each closed square to the centre, per axis (separable).
-            dx = np.clip(cx, x_lo, x_hi) - cx
-            dy = np.clip(cy, y_lo, y_hi) - cy
-            tile |= (dx * dx + dy * dy <= self._circ_r2[sel][:, None, None]).any(axis=0)
+            tile |= self._circle_hits(sel, x_lo, x_hi, y_lo, y_hi).any(axis=0)
         rects = near(self._rect_bounds)
         x_mid, y_mid = xs[None, :, None], ys[None, None, :]
         for k in range(0, len(rects), _OBSTACLE_CHUNK):
             sel = rects[k : k + _OBSTACLE_CHUNK]
-            b = self._rect_bounds[sel][:, :, None, None]
-            # Separating axes: the square's own axes (bounding boxes) ...
-            hit = (x_hi >= b[:, 0]) & (x_lo <= b[:, 2]) & (y_hi >= b[:, 1]) & (y_lo <= b[:, 3])
-            # ... and each rectangle edge: separated iff the whole square is strictly right
-            # of it; the square's most-left point gains h * (|ex| + |ey|) over its centre.
-            for e in range(4):
-                ax = self._rect_start[sel, e, 0][:, None, None]
-                ay = self._rect_start[sel, e, 1][:, None, None]
-                ex = self._rect_edge[sel, e, 0][:, None, None]
-                ey = self._rect_edge[sel, e, 1][:, None, None]
-                reach = h * self._rect_reach[sel, e][:, None, None]
-                hit &= ex * (y_mid - ay) - ey * (x_mid - ax) + reach >= 0
-            tile |= hit.any(axis=0)
+            tile |= self._rect_hits(sel, x_lo, x_hi, y_lo, y_hi, x_mid, y_mid).any(axis=0)
         self._tiles_computed += 1
         return tile
+
+    def _circle_hits(
+        self, sel: np.ndarray, x_lo: np.ndarray, x_hi: np.ndarray, y_lo: np.ndarray,
+        y_hi: np.ndarray,
+    ) -> np.ndarray:  # fmt: skip
+        """Whether each closed test square ``[x_lo, x_hi] x [y_lo, y_hi]`` meets each circle
+        of ``sel`` (k,): (k, ., .) bool, broadcast from (., ., .) float bounds."""
+        cx = self._circ_center[sel, 0][:, None, None]
+        cy = self._circ_center[sel, 1][:, None, None]
+        # Nearest point of each closed square to the centre, per axis (separable).
+        dx = np.clip(cx, x_lo, x_hi) - cx
+        dy = np.clip(cy, y_lo, y_hi) - cy
+        return dx * dx + dy * dy <= self._circ_r2[sel][:, None, None]
+
+    def _rect_hits(
+        self, sel: np.ndarray, x_lo: np.ndarray, x_hi: np.ndarray, y_lo: np.ndarray,
+        y_hi: np.ndarray, x_mid: np.ndarray, y_mid: np.ndarray,
+    ) -> np.ndarray:  # fmt: skip
+        """:meth:`_circle_hits` for the rectangles of ``sel``, the squares centred on
+        ``(x_mid, y_mid)``."""
+        h = self._half
+        b = self._rect_bounds[sel][:, :, None, None]
+        # Separating axes: the square's own axes (bounding boxes) ...
+        hit = (x_hi >= b[:, 0]) & (x_lo <= b[:, 2]) & (y_hi >= b[:, 1]) & (y_lo <= b[:, 3])
+        # ... and each rectangle edge: separated iff the whole square is strictly right of
+        # it; the square's most-left point gains h * (|ex| + |ey|) over its centre.
+        for e in range(4):
+            ax = self._rect_start[sel, e, 0][:, None, None]
+            ay = self._rect_start[sel, e, 1][:, None, None]
+            ex = self._rect_edge[sel, e, 0][:, None, None]
+            ey = self._rect_edge[sel, e, 1][:, None, None]
+            reach = h * self._rect_reach[sel, e][:, None, None]
+            hit &= ex * (y_mid - ay) - ey * (x_mid - ax) + reach >= 0
+        return hit
 
 
 def _nice(x: float, up: bool) -> float:
