@@ -86,6 +86,10 @@ GAP_BLOCK_PAIRS = 2**18
 # takes every obstacle as a candidate: the index's queries cost more than they save there
 # (bench_checks: equal at 100 random obstacles, about 250 sites; 1.7x slower at 10).
 INDEX_MIN_SITES = 256
+# ... and a path of at most this many (segments x sites) pairs does too: the short paths
+# planners return (2000 x 2000, 300 obstacles, 8 segments: 2.7 -> 2.1 ms a validation;
+# 15 segments of 2548 sites, 38k pairs, are faster with the index).
+INDEX_MIN_PAIRS = 2**14
 
 
 @dataclass(frozen=True)
@@ -740,7 +744,7 @@ class CollisionChecker:
                 else self._colliding(a, b)
                 for a, b in zip(starts, ends, strict=True)
             ]
-            if len(self._sites) < INDEX_MIN_SITES:
+            if len(self._sites) < INDEX_MIN_SITES or n * len(self._sites) <= INDEX_MIN_PAIRS:
                 candidates = [np.arange(len(self._obstacles))] * n
             else:
                 candidates = self._candidates(starts, ends, clearance, colliding)

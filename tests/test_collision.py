@@ -718,14 +718,14 @@ def test_indexed_validate_equals_every_obstacle_at_once(seed, n, steps, clearanc
     import pgpp_geo.collision as collision
 
     # The index even for these small worlds (by default they take every obstacle).
-    saved = collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES
-    collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES = block, 0
+    saved = collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES, collision.INDEX_MIN_PAIRS
+    collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES, collision.INDEX_MIN_PAIRS = block, 0, 0
     try:
         got = checker.validate(walk, clearance)
         a, b = walk[0], walk[-1]
         clear = checker.segment_clearance(a, b)
     finally:
-        collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES = saved
+        collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES, collision.INDEX_MIN_PAIRS = saved
     assert got == brute_validate(checker, walk, clearance)
     brute = math.inf if not n else float(checker._gaps(a[None], (b - a)[None])[0].min())
     if not checker._colliding(a, b) or (a == b).all():
