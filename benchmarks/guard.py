@@ -1,12 +1,14 @@
 """CI's benchmark guard: fails a change that makes any planner several times slower.
 
-Each check is one plan (planner, preset or options, world, seed) run in this process. It
-gives two kinds of numbers, each compared with ``benchmarks/guard_baseline.json``:
+Each check is one plan (planner, preset or options, world, seed) run in this process, or
+one whole raster (``raster-dense-*``). It gives two kinds of numbers, each compared with
+``benchmarks/guard_baseline.json``:
 
 - **Work counters**, deterministic for the same code and libraries: the plan's iterations,
-  cell divisions and plant cells, and the collision checker's work during the call
+  cell divisions and plant cells, the collision checker's work during the call
   (:class:`pgpp_geo.collision.CheckCounts`: point checks, segment queries, fcl broad-phase
-  pairs, exact confirmations). A counter more than :data:`COUNT_FACTOR` times its baseline
+  pairs, exact confirmations) and the plain-Python bucket checks' queries (counted by
+  wrapping the world's instance for that one run); a raster check's tiles. A counter more than :data:`COUNT_FACTOR` times its baseline
   (plus :data:`COUNT_SLACK`) fails, whatever the machine's load.
 - **Time ratio**: the call's time (planning and exact validation, the best of
   :data:`REPEATS` warm runs) over a calibration workload's (pure Python, numpy and fcl,
