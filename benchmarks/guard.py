@@ -8,8 +8,9 @@ one whole raster (``raster-dense-*``). It gives two kinds of numbers, each compa
   cell divisions and plant cells, the collision checker's work during the call
   (:class:`pgpp_geo.collision.CheckCounts`: point checks, segment queries, fcl broad-phase
   pairs, exact confirmations) and the plain-Python bucket checks' queries (counted by
-  wrapping the world's instance for that one run); a raster check's tiles. A counter more than :data:`COUNT_FACTOR` times its baseline
-  (plus :data:`COUNT_SLACK`) fails, whatever the machine's load.
+  wrapping the world's instance for that one run); a raster check's tiles. A counter more
+  than :data:`COUNT_FACTOR` times its baseline (plus :data:`COUNT_SLACK`) fails, whatever
+  the machine's load.
 - **Time ratio**: the call's time (planning and exact validation, the best of
   :data:`REPEATS` warm runs) over a calibration workload's (pure Python, numpy and fcl,
   nothing of this package; the best of its runs, interleaved with the check's). Above
