@@ -105,6 +105,7 @@ def test_start_next_to_goal():
     assert result.status is PlanStatus.SOLVED
     assert result.iterations == 0
     np.testing.assert_array_equal(result.path, [[5, 5], [6, 6]])
+    assert result.explored == ()  # no bud grew: no branch to draw
 
 
 # --- statuses -----------------------------------------------------------------------------

@@ -241,17 +241,12 @@ class Plant:
 
     def branch_rows(self) -> list[np.ndarray]:
         """:meth:`branches` as plant-cell rows, (k,) int64 each."""
-        grower = self.grower
-        # Rows in bud order, each bud's after its germination cell: one sort of (bud, row)
-        # keys, then one split (a concatenation per bud cost 2.7 ms of a cluttered plan).
-        rows = np.arange(1, len(grower))  # the seed row is bud 0's origin, listed below
-        buds = grower[1:]
-        origin = self._bud_origin[: self.n_buds]
-        grew = np.unique(buds)
-        keys = np.concatenate([buds, grew])
-        items = np.concatenate([rows, origin[grew]])
-        # Origins first within a bud (second key 0), then its cells in row order.
-        first = np.concatenate([np.ones(len(rows), dtype=np.int64), np.zeros(len(grew), np.int64)])
-        order = np.lexsort((np.concatenate([rows, np.zeros(len(grew), np.int64)]), first, keys))
-        bounds = np.searchsorted(keys[order], grew, side="right")
-        return np.split(items[order], bounds[:-1])
+        # Rows grouped by bud, ascending within each (a stable sort), each group led by its
+        # bud's germination cell, split once (a concatenation per bud cost 2.7 ms of a
+        # cluttered plan). Row 0, the seed, is bud 0's germination cell.
+        rows = np.argsort(self.grower[1:], kind="stable") + 1
+        grew, first = np.unique(self.grower[rows], return_index=True)
+        if not len(grew):
+            return []  # only the seed: no bud grew
+        items = np.insert(rows, first, self._bud_origin[grew])
+        return np.split(items, (first + np.arange(len(grew)))[1:])
