@@ -367,7 +367,7 @@ class Raster:
         grid = self._grid
         assert grid is not None
         t = self.tile_size
-        whole = grid.size <= _BLOCK_WHOLE_CELLS and grid[0, 0] < 0 and bool((grid < 0).all())
+        whole = grid.size <= _BLOCK_WHOLE_CELLS and self._tiles_computed == 0
         if whole:
             # A small grid: all of it in one pass (the paper's maps: 1 ms, against 4 ms for
             # the 15 tiles a plan touches one by one).
