@@ -219,11 +219,11 @@ def test_compiled_growth_vectors_follow_the_reference_equations() -> None:
     )  # fmt: skip
     reach = np.empty((0, 2), np.int64)
     f = kernel.fparams_for(p, world, 1.0, gravity, p.reach_tolerance(1.0))
-    i = np.array([8, 5, 0, 0, 9, *raster.shape, 0], dtype=np.int64)
+    i = np.array([8, 5, 0, 0, 9, *raster.shape, 0, 0, 0], dtype=np.int64)
     light = kernel.LightKernel(world, raster, p).light_inputs(plant)
     code, _ = kernel.grow(
         plant.kernel_state(reach), light, f, i, np.random.default_rng(3), 1, False, scratch,
-        np.zeros(7, np.int64),
+        np.zeros(kernel.NEED_COUNT, np.int64), np.empty((0, 2)),
     )  # fmt: skip
     assert code == kernel.BUDGET
     g = int(plant.counts[kernel.C_GROWING])

@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pgpp_geo.exact import box_slack
 from pgpp_geo.geometry import Circle, Rectangle
 
 if TYPE_CHECKING:
@@ -93,10 +94,19 @@ F_CELL, F_RADIUS, F_LIGHT, F_SHADOW, F_AREA, F_BUCKET, F_BRANCH = range(7)
 F_KA1, F_KA2, F_BAP, F_KG1, F_KG2, F_KG3, F_RATE_TOP, F_RATE_MAX = range(7, 15)
 F_KN1, F_KN2, F_KN3, F_GRAVITY_X, F_GRAVITY_Y = range(15, 20)
 F_ORIGIN_X, F_ORIGIN_Y, F_GOAL_X, F_GOAL_Y, F_TOLERANCE = range(20, 25)
-F_COUNT = 25
+F_START_X, F_START_Y, F_XMAX, F_YMAX, F_MARGIN = range(25, 30)
+F_COUNT = 30
 # ... iparams (ints) ...
 I_AGE, I_TOP, I_DIAGONAL, I_SLIDE, I_REACH, I_NX, I_NY, I_RESPROUT = range(8)
-I_COUNT = 8
+I_CHORDS, I_SHORTCUT = range(8, 10)
+I_COUNT = 10
+# need[NEED_PATH] after REACHED_LIGHT: the points of the path written, or one of these.
+NEED_PATH = 7
+NEED_COUNT = 8
+PATH_IN_DOUBT = -1  # a segment within rounding of an obstacle: the exact Python test decides
+PATH_NO_ROOM = -2  # the path buffer is too small (or the path leaves the bucketed window)
+# Verdicts of _segment_verdict.
+FREE, BLOCKED, IN_DOUBT = 0, 1, 2
 # exhausted_rule="resprout": dormant buds woken at once when every bud has died.
 RESPROUT_BUDS = 4
 # ... and counts, the running totals grow() updates.
@@ -746,8 +756,216 @@ def _room(state, fparams, iparams, scratch, need, n_live):
     )
 
 
+# -- step 6 in the kernel: the path read back, its chords and its shortcuts ------------------
+
+
+@_kernel(inline="always")
+def _slabs_hit(px, py, qx, qy, hx, hy) -> bool:
+    """Whether ``p + t q``, t in [0, 1], meets the closed box ``|x| <= hx, |y| <= hy``."""
+    t0, t1 = 0.0, 1.0
+    for k in range(2):
+        p, q, h = (px, qx, hx) if k == 0 else (py, qy, hy)
+        if q == 0.0:
+            if abs(p) > h:
+                return False
+            continue
+        ta = (-h - p) / q
+        tb = (h - p) / q
+        if ta > tb:
+            ta, tb = tb, ta
+        t0 = max(t0, ta)
+        t1 = min(t1, tb)
+        if t0 > t1:
+            return False
+    return True
+
+
+@_kernel()
+def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
+    """FREE, BLOCKED or IN_DOUBT for the closed segment a -> b against the exact shapes.
+
+    The plain-float filter of :mod:`pgpp_geo.bucket_grid`: an obstacle decides when the
+    segment is farther than ``fparams[F_MARGIN]`` from its boundary, on either side (both
+    computations are within a few ulps of the truth), so FREE and BLOCKED are the exact
+    test's verdicts; a segment within the margin of a boundary, a segment of one point or
+    an end outside ``cover`` (x0, y0, x1, y1: where the light's buckets hold every obstacle)
+    is IN_DOUBT, for the exact test to decide. Both ends in the closed bounds, as there.
+    """
+    if not (
+        fparams[F_ORIGIN_X] <= ax <= fparams[F_XMAX]
+        and fparams[F_ORIGIN_Y] <= ay <= fparams[F_YMAX]
+        and fparams[F_ORIGIN_X] <= bx <= fparams[F_XMAX]
+        and fparams[F_ORIGIN_Y] <= by <= fparams[F_YMAX]
+    ):
+        return BLOCKED
+    if not (
+        cover[0] <= min(ax, bx)
+        and max(ax, bx) <= cover[2]
+        and cover[1] <= min(ay, by)
+        and max(ay, by) <= cover[3]
+    ):
+        return IN_DOUBT
+    dx, dy = bx - ax, by - ay
+    dd = dx * dx + dy * dy
+    if dd == 0.0:
+        return IN_DOUBT
+    circles, rect_center, rect_axes, rect_half = light[3], light[4], light[5], light[6]
+    bucket_origin, shape, start, items = light[8], light[9], light[10], light[11]
+    size, m = fparams[F_BUCKET], fparams[F_MARGIN]
+    n_circles = len(circles)
+    verdict = FREE
+    # Columns of buckets from the end with the smaller x; in each, the rows its slab of x
+    # covers, widened by the margin so that rounding never skips a bucket.
+    if dx >= 0.0:
+        sx, sy, ex, step_x, step_y = ax, ay, bx, dx, dy
+    else:
+        sx, sy, ex, step_x, step_y = bx, by, ax, -dx, -dy
+    last_x, last_y = shape[0] - 1, shape[1] - 1
+    first = min(max(math.floor((sx - m - bucket_origin[0]) / size), 0), last_x)
+    last = min(max(math.floor((ex + m - bucket_origin[0]) / size), 0), last_x)
+    for col in range(first, last + 1):
+        t0, t1 = 0.0, 1.0
+        if step_x != 0.0 and first != last:
+            if col != first:
+                t0 = max((bucket_origin[0] + col * size - m - sx) / step_x, 0.0)
+            if col != last:
+                t1 = min((bucket_origin[0] + (col + 1) * size + m - sx) / step_x, 1.0)
+        y_lo, y_hi = sy + t0 * step_y, sy + t1 * step_y
+        if y_lo > y_hi:
+            y_lo, y_hi = y_hi, y_lo
+        row_lo = min(max(math.floor((y_lo - m - bucket_origin[1]) / size), 0), last_y)
+        row_hi = min(max(math.floor((y_hi + m - bucket_origin[1]) / size), 0), last_y)
+        for bucket in range(col * shape[1] + row_lo, col * shape[1] + row_hi + 1):
+            for e in range(start[bucket], start[bucket + 1]):
+                k = items[e]
+                if k < n_circles:
+                    fx, fy, r = ax - circles[k, 0], ay - circles[k, 1], circles[k, 2]
+                    t = min(max(-(fx * dx + fy * dy) / dd, 0.0), 1.0)
+                    gx, gy = fx + t * dx, fy + t * dy
+                    g2 = gx * gx + gy * gy
+                    if g2 > (r + m) * (r + m):
+                        continue
+                    if r > m and g2 < (r - m) * (r - m):
+                        return BLOCKED
+                    verdict = IN_DOUBT
+                else:
+                    j = k - n_circles
+                    fx, fy = ax - rect_center[j, 0], ay - rect_center[j, 1]
+                    u, v = rect_axes[j, 0], rect_axes[j, 1]
+                    px, py = u[0] * fx + u[1] * fy, v[0] * fx + v[1] * fy
+                    qx, qy = u[0] * dx + u[1] * dy, v[0] * dx + v[1] * dy
+                    hx, hy = rect_half[j, 0], rect_half[j, 1]
+                    if not _slabs_hit(px, py, qx, qy, hx + m, hy + m):
+                        continue
+                    if hx > m and hy > m and _slabs_hit(px, py, qx, qy, hx - m, hy - m):
+                        return BLOCKED
+                    verdict = IN_DOUBT
+    return verdict
+
+
+@_kernel()
+def _finish_path(row, state, light, fparams, iparams, path):
+    """Step 6 for the cell ``row`` that reached the light, as ``PGPPPlanner._path_to`` does
+    it in Python: the cell centres from the seed through the parents, the chords between
+    growth points where free (``iparams[I_CHORDS]``), the start and the goal at the ends,
+    then the galloping shortcuts of :func:`pgpp_geo.smoothing.shortcut_path`
+    (``iparams[I_SHORTCUT]``). Writes the points to ``path`` and returns their number, or
+    PATH_IN_DOUBT / PATH_NO_ROOM, and the caller does it in Python.
+    """
+    cells, parent, knot = state[7], state[8], state[10]
+    occupied, window0 = state[11], state[13]
+    n = 0
+    r = row
+    while r >= 0:
+        n += 1
+        r = parent[r]
+    if n + 2 > len(path):
+        return PATH_NO_ROOM
+    cs, ox, oy = fparams[F_CELL], fparams[F_ORIGIN_X], fparams[F_ORIGIN_Y]
+    # Where the light's buckets hold every obstacle (LightKernel.light_inputs' box).
+    cover = np.empty(4)
+    cover[0] = ox + window0[0] * cs - cs
+    cover[1] = oy + window0[1] * cs - cs
+    cover[2] = ox + (window0[0] + occupied.shape[0]) * cs + cs
+    cover[3] = oy + (window0[1] + occupied.shape[1]) * cs + cs
+    lineage = np.empty(n, dtype=np.int64)
+    r = row
+    for k in range(n - 1, -1, -1):
+        lineage[k] = r
+        r = parent[r]
+    points = np.empty((n, 2))
+    for k in range(n):
+        points[k, 0] = ox + cells[lineage[k], 0] * cs  # Raster.cell_centers
+        points[k, 1] = oy + cells[lineage[k], 1] * cs
+    m = 0  # points kept in path[1:]
+    path[0, 0], path[0, 1] = points[0, 0], points[0, 1]
+    if iparams[I_CHORDS]:
+        a = 0
+        for b in range(1, n):
+            if not (knot[lineage[b]] or b == n - 1):
+                continue
+            verdict = _segment_verdict(
+                points[a, 0], points[a, 1], points[b, 0], points[b, 1], light, fparams, cover
+            )
+            if verdict == IN_DOUBT:
+                return PATH_IN_DOUBT
+            for c in range(b if verdict == FREE else a + 1, b + 1):
+                m += 1
+                path[m, 0], path[m, 1] = points[c, 0], points[c, 1]
+            a = b
+    else:
+        for c in range(1, n):
+            m += 1
+            path[m, 0], path[m, 1] = points[c, 0], points[c, 1]
+    count = m + 1
+    if not (path[0, 0] == fparams[F_START_X] and path[0, 1] == fparams[F_START_Y]):
+        for c in range(count - 1, -1, -1):
+            path[c + 1, 0], path[c + 1, 1] = path[c, 0], path[c, 1]
+        path[0, 0], path[0, 1] = fparams[F_START_X], fparams[F_START_Y]
+        count += 1
+    if not (path[count - 1, 0] == fparams[F_GOAL_X] and path[count - 1, 1] == fparams[F_GOAL_Y]):
+        path[count, 0], path[count, 1] = fparams[F_GOAL_X], fparams[F_GOAL_Y]
+        count += 1
+    if not iparams[I_SHORTCUT] or count <= 2:
+        return count
+    # smoothing.shortcut_path: from each kept vertex, gallop then bisect.
+    kept = 1  # path[:kept] are the kept vertices, path[i] the last of them
+    i = 0
+    while i < count - 1:
+        seen, step = i + 1, 1
+        while seen + step < count:
+            verdict = _segment_verdict(
+                path[i, 0], path[i, 1], path[seen + step, 0], path[seen + step, 1], light,
+                fparams, cover,
+            )  # fmt: skip
+            if verdict == IN_DOUBT:
+                return PATH_IN_DOUBT
+            if verdict != FREE:
+                break
+            seen += step
+            step *= 2
+        hidden = min(seen + step, count)
+        while hidden - seen > 1:
+            mid = (seen + hidden) // 2
+            verdict = _segment_verdict(
+                path[i, 0], path[i, 1], path[mid, 0], path[mid, 1], light, fparams, cover
+            )
+            if verdict == IN_DOUBT:
+                return PATH_IN_DOUBT
+            if verdict == FREE:
+                seen = mid
+            else:
+                hidden = mid
+        # Kept vertices go to the front: path[kept] is at or before path[seen], so no
+        # vertex still to be read is overwritten.
+        path[kept, 0], path[kept, 1] = path[seen, 0], path[seen, 1]
+        kept += 1
+        i = seen
+    return kept
+
+
 @_kernel(error_model="numpy", prebuilt=True)
-def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
+def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need, path):
     """Steps 2-5 of PGPP for up to ``iterations`` iterations (paper Fig. 2).
 
     Parameters
@@ -773,8 +991,11 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
         the row of each growing bud's light, sums (rows of the live buds), alpha, best,
         sector, auxin, rate, growth vector, outcome, new cells, the cell each grew from and
         its G_Last before the growth.
-    need : (7,) int64
-        Filled when the call returns ROOM (see :func:`_room`).
+    need : (NEED_COUNT,) int64
+        Filled when the call returns ROOM (see :func:`_room`); with REACHED_LIGHT,
+        ``need[NEED_PATH]`` is what :func:`_finish_path` returned.
+    path : (m, 2) float
+        With REACHED_LIGHT, step 6's path in its first ``need[NEED_PATH]`` rows.
 
     Returns
     -------
@@ -926,7 +1147,9 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need):
                 bud_alive[b] = False
             elif outcome[k] == REACHED:
                 counts[C_GROWING] = k + 1
-                return REACHED_LIGHT, counts[C_PLANT] - 1
+                row = counts[C_PLANT] - 1
+                need[NEED_PATH] = _finish_path(row, state, light, fparams, iparams, path)
+                return REACHED_LIGHT, row
     return BUDGET, -1
 
 
@@ -1170,6 +1393,11 @@ def fparams_for(
     f[F_ORIGIN_X], f[F_ORIGIN_Y] = world.bounds[:2]
     f[F_GOAL_X], f[F_GOAL_Y] = world.goal
     f[F_TOLERANCE] = tolerance
+    f[F_START_X], f[F_START_Y] = world.start
+    f[F_XMAX], f[F_YMAX] = world.bounds[2:]
+    # bucket_grid's margin: box_slack of the bounds and the obstacles' boxes.
+    boxes = kernel_obstacles(world).bounds
+    f[F_MARGIN] = box_slack(*world.bounds, float(np.abs(boxes).max(initial=0.0)))
     return f
 
 

@@ -186,6 +186,8 @@ class _Growth:
         if params.shadow_model != "exact" or recorder is not None:
             self.light = LightModel(world, self.raster, params)
         self.recording: IterationRecorder | None = None
+        # Step 6's path when the kernel found it (else _path_to reads it back in Python).
+        self.kernel_path: np.ndarray | None = None
 
     # -- step 1 --------------------------------------------------------------------------
 
@@ -310,12 +312,14 @@ class _Growth:
             [
                 p.branch_age_threshold, p.branch_top_sectors, p.raster_mode != "conservative",
                 p.stuck_rule == "slide", self.reach, *self.raster.shape,
-                p.exhausted_rule == "resprout",
+                p.exhausted_rule == "resprout", p.path_output in ("growth_points", "taut"),
+                p.shortcut and p.path_output != "taut",
             ],
             dtype=np.int64,
         )  # fmt: skip
         scratch = _scratch(64)
-        need = np.zeros(7, dtype=np.int64)
+        need = np.zeros(kernel.NEED_COUNT, dtype=np.int64)
+        path = np.empty((0, 2))
         # One iteration per call when each is recorded or lit by the reference model.
         stepwise = self.recorder is not None or p.shadow_model != "exact"
         given = None
@@ -329,9 +333,12 @@ class _Growth:
             if given is not None:
                 n = len(given[0])
                 scratch[3][:n], scratch[4][:n], scratch[5][:n] = given
+            if len(path) < plant.capacity + 2:  # room for step 6's path in the kernel
+                path = np.empty((plant.capacity + 2, 2))
             code, row = kernel.grow(
                 plant.kernel_state(self.reach_cells), light.light_inputs(plant), fparams,
                 iparams, self.rng, 1 if stepwise else left, given is not None, scratch, need,
+                path,
             )  # fmt: skip
             self.iterations = int(plant.counts[kernel.C_ITERATIONS])
             self.branches = int(plant.counts[kernel.C_BRANCHES])
@@ -347,6 +354,8 @@ class _Growth:
                     plant, scratch, row if code == kernel.REACHED_LIGHT else -1
                 )
             if code == kernel.REACHED_LIGHT:
+                if need[kernel.NEED_PATH] >= 0:
+                    self.kernel_path = path[: need[kernel.NEED_PATH]].copy()
                 return None, row
             if code == kernel.NO_LIVE_BUDS:
                 return PlanStatus.NO_LIVE_BUDS, None
@@ -370,6 +379,10 @@ class _Growth:
     # -- step 6 --------------------------------------------------------------------------
 
     def _path_to(self, row: int) -> np.ndarray:
+        if self.kernel_path is not None:
+            # The kernel's step 6 (kernel._finish_path): these same steps, compiled.
+            path = self.kernel_path
+            return taut_path(self.world, path) if self.params.path_output == "taut" else path
         plant = self.grown
         lineage = plant.lineage(row)
         points = self.raster.cell_centers(plant.cells[lineage])

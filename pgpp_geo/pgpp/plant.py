@@ -110,6 +110,11 @@ class Plant:
         return int(self.counts[kernel.C_PLANT])
 
     @property
+    def capacity(self) -> int:
+        """Plant cells the arrays hold before :meth:`reserve` must grow them."""
+        return len(self._cells)
+
+    @property
     def n_buds(self) -> int:
         return int(self.counts[kernel.C_BUDS])
 
