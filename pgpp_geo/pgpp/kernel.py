@@ -169,7 +169,7 @@ class _Prebuilt:
     def __init__(self, func: Callable[..., Any]) -> None:
         functools.update_wrapper(self, func)
         self.name = func.__name__
-        self._modules: dict[str | None, Callable[..., Any] | None] = {}
+        self._modules: dict[Any, Callable[..., Any] | None] = {}
 
     def __call__(self, *args: Any) -> Any:
         key = _type_key(args)
@@ -196,19 +196,22 @@ def building_ahead() -> Iterator[None]:
         _building = before
 
 
-def _type_key(value: Any) -> str | None:
-    """A string equal for two values only when numba types them alike (it also tells an
-    unaligned array apart, which numba does not); None for a value it does not cover."""
-    if isinstance(value, tuple):
-        keys = [_type_key(v) for v in value]
-        return None if None in keys else f"({','.join(map(str, keys))})"
+def _type_key(value: Any) -> Any:
+    """A key (a string, or a tuple of keys for a tuple) equal for two values only when numba
+    types them alike (it also tells an unaligned array apart, which numba does not); None
+    for a value it does not cover."""
     kind = type(value)
+    if kind is tuple:
+        keys = tuple(map(_type_key, value))
+        return None if None in keys else keys
     if kind is np.ndarray:
-        f = value.flags
-        layout = "C" if f.c_contiguous else "F" if f.f_contiguous else "A"
-        if value.dtype.kind not in "biuf" or not value.dtype.isnative:
-            return None
-        return f"{value.dtype.str}{value.ndim}{layout}{'w' * f.writeable}{'a' * f.aligned}"
+        # Looked up, not formatted: a plan's call has ~50 arrays, and formatting each key
+        # cost 0.2 ms a call.
+        spec = (value.dtype, value.ndim, value.flags.num & _KEY_FLAGS)
+        key = _ARRAY_KEYS.get(spec)
+        if key is None:
+            key = _ARRAY_KEYS[spec] = _array_key(value)
+        return key or None
     if kind is bool or kind is np.bool_:
         return "b"
     if kind is int:
@@ -220,7 +223,22 @@ def _type_key(value: Any) -> str | None:
     return None
 
 
-def _prebuilt(name: str, key: str | None, args: tuple) -> Callable[..., Any] | None:
+# numpy's flag bits (ndarray.flags.num) that numba's type of an array, or the key, depends on.
+_C_CONTIGUOUS, _F_CONTIGUOUS, _ALIGNED, _WRITEABLE = 0x1, 0x2, 0x100, 0x400
+_KEY_FLAGS = _C_CONTIGUOUS | _F_CONTIGUOUS | _ALIGNED | _WRITEABLE
+# (dtype, ndim, flags) -> the key of such an array ("" where the key does not cover it).
+_ARRAY_KEYS: dict[tuple[np.dtype, int, int], str] = {}
+
+
+def _array_key(value: np.ndarray) -> str:
+    if value.dtype.kind not in "biuf" or not value.dtype.isnative:
+        return ""
+    f = value.flags
+    layout = "C" if f.c_contiguous else "F" if f.f_contiguous else "A"
+    return f"{value.dtype.str}{value.ndim}{layout}{'w' * f.writeable}{'a' * f.aligned}"
+
+
+def _prebuilt(name: str, key: Any, args: tuple) -> Callable[..., Any] | None:
     """Kernel ``name`` from its module for argument types ``key``; None when there is none
     (it is built first inside :func:`building_ahead`)."""
     if key is None or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
@@ -258,7 +276,7 @@ def _failed(path: Path) -> Path:
     return path.with_name(path.name + ".failed")
 
 
-def _digest(key: str) -> str:
+def _digest(key: Any) -> str:
     """Of what a prebuilt module depends on: this file, the argument types, the Python and
     numpy versions, the numba installed (its file's size and time: importlib.metadata's
     version takes 20 ms to import) and the processor level it targets."""
@@ -266,7 +284,7 @@ def _digest(key: str) -> str:
     numba = os.stat(spec.origin) if spec is not None and spec.origin else None
     installed = f"{numba.st_size} {numba.st_mtime_ns}" if numba else ""
     h = hashlib.sha256(Path(__file__).read_bytes())
-    for part in (key, sys.version, np.__version__, installed, _target_cpu()):
+    for part in (str(key), sys.version, np.__version__, installed, _target_cpu()):
         h.update(part.encode() + b"\0")
     return h.hexdigest()[:20]
 

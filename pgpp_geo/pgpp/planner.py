@@ -263,8 +263,16 @@ class _Growth:
 
         Normally the start's own cell. A start off the cell centres, near an obstacle or
         near the edge of the grid, may have its nearest cell blocked, off the grid, or
-        behind an obstacle; the 5 x 5 cells around it are tried, nearest first.
+        behind an obstacle; the 5 x 5 cells around it are tried, nearest first. A property
+        of the world's start and grid: cached on the world for later plans.
         """
+        cache = self.world.__dict__.setdefault("_pgpp_seed_cell", {})
+        key = (self.cell_size, self.params.raster_mode)
+        if key not in cache:
+            cache[key] = self._find_seed_cell()
+        return cache[key]
+
+    def _find_seed_cell(self) -> tuple[int, int] | None:
         base = self.raster.cell_of(self.start[None])[0]
         di, dj = np.meshgrid(np.arange(-2, 3), np.arange(-2, 3), indexing="ij")
         cells = base + np.column_stack([di.ravel(), dj.ravel()])

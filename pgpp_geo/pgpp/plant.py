@@ -9,6 +9,8 @@ plant does, so memory follows the plant's extent, not the world's.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from pgpp_geo.pgpp import kernel
@@ -242,16 +244,34 @@ class Plant:
 
     def branches(self) -> list[np.ndarray]:
         """Each bud's cells from its germination cell, (k, 2) int64, for buds that grew."""
-        return [self.cells[rows] for rows in self.branch_rows()]
+        return self.branch_pieces(self.cells)
 
     def branch_rows(self) -> list[np.ndarray]:
         """:meth:`branches` as plant-cell rows, (k,) int64 each."""
+        return self.branch_pieces(np.arange(self.size))
+
+    def branch_pieces(self, per_cell: np.ndarray) -> list[np.ndarray]:
+        """:meth:`branch_rows` with each row replaced by ``per_cell[row]``.
+
+        Parameters
+        ----------
+        per_cell : (n, ...) array
+            One entry per plant cell (n = :attr:`size`), such as the cells' centres.
+
+        Returns
+        -------
+        list of (k, ...) array
+            Views into one gathered copy of ``per_cell``.
+        """
         # Rows grouped by bud, ascending within each (a stable sort), each group led by its
-        # bud's germination cell, split once (a concatenation per bud cost 2.7 ms of a
-        # cluttered plan). Row 0, the seed, is bud 0's germination cell.
+        # bud's germination cell, gathered once and sliced (a concatenation per bud cost
+        # 2.7 ms of a cluttered plan, and np.split or a gather per bud 1-2 ms). Row 0, the
+        # seed, is bud 0's germination cell.
         rows = np.argsort(self.grower[1:], kind="stable") + 1
         grew, first = np.unique(self.grower[rows], return_index=True)
         if not len(grew):
             return []  # only the seed: no bud grew
         items = np.insert(rows, first, self._bud_origin[grew])
-        return np.split(items, (first + np.arange(len(grew)))[1:])
+        gathered = per_cell[items]
+        cuts = [*(first + np.arange(len(grew))).tolist(), len(items)]
+        return [gathered[a:b] for a, b in itertools.pairwise(cuts)]

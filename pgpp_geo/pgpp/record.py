@@ -83,8 +83,8 @@ _LABEL_MAX_BUDS = 3
 
 def branch_lines(plant: Plant, raster: Raster) -> tuple[np.ndarray, ...]:
     """Each bud's cells from its germination cell, as world polylines (k, 2) float."""
-    centres = raster.cell_centers(plant.cells)  # once: a call per branch cost 2 ms a plan
-    return tuple(centres[rows] for rows in plant.branch_rows())
+    # The centres once: a call per branch cost 2 ms a plan.
+    return tuple(plant.branch_pieces(raster.cell_centers(plant.cells)))
 
 
 def new_segments(plant: Plant, start: int) -> list[np.ndarray]:
