@@ -354,7 +354,7 @@ class _Growth:
                 plant.ensure_window(*need[:4].tolist())
                 plant.reserve(int(need[4]), int(need[5]))
                 if need[6] > len(scratch[1]):
-                    scratch = _scratch(int(need[6]))
+                    scratch = _scratch(max(int(need[6]), 2 * len(scratch[1])))
                 continue
             given = None
             if self.recording is not None and code != kernel.NO_LIVE_BUDS:
