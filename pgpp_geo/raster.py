@@ -698,34 +698,42 @@ def _best_first(raster: Raster, a: tuple[int, int], b: tuple[int, int]) -> bool 
     (squared distance to ``b``); None after :data:`CONNECT_SEARCH_CELLS` expansions."""
     nx, ny = raster.shape
     t = raster.tile_size
-    tiles: dict[tuple[int, int], bytes] = {}  # each tile's blocked flags, row-major
+    tiles_across = -(-ny // t)
+    tiles: dict[int, bytes] = {}  # each tile's blocked flags, row-major, by tile number
+    blocked_window = raster.blocked_window
+    push, pop = heapq.heappush, heapq.heappop
     bi, bj = b
     start, target = a[0] * ny + a[1], bi * ny + bj
+    # Cells looked at, free or blocked: a blocked cell is read from its tile once (most of
+    # a small world's first plan went to these look-ups, written with tuple keys).
     seen = {start}
     heap = [(0, start)]
     for _ in range(CONNECT_SEARCH_CELLS):
         if not heap:
             return False
-        c = heapq.heappop(heap)[1]
+        c = pop(heap)[1]
         if c == target:
             return True
         i, j = divmod(c, ny)
         for ii in (i - 1, i, i + 1):
             if not 0 <= ii < nx:
                 continue
+            ti = ii // t
+            row = (ii - ti * t) * t
+            base = ii * ny
+            di2 = (ii - bi) ** 2
             for jj in (j - 1, j, j + 1):
-                k = ii * ny + jj
+                k = base + jj
                 if not 0 <= jj < ny or k in seen:
                     continue
-                ti, tj = ii // t, jj // t
-                tile = tiles.get((ti, tj))
-                if tile is None:
-                    window = raster.blocked_window(ti * t, tj * t, ti * t + t - 1, tj * t + t - 1)
-                    tile = tiles[(ti, tj)] = window.tobytes()
-                if tile[(ii - ti * t) * t + jj - tj * t]:
-                    continue
                 seen.add(k)
-                heapq.heappush(heap, ((ii - bi) ** 2 + (jj - bj) ** 2, k))
+                tj = jj // t
+                tile = tiles.get(ti * tiles_across + tj)
+                if tile is None:
+                    window = blocked_window(ti * t, tj * t, ti * t + t - 1, tj * t + t - 1)
+                    tile = tiles[ti * tiles_across + tj] = window.tobytes()
+                if not tile[row + jj - tj * t]:
+                    push(heap, (di2 + (jj - bj) ** 2, k))
     return None
 
 
