@@ -1429,9 +1429,18 @@ class LightKernel:
         The growth grid.
     params : PGPPParams
         R and the sector weighting are read from it.
+    fparams : (F_COUNT,) float, optional
+        The plan's :func:`fparams_for` (the light reads only its own entries), when the
+        caller has made them already.
     """
 
-    def __init__(self, world: World, raster: Raster, params: PGPPParams) -> None:
+    def __init__(
+        self,
+        world: World,
+        raster: Raster,
+        params: PGPPParams,
+        fparams: np.ndarray | None = None,
+    ) -> None:
         from pgpp_geo.pgpp.light import disk_offsets, offset_angles
 
         self.raster = raster
@@ -1442,7 +1451,9 @@ class LightKernel:
         # no match for the module built ahead of time).
         self.offsets = disk_offsets(params.reference_radius).copy()
         self.angles = offset_angles(self.offsets)
-        self.fparams = fparams_for(params, world, raster.cell_size, np.zeros(2), 0.0)
+        if fparams is None:
+            fparams = fparams_for(params, world, raster.cell_size, np.zeros(2), 0.0)
+        self.fparams = fparams
         self._box: tuple[int, ...] = ()
         self._inputs: tuple = ()
 

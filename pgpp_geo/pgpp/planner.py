@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 from typing import Any
@@ -88,7 +89,7 @@ def plan_pgpp(
         An unknown parameter, or a grid or goal tolerance too fine or too large for this
         world (:func:`check_for_world`).
     """
-    params = params or PGPPParams()
+    params = params or _default_params()
     if max_iterations is not None:
         overrides["max_iterations"] = max_iterations
     if overrides:
@@ -103,6 +104,11 @@ def plan_pgpp(
         world, NAME, lambda active: _Growth(world, params, rng, active).run(), seed=seed,
         recorder=recorder,
     )  # fmt: skip
+
+
+# Table 1's parameters, checked once (a frozen PGPPParams; checking its fields on every
+# plan cost 0.15 ms, a tenth of a small world's plan).
+_default_params = functools.cache(PGPPParams)
 
 
 def load_kernels() -> None:
@@ -314,8 +320,8 @@ class _Growth:
         if self._reaches(self.grown.seed_cell):
             return None, 0
         plant, p = self.grown, self.params
-        light = LightKernel(self.world, self.raster, p)
         fparams = fparams_for(p, self.world, self.cell_size, self.gravity, self.tolerance)
+        light = LightKernel(self.world, self.raster, p, fparams)
         iparams = np.array(
             [
                 p.branch_age_threshold, p.branch_top_sectors, p.raster_mode != "conservative",
