@@ -38,6 +38,7 @@ from pgpp_geo.world import World
 __all__ = [
     "WorldSource",
     "load_replay",
+    "machine",
     "planner_call",
     "planner_settings",
     "provenance",
@@ -296,3 +297,54 @@ def load_replay(result_file: str | Path, world_file: str | Path | None = None) -
         prov.get("max_iterations"),
         path,
     )
+
+
+# The distributions whose versions a run records (RunRecord column -> distribution).
+_VERSIONS = {
+    "numpy": "numpy",
+    "numba": "numba",
+    "shapely": "shapely",
+    "fcl": "python-fcl",
+    "ompl": "ompl",
+}
+_MACHINE: dict[str, str] = {}
+
+
+def _cpu_model() -> str:
+    import platform
+
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if line.lower().startswith(("model name", "hardware", "cpu model")):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine() -> dict[str, str]:
+    """What a run's row records of the machine: ``host``, ``cpu`` (model), and the versions
+    of ``python``, ``numpy``, ``numba``, ``shapely``, ``fcl`` and ``ompl`` (empty when not
+    installed); read once per process, without importing the packages.
+
+    Examples
+    --------
+    >>> m = machine()
+    >>> sorted(m) == sorted(["host", "cpu", "python", *_VERSIONS])
+    True
+    """
+    if not _MACHINE:
+        import platform
+        import socket
+        from importlib import metadata
+
+        found = {"host": socket.gethostname(), "cpu": _cpu_model()}
+        found["python"] = platform.python_version()
+        for column, distribution in _VERSIONS.items():
+            try:
+                found[column] = metadata.version(distribution)
+            except metadata.PackageNotFoundError:
+                found[column] = ""
+        _MACHINE.update(found)
+    return dict(_MACHINE)

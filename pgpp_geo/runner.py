@@ -8,29 +8,40 @@ the world, computes (and keeps) the world's exact optimum, pays one discarded wa
 per world and configuration in the process (imports, compiled kernels loaded from the
 cache, the world's collision model and raster), then plans, and turns an exception into a
 record of status :data:`~pgpp_geo.runs.ERROR` so a sweep goes on.
+
+:class:`IsolatedRunner` runs tasks in a child process of its own, so that a run can be
+stopped at a wall-clock limit (a thread cannot be): the child is killed, the run becomes a
+record of status :data:`~pgpp_geo.runs.TIMEOUT`, and the next task starts a new child.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import signal
 import statistics
+import subprocess
 import sys
+import threading
+import time
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
 
 from pgpp_geo.errors import ParameterError, PGPPError
 from pgpp_geo.planners import get_planner, planner_names
-from pgpp_geo.provenance import WorldSource, planner_call, settings_json, settings_key
+from pgpp_geo.provenance import WorldSource, machine, planner_call, settings_json, settings_key
 from pgpp_geo.result import PlanResult
-from pgpp_geo.runs import ERROR, REFUSED, RunRecord
+from pgpp_geo.runs import ERROR, REFUSED, TIMEOUT, RunRecord
 from pgpp_geo.world import World
 
 __all__ = [
     "DETERMINISTIC",
+    "IsolatedRunner",
     "RunSpec",
     "check_planners",
     "execute",
@@ -81,9 +92,14 @@ class RunSpec:
         seed = "" if self.seed is None else str(self.seed)
         return (self.world, self.source.sha256, self.planner, self.config, seed)
 
-    def provenance_fields(self, *, workers: int, optimum: float) -> dict[str, Any]:
-        """The :class:`RunRecord` fields beyond the result's."""
+    def provenance_fields(
+        self, *, workers: int, optimum: float, worker: str = "local", started: str = ""
+    ) -> dict[str, Any]:
+        """The :class:`RunRecord` fields beyond the result's (the machine's included)."""
         return {
+            **machine(),
+            "started": started or utc_now(),
+            "worker": worker,
             "workers": workers,
             "optimum": optimum,
             "config": self.config,
@@ -102,6 +118,26 @@ class RunSpec:
             max_iterations=self.max_iterations,
             **planner_call(self.planner, self.settings),
         )
+
+
+def utc_now() -> str:
+    """Now, UTC, ISO 8601 to the millisecond (``2026-12-19T00:41:58.070Z``)."""
+    return datetime.now(UTC).isoformat(timespec="milliseconds").replace("+00:00", "Z")
+
+
+def preset_of(spec: RunSpec) -> str:
+    """PGPP's preset name of ``spec``; empty for the other planners."""
+    return str(spec.settings.get("preset_name", "")) if spec.planner == "pgpp" else ""
+
+
+def failed_record(
+    spec: RunSpec, status: str, error: str, *, workers: int, worker: str, time_s: float = math.nan
+) -> RunRecord:
+    """The record of a run without a result: status ``error`` or ``timeout``, and why."""
+    failed = RunRecord(spec.world, spec.planner, spec.seed, status, False, math.nan, 0, time_s,
+                       preset_of(spec))  # fmt: skip
+    fields = spec.provenance_fields(workers=workers, optimum=math.nan, worker=worker)
+    return replace(failed, **fields, error=error[:2000])
 
 
 def check_planners(planners: Sequence[str]) -> list[str]:
@@ -143,6 +179,7 @@ def execute(
     workers: int = 1,
     optimum: float = math.nan,
     timing_repeats: int = 1,
+    worker: str = "local",
 ) -> tuple[RunRecord, PlanResult | None]:
     """Plan ``spec`` on ``world``; its record (with provenance) and result.
 
@@ -153,14 +190,12 @@ def execute(
     """
     from pgpp_geo.optimum import GraphTooLarge
 
-    fields = spec.provenance_fields(workers=workers, optimum=optimum)
+    fields = spec.provenance_fields(workers=workers, optimum=optimum, worker=worker)
     try:
         result = spec.plan(world)
     except GraphTooLarge:
-        preset = str(spec.settings.get("preset_name", "")) if spec.planner == "pgpp" else ""
-        refused = RunRecord(
-            spec.world, spec.planner, spec.seed, REFUSED, False, math.nan, 0, math.nan, preset
-        )
+        refused = RunRecord(spec.world, spec.planner, spec.seed, REFUSED, False, math.nan, 0,
+                            math.nan, preset_of(spec))  # fmt: skip
         return replace(refused, **fields), None
     record = RunRecord.from_result(spec.world, result, **fields)
     if spec.planner in DETERMINISTIC and timing_repeats > 1:
@@ -211,13 +246,22 @@ def run_task(
     warmup: bool = True,
     timing_repeats: int = 1,
     with_optimum: bool = True,
+    worker: str = "local",
+    on_phase: Callable[[str], None] | None = None,
 ) -> RunRecord:
     """Run ``spec`` in this process (a Dask worker's task, or the sequential loop).
 
     Never raises for a failing run: an exception becomes a record of status
-    :data:`~pgpp_geo.runs.ERROR` with the exception in ``error``.
+    :data:`~pgpp_geo.runs.ERROR` with the exception in ``error``. ``on_phase`` is told
+    when each step begins: ``prepare`` (the world and its optimum), ``warmup``, ``plan``.
     """
+
+    def phase(name: str) -> None:
+        if on_phase is not None:
+            on_phase(name)
+
     try:
+        phase("prepare")
         world = _world(spec.source)
         optimum = math.nan
         if with_optimum:
@@ -226,24 +270,174 @@ def run_task(
             optimum = _optima[spec.source.sha256]
         warm_key = (spec.source.sha256, spec.planner, spec.config)
         if warmup and warm_key not in _warm:
+            phase("warmup")
             try:
                 spec.plan(world)  # discarded: pays the one-time costs of this configuration
             except Exception:  # the timed plan below reports it
                 pass
             _warm.add(warm_key)
+        phase("plan")
         record, _ = execute(
-            spec, world, workers=workers, optimum=optimum, timing_repeats=timing_repeats
+            spec,
+            world,
+            workers=workers,
+            optimum=optimum,
+            timing_repeats=timing_repeats,
+            worker=worker,
         )
         return record
     except Exception as exc:  # a failing run is a row, not the end of a sweep
-        preset = str(spec.settings.get("preset_name", "")) if spec.planner == "pgpp" else ""
         last = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
         where = f" at {last[0].filename.rsplit('/', 1)[-1]}:{last[0].lineno}" if last else ""
-        failed = RunRecord(
-            spec.world, spec.planner, spec.seed, ERROR, False, math.nan, 0, math.nan, preset
+        return failed_record(
+            spec, ERROR, f"{type(exc).__name__}: {exc}{where}", workers=workers, worker=worker
         )
-        fields = spec.provenance_fields(workers=workers, optimum=math.nan)
-        return replace(failed, **fields, error=f"{type(exc).__name__}: {exc}{where}"[:2000])
+
+
+# --- a killable run: a child process ------------------------------------------------------
+
+# What a timed-out run was doing, for its row's ``error``.
+_PHASES = {
+    "start": "starting its process",
+    "prepare": "loading the world and its exact optimum",
+    "warmup": "its discarded warm-up plan",
+    "plan": "the timed plan",
+}
+
+
+# Seconds a new child may take to start (its imports) before its first step.
+_START_S = 60.0
+
+
+class IsolatedRunner:
+    """Runs :func:`run_task` in a child process that is killed when a run exceeds a limit.
+
+    The child (``python -m pgpp_geo.runner``) stays up between runs, keeping its worlds
+    and compiled kernels, and tells the parent when each step of a run begins; each step
+    gets ``timeout`` seconds. A step that exceeds it: the child is killed (SIGKILL), the
+    run's record has status :data:`~pgpp_geo.runs.TIMEOUT`, and the next run starts a new
+    child. A child that dies under a run (a crash in compiled code) gives a record of
+    status :data:`~pgpp_geo.runs.ERROR` saying so. The child ends on its own when its
+    parent does.
+    """
+
+    def __init__(self) -> None:
+        self._proc: subprocess.Popen[bytes] | None = None
+        self._to: Any = None
+        self._from: Any = None
+
+    def _start(self) -> None:
+        from multiprocessing.connection import Connection
+
+        to_read, to_write = os.pipe()
+        from_read, from_write = os.pipe()
+        try:
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "pgpp_geo.runner", str(to_read), str(from_write)],
+                pass_fds=(to_read, from_write),
+                stdin=subprocess.DEVNULL,
+                env={**os.environ, "PGPP_PARENT_PID": str(os.getpid())},
+            )
+        finally:
+            os.close(to_read)
+            os.close(from_write)
+        self._to = Connection(to_write, readable=False)
+        self._from = Connection(from_read, writable=False)
+
+    def run(
+        self,
+        spec: RunSpec,
+        *,
+        timeout: float,
+        workers: int = 1,
+        warmup: bool = True,
+        worker: str = "local",
+    ) -> RunRecord:
+        """Plan ``spec`` in the child, each step within ``timeout`` seconds."""
+        if self._proc is None or self._proc.poll() is not None:
+            self.close()
+            self._start()
+        step, began = "start", time.monotonic()
+        try:
+            self._to.send((spec, workers, warmup, worker))
+            while True:
+                # A new child's imports are not the run's: they get a minute at least.
+                limit = max(timeout, _START_S) if step == "start" else timeout
+                if not self._from.poll(max(0.0, began + limit - time.monotonic())):
+                    self.close()
+                    elapsed = time.monotonic() - began
+                    return failed_record(
+                        spec,
+                        TIMEOUT,
+                        f"timed out after {timeout:g} s in {_PHASES[step]}",
+                        workers=workers,
+                        worker=worker,
+                        time_s=elapsed if step == "plan" else math.nan,
+                    )
+                kind, value = self._from.recv()
+                if kind == "phase":
+                    step, began = value, time.monotonic()
+                    continue
+                record: RunRecord = value
+                return record
+        except (EOFError, OSError):  # the child died under the run
+            code = None if self._proc is None else self._proc.wait()
+            self.close()
+            how = (
+                f"signal {signal.Signals(-code).name}"
+                if code is not None and code < 0
+                else f"exit {code}"
+            )
+            return failed_record(
+                spec,
+                ERROR,
+                f"ChildProcessError: the run's process died ({how}) in {_PHASES[step]}",
+                workers=workers,
+                worker=worker,
+            )
+
+    def close(self) -> None:
+        """Kill the child (if any) and forget it."""
+        for conn in (self._to, self._from):
+            if conn is not None:
+                conn.close()
+        self._to = self._from = None
+        if self._proc is not None:
+            if self._proc.poll() is None:
+                self._proc.kill()
+            self._proc.wait()
+            self._proc = None
+
+
+def _child_main(read_fd: int, write_fd: int) -> None:
+    """The child of an :class:`IsolatedRunner`: runs tasks until its parent goes."""
+    from multiprocessing.connection import Connection
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; Ctrl-C reaches both
+    parent = int(os.environ.get("PGPP_PARENT_PID", os.getppid()))
+    incoming = Connection(read_fd, writable=False)
+    outgoing = Connection(write_fd, readable=False)
+
+    def watch() -> None:  # a parent killed mid-plan: leave, rather than plan on for nobody
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(0)
+
+    threading.Thread(target=watch, daemon=True).start()
+    while True:
+        try:
+            spec, workers, warmup, worker = incoming.recv()
+        except (EOFError, OSError):
+            return
+        record = run_task(
+            spec,
+            workers=workers,
+            warmup=warmup,
+            worker=worker,
+            on_phase=lambda name: outgoing.send(("phase", name)),
+        )
+        outgoing.send(("done", record))
 
 
 # --- progress ----------------------------------------------------------------------------
@@ -272,3 +466,7 @@ def progress_bar(total: int, progress: bool, *, initial: int = 0) -> Any:
     from tqdm import tqdm
 
     return tqdm(total=total, initial=initial, file=sys.stderr, unit="run", leave=False)
+
+
+if __name__ == "__main__":
+    _child_main(int(sys.argv[1]), int(sys.argv[2]))

@@ -15,11 +15,13 @@ a torn last line (killed mid-write) is cut off when the file is opened again
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
 import os
-from collections.abc import Iterable
+import re
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
@@ -32,20 +34,46 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ERROR",
+    "INFRASTRUCTURE_ERRORS",
+    "LEGACY_COLUMNS",
+    "MACHINE_COLUMNS",
     "MEASURED_COLUMNS",
     "REFUSED",
     "RUN_COLUMNS",
+    "TIMEOUT",
     "RunRecord",
     "RunsWriter",
     "cell",
+    "is_infrastructure_error",
     "open_runs",
     "read_runs",
+    "rewrite_runs",
 ]
 
 # RunRecord.status of a plan the planner refused to attempt (the world exceeds its limit).
 REFUSED = "refused"
 # RunRecord.status of a run whose planner raised (the message is in ``error``).
 ERROR = "error"
+# RunRecord.status of a run stopped at the sweep's --run-timeout (the limit is in ``error``).
+TIMEOUT = "timeout"
+
+# Exception names of a lost scheduler, worker or connection: not a planner's failure. Rows
+# of status ``error`` with one of these (written by pgpp_geo before 0.2.1's sweeps retried
+# them) are planned again by ``--resume``.
+INFRASTRUCTURE_ERRORS = (
+    "CancelledError",
+    "FutureCancelledError",
+    "CommClosedError",
+    "KilledWorker",
+    "ConnectionPool",
+    "StreamClosedError",
+    "ConnectionRefusedError",
+    "ConnectionResetError",
+    "BrokenPipeError",
+    "TimeoutError",
+    "OSError",
+    "RuntimeError",
+)
 
 
 @dataclass(frozen=True)
@@ -88,7 +116,19 @@ class RunRecord:
     version : str
         The pgpp_geo version that planned.
     error : str
-        Why a run of status :data:`ERROR` failed (the exception), else empty.
+        Why a run of status :data:`ERROR` failed (the exception), or the limit a run of
+        status :data:`TIMEOUT` reached; else empty.
+    host : str
+        The machine's host name.
+    cpu : str
+        Its CPU model (``/proc/cpuinfo``'s model name, or ``platform.processor()``).
+    python, numpy, numba, shapely, fcl, ompl : str
+        The versions that planned (empty: not installed).
+    started : str
+        When the timed plan began, UTC, ISO 8601 to the millisecond.
+    worker : str
+        Which process planned: a Dask worker's address, or ``local`` (this process or its
+        run-timeout child).
     """
 
     world: str
@@ -109,6 +149,16 @@ class RunRecord:
     world_file: str = ""
     version: str = __version__
     error: str = ""
+    host: str = ""
+    cpu: str = ""
+    python: str = ""
+    numpy: str = ""
+    numba: str = ""
+    shapely: str = ""
+    fcl: str = ""
+    ompl: str = ""
+    started: str = ""
+    worker: str = ""
 
     @classmethod
     def from_result(cls, world: str, result: PlanResult, **provenance: Any) -> RunRecord:
@@ -165,13 +215,36 @@ class RunRecord:
             world_file=row["world_file"],
             version=row["version"],
             error=row["error"],
+            **{c: row.get(c) or "" for c in MACHINE_COLUMNS},
         )
 
 
 # runs.csv columns: the run's identity and outcome first, then its provenance.
 RUN_COLUMNS = tuple(f.name for f in fields(RunRecord))
+# The machine and the moment of a run (appended after ``error`` in 0.2.1).
+MACHINE_COLUMNS = RUN_COLUMNS[RUN_COLUMNS.index("error") + 1 :]
+# The columns of a runs.csv written before the machine columns: still read (their cells
+# empty), and upgraded in place by ``pgpp sweep --resume``.
+LEGACY_COLUMNS = RUN_COLUMNS[: RUN_COLUMNS.index("error") + 1]
 # Columns that measure the machine, not the plan: they may differ between executions.
-MEASURED_COLUMNS = ("time_s", "workers")
+MEASURED_COLUMNS = ("time_s", "workers", *MACHINE_COLUMNS)
+
+
+def is_infrastructure_error(record: RunRecord) -> bool:
+    """Whether an ``error`` row records a lost scheduler, worker or connection (as sweeps
+    before 0.2.1 wrote them) rather than an exception inside the planner.
+
+    A planner's exception ends with where it was raised (``... at astar.py:120``);
+    an infrastructure failure has no such place and names one of
+    :data:`INFRASTRUCTURE_ERRORS`.
+    """
+    if record.status != ERROR or _PLANNER_SITE.search(record.error):
+        return False
+    return record.error.split(":", 1)[0].strip() in INFRASTRUCTURE_ERRORS
+
+
+# The tail pgpp_geo.runner gives a planner's exception: where it was raised.
+_PLANNER_SITE = re.compile(r" at [^ :]+\.py:\d+$")
 
 
 def cell(value: Any) -> str:
@@ -187,12 +260,19 @@ def cell(value: Any) -> str:
 def read_runs(path: str | Path) -> list[RunRecord]:
     """Every complete row of a ``runs.csv`` (a torn last line is skipped).
 
+    A file of the columns before 0.2.1 (:data:`LEGACY_COLUMNS`, without the machine
+    columns) is read too, its machine cells empty.
+
     Raises
     ------
     ParameterError
-        For a file that is not a ``runs.csv`` of this version's columns.
+        For a file that is not a ``runs.csv`` of this version's (or the legacy) columns.
     """
-    p = Path(path)
+    return _read(Path(path))[0]
+
+
+def _read(p: Path) -> tuple[list[RunRecord], tuple[str, ...] | None]:
+    """The rows of ``p`` and its header (None for an empty file)."""
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
@@ -201,23 +281,54 @@ def read_runs(path: str | Path) -> list[RunRecord]:
         text = text[: text.rfind("\n") + 1]
     reader = csv.DictReader(io.StringIO(text, newline=""))
     if reader.fieldnames is None:
-        return []
-    if tuple(reader.fieldnames) != RUN_COLUMNS:
+        return [], None
+    header = tuple(reader.fieldnames)
+    if header not in (RUN_COLUMNS, LEGACY_COLUMNS):
+        missing = [c for c in RUN_COLUMNS if c not in header]
         raise ParameterError(
-            f"{p}: not a runs.csv of pgpp_geo {__version__}: columns {reader.fieldnames}, "
-            f"expected {list(RUN_COLUMNS)}"
+            f"{p}: not a runs.csv of pgpp_geo {__version__}: columns {list(header)}, "
+            f"expected {list(RUN_COLUMNS)} (missing: {missing or 'none'}; the order differs)"
         )
     try:
-        return [RunRecord.from_row(r) for r in reader]
+        return [RunRecord.from_row(r) for r in reader], header
     except (KeyError, TypeError, ValueError) as exc:
         raise ParameterError(f"{p}: a malformed row ({exc})") from None
 
 
-def open_runs(path: str | Path, *, resume: bool) -> tuple[RunsWriter, list[RunRecord]]:
-    """Open ``path`` to append runs; returns the writer and the rows already there.
+def rewrite_runs(path: str | Path, records: Iterable[RunRecord]) -> None:
+    """Write ``records`` as the whole of ``path``, in the current columns: a new file beside
+    it, flushed to disk, then renamed over it (a reader or a kill sees the old file or
+    the new one, never a part)."""
+    p = Path(path)
+    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+    try:
+        with tmp.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(RUN_COLUMNS)
+            for r in records:
+                w.writerow(r.row())
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, p)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise OSError(exc.errno, exc.strerror, str(p)) from None
 
-    Without ``resume`` the file must not hold rows yet. With it, a torn last line (a run
-    killed mid-write) is cut off first, so every row in the file is whole.
+
+def open_runs(
+    path: str | Path,
+    *,
+    resume: bool,
+    drop: Callable[[RunRecord], bool] | None = None,
+) -> tuple[RunsWriter, list[RunRecord], list[RunRecord]]:
+    """Open ``path`` to append runs; returns the writer, the rows kept and the rows dropped.
+
+    A file of a header alone (a sweep that failed to start) holds no runs. Without
+    ``resume`` the file must not hold rows yet. With it, a torn last line (a run killed
+    mid-write) is cut off first, so every row in the file is whole; the rows ``drop``
+    selects (to be planned again) are moved to ``replaced.csv`` beside it, and a file of
+    the legacy columns is rewritten in the current ones.
 
     Raises
     ------
@@ -226,18 +337,32 @@ def open_runs(path: str | Path, *, resume: bool) -> tuple[RunsWriter, list[RunRe
     """
     p = Path(path)
     done: list[RunRecord] = []
+    dropped: list[RunRecord] = []
     if p.exists() and p.stat().st_size > 0:
-        if not resume:
+        done, header = _read(p)
+        if done and not resume:
             raise ParameterError(
-                f"{p}: already holds runs; --resume to continue it, or choose another --out"
+                f"{p}: already holds {len(done)} runs; --resume to continue it, or choose "
+                "another --out"
             )
-        done = read_runs(p)
-        raw = p.read_bytes()
-        if not raw.endswith(b"\n"):
+        if not done and not resume:
+            header = None  # a header alone: written again below, as for a new file
+            p.unlink()
+        raw = p.read_bytes() if p.exists() else b""
+        if raw and not raw.endswith(b"\n"):
             with p.open("r+b") as fh:
                 fh.truncate(raw.rfind(b"\n") + 1)
+        if drop is not None:
+            dropped = [r for r in done if drop(r)]
+            done = [r for r in done if not drop(r)]
+        if dropped:
+            old = p.with_name("replaced.csv")
+            kept_before = read_runs(old) if old.exists() else []
+            rewrite_runs(old, [*kept_before, *dropped])
+        if dropped or (header is not None and header != RUN_COLUMNS):
+            rewrite_runs(p, done)
     writer = RunsWriter(p)
-    return writer, done
+    return writer, done, dropped
 
 
 class RunsWriter:
@@ -249,15 +374,27 @@ class RunsWriter:
         self._fh: TextIO = path.open("a", newline="", encoding="utf-8")
         self._csv = csv.writer(self._fh)
         if new:
-            self._csv.writerow(RUN_COLUMNS)
-            self._fh.flush()
+            try:
+                self._csv.writerow(RUN_COLUMNS)
+                self._fh.flush()
+            except OSError as exc:
+                raise OSError(exc.errno, exc.strerror, str(path)) from None
 
     def write(self, record: RunRecord) -> None:
-        """Append one row and flush it (one ``write`` of the whole line)."""
+        """Append one row and flush it (one ``write`` of the whole line).
+
+        Raises
+        ------
+        OSError
+            Naming this file (a full disk: ``runs.csv: No space left on device``).
+        """
         buffer = io.StringIO(newline="")
         csv.writer(buffer).writerow(record.row())
-        self._fh.write(buffer.getvalue())
-        self._fh.flush()
+        try:
+            self._fh.write(buffer.getvalue())
+            self._fh.flush()
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror, str(self.path)) from None
 
     def write_all(self, records: Iterable[RunRecord]) -> None:
         for r in records:
@@ -266,9 +403,14 @@ class RunsWriter:
     def close(self) -> None:
         """Flush to disk (fsync) and close."""
         if not self._fh.closed:
-            self._fh.flush()
-            os.fsync(self._fh.fileno())
-            self._fh.close()
+            try:
+                self._fh.flush()
+                os.fsync(self._fh.fileno())
+            except OSError:
+                pass  # the row that failed was reported when it was written
+            finally:
+                with contextlib.suppress(OSError):
+                    self._fh.close()
 
     def __enter__(self) -> RunsWriter:
         return self

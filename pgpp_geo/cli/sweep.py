@@ -25,7 +25,7 @@ from pgpp_geo.errors import ParameterError
 from pgpp_geo.pgpp.params import PRESETS, PGPPParams
 from pgpp_geo.provenance import WorldSource
 from pgpp_geo.resources import FAMILIES, world_files
-from pgpp_geo.sweep import SweepInterrupted, run_sweep, sweep_specs
+from pgpp_geo.sweep import SweepInterrupted, SweepStopped, lock_out_dir, run_sweep, sweep_specs
 from pgpp_geo.text import shown
 
 __all__ = ["add_arguments", "expand_values", "parse_seeds"]
@@ -111,15 +111,71 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--resume",
         action="store_true",
-        help="continue OUT/runs.csv: plan only the runs not in it",
+        help="continue OUT/runs.csv: plan only the runs not in it (and those an older sweep "
+        "wrote as infrastructure errors); refused when OUT holds another sweep's runs",
+    )
+    p.add_argument(
+        "--retry-errors",
+        action="store_true",
+        help="with --resume: plan the rows of status error and timeout again too (the old "
+        "rows move to OUT/replaced.csv)",
+    )
+    p.add_argument(
+        "--run-timeout",
+        type=_seconds,
+        default=None,
+        metavar="SECONDS",
+        help="wall-clock limit of each step of a run (its world's preparation, its warm-up "
+        "plan, its timed plan): each run plans in a child process, killed at the limit; "
+        "the run's row says timeout",
+    )
+    p.add_argument(
+        "--reconnect",
+        type=_seconds,
+        default=30.0,
+        metavar="SECONDS",
+        help="with --scheduler: how long to wait for a lost scheduler to be back with "
+        "workers before the sweep stops, resumable (default 30)",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=_seconds,
+        default=20.0,
+        metavar="SECONDS",
+        help="with --scheduler: how long to wait for it to answer and for its first worker "
+        "(default 20)",
+    )
+    p.add_argument(
+        "--log-every",
+        type=int,
+        default=100,
+        metavar="N",
+        help="when stderr is not a terminal: a progress line every N runs (0: never; default 100)",
+    )
+    p.add_argument(
+        "--log-seconds",
+        type=_seconds,
+        default=60.0,
+        metavar="SECONDS",
+        help="... and at least every SECONDS (default 60)",
     )
     p.add_argument(
         "--no-warmup",
         action="store_true",
         help="no discarded first plan per world and configuration in each worker",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no progress lines")
     p.set_defaults(func=run)
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {shown(text)}") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {shown(text)}")
+    return value
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -231,41 +287,71 @@ def _world_sources(args: argparse.Namespace) -> list[WorldSource]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the sweep; exit 0, 1 when some run raised, 130 when interrupted."""
+    """Run the sweep; exit 0, 1 when some run raised, 3 when runs are left for --resume
+    (lost to infrastructure failures, or the scheduler gone), 130 when interrupted."""
     planners = names(args.planners)
     at_least("--max-iterations", args.max_iterations, 1)
+    at_least("--log-every", args.log_every, 0)
     configs = _configs(args, planners)
-    sources = _world_sources(args)
-    specs = sweep_specs(sources, configs, args.seeds, max_iterations=args.max_iterations)
-    describe = {
-        "worlds": [s.path for s in sources],
-        "planners": planners,
-        "presets": args.presets,
-        "param": args.param,
-        "option": args.option,
-        "seeds": args.seeds,
-        "max_iterations": args.max_iterations,
-    }
-    try:
-        result = run_sweep(
-            specs,
-            args.out,
-            jobs=args.jobs,
-            scheduler=args.scheduler,
-            resume=args.resume,
-            warmup=not args.no_warmup,
-            progress=not args.quiet and sys.stderr.isatty(),
-            describe=describe,
-        )
-    except SweepInterrupted as exc:
-        print(f"pgpp sweep: {exc}", file=sys.stderr)
-        return 130
-    where = "this process" if result.workers == 1 else f"{result.workers} workers"
+    # The folder is locked before anything is written into it (--random's worlds).
+    with lock_out_dir(args.out):
+        sources = _world_sources(args)
+        specs = sweep_specs(sources, configs, args.seeds, max_iterations=args.max_iterations)
+        describe = {
+            "worlds": [s.path for s in sources],
+            "planners": planners,
+            "presets": args.presets,
+            "param": args.param,
+            "option": args.option,
+            "seeds": args.seeds,
+            "max_iterations": args.max_iterations,
+            "run_timeout": args.run_timeout,
+        }
+        terminal = sys.stderr.isatty()
+        try:
+            result = run_sweep(
+                specs,
+                args.out,
+                jobs=args.jobs,
+                scheduler=args.scheduler,
+                resume=args.resume,
+                retry_errors=args.retry_errors,
+                run_timeout=args.run_timeout,
+                warmup=not args.no_warmup,
+                progress=not args.quiet and terminal,
+                log=None if args.quiet or terminal else sys.stderr,
+                log_every_runs=args.log_every,
+                log_every_s=args.log_seconds,
+                describe=describe,
+                reconnect_s=args.reconnect,
+                connect_timeout_s=args.connect_timeout,
+            )
+        except SweepInterrupted as exc:
+            print(f"pgpp sweep: {exc}", file=sys.stderr)
+            return 130
+        except SweepStopped as exc:
+            print(f"pgpp sweep: stopped: {exc}", file=sys.stderr)
+            return 3
+    counts = result.worker_counts or (result.workers,)
+    if counts == (1,):
+        where = "one at a time" if args.scheduler else "this process"
+    elif len(counts) == 1:
+        where = f"{counts[0]} workers"
+    else:
+        where = f"{counts[0]}-{counts[-1]} workers (the cluster changed)"
+    again = f", {result.replanned} planned again" if result.replanned else ""
     print(
         f"sweep: {result.total} runs, {len(result.new)} planned now on {where} in "
-        f"{result.elapsed_s:.1f} s, {result.skipped} already done; {result.unsolved} not "
-        f"solved ({result.errors} raised) -> {result.path}"
+        f"{result.elapsed_s:.1f} s, {result.skipped} already done{again}; {result.unsolved} "
+        f"not solved ({result.errors} raised, {result.timeouts} timed out) -> {result.path}"
     )
+    if result.lost:
+        print(
+            f"pgpp sweep: {result.lost} runs lost to failed workers after "
+            f"{result.retried} retries have no row; --resume plans them",
+            file=sys.stderr,
+        )
+        return 3
     if not args.quiet:
         print(f"tables: pgpp report {args.out}")
     return 1 if result.errors else 0
