@@ -6,7 +6,13 @@ import argparse
 from pathlib import Path
 
 from pgpp_geo.cli.args import add_names, add_out, names
-from pgpp_geo.report import DEFAULT_GROUPS, load_runs, write_report
+from pgpp_geo.report import (
+    DEFAULT_GROUPS,
+    load_runs,
+    write_ompl_logs,
+    write_parquet,
+    write_report,
+)
 
 __all__ = ["add_arguments"]
 
@@ -33,6 +39,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="output folder (default: RESULTS/report for one sweep folder, else out/report)",
     )
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument(
+        "--include-failures",
+        action="store_true",
+        help="time statistics over every run with a time (default: over the solved runs "
+        "only, so that a planner that fails fast does not look fast)",
+    )
+    p.add_argument(
+        "--ompl-log",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="also write OMPL benchmark logs, one per world, into DIR: "
+        "ompl_benchmark_statistics DIR/*.log -d benchmark.db loads them (Planner Arena)",
+    )
+    p.add_argument(
+        "--parquet",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="also write the runs table as Parquet (needs pyarrow)",
+    )
     p.add_argument("--quiet", action="store_true", help="print only where the files went")
     p.set_defaults(func=run)
 
@@ -45,8 +72,23 @@ def run(args: argparse.Namespace) -> int:
     if out is None:
         first = Path(args.results[0])
         out = first / "report" if len(args.results) == 1 and first.is_dir() else Path("out/report")
-    files = write_report(records, out, by, reference=args.reference, figures=not args.no_figures)
+    files = write_report(
+        records,
+        out,
+        by,
+        reference=args.reference,
+        figures=not args.no_figures,
+        include_failures=args.include_failures,
+    )
     if not args.quiet:
         print(files["summary.md"].read_text(encoding="utf-8"), end="")
     print(f"wrote {len(files)} files to {out}")
+    if args.ompl_log is not None:
+        logs = write_ompl_logs(records, args.ompl_log)
+        print(
+            f"wrote {len(logs)} OMPL benchmark logs to {args.ompl_log} "
+            f"(ompl_benchmark_statistics {args.ompl_log}/*.log -d benchmark.db)"
+        )
+    if args.parquet is not None:
+        print(f"wrote {len(records)} runs to {write_parquet(records, args.parquet)}")
     return 0
