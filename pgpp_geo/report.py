@@ -56,6 +56,7 @@ __all__ = [
     "GroupSummary",
     "bench_tables",
     "column_value",
+    "duplicate_runs",
     "group_label",
     "group_summary",
     "load_runs",
@@ -113,6 +114,13 @@ def sort_records(records: Sequence[RunRecord]) -> list[RunRecord]:
             r.config, -1 if r.seed is None else r.seed, r.started, r.time_s,
         ),
     )  # fmt: skip
+
+
+def duplicate_runs(records: Sequence[RunRecord]) -> int:
+    """Rows whose run key (world, its hash, planner, config, seed) an earlier row has: 0 for
+    one sweep's file (two sweeps written into one folder before ``pgpp sweep`` locked it,
+    or the same file given twice, give more)."""
+    return len(records) - len({r.key for r in records})
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -437,9 +445,16 @@ def write_report(
         "between rows of the same worker count"
     )
     over = "every run with a time" if include_failures else "the solved runs only"
+    twice = duplicate_runs(records)
+    warning = (
+        [f"**{twice} rows repeat a run already in the rows** (the same world, planner, "
+         "configuration and seed): each counts as a run here.", ""]
+        if twice else []
+    )  # fmt: skip
     parts = [
         "# Report",
         "",
+        *warning,
         f"{len(records)} runs; grouped by {', '.join(by)}; {timing}. Times over {over}. "
         "Success is valid runs / runs, with its 95 % Wilson interval. Length / optimum over "
         "the valid runs, against the exact optimum of each world.",
@@ -682,7 +697,7 @@ def _heat_maps(
                     ax.text(j, i, fmt.format(v), ha="center", va="center", fontsize=small - 1,
                             color="white" if dark else "black")  # fmt: skip
         fig.colorbar(image, ax=ax, shrink=min(1.0, 8 / max(len(worlds), 1) + 0.3), pad=0.02)
-        ax.set_title(f"{title}, per world ({len(worlds)} worlds)", fontsize=9)
+        ax.set_title(f"{title}, per world ({len(worlds)} worlds; grey: none)", fontsize=9)
         fig.savefig(out / name, dpi=110)
         files[name] = out / name
     return files

@@ -12,9 +12,19 @@ resumes where it stopped and never plans a finished run twice:
 - ``scheduler="tcp://HOST:PORT"``: an existing Dask cluster (its workers need pgpp_geo).
 
 Every row records ``workers``, the plans that ran at once while it was timed, so times
-measured in parallel (which share the machine's cores and memory bandwidth) say so. Rows
-are otherwise identical whichever way they were executed (:data:`~pgpp_geo.runs.
-MEASURED_COLUMNS` are the only columns that may differ).
+measured in parallel (which share the machine's cores and memory bandwidth) say so, and
+the machine (host, CPU, versions, start time, worker). Rows are otherwise identical
+whichever way they were executed (:data:`~pgpp_geo.runs.MEASURED_COLUMNS` are the only
+columns that may differ).
+
+A sweep holds an exclusive lock on its folder (:func:`lock_out_dir`) and records the
+grid's specification in ``sweep.json`` (:func:`grid_spec`); ``resume`` refuses a folder of
+another grid, naming what differs (:func:`diff_specs`). A row is a planner's outcome,
+never the cluster's: a task lost with its worker is submitted again (a bounded number of
+times, then left without a row for ``resume``), and a lost scheduler is waited for and
+reconnected to, or the sweep stops with :class:`SweepStopped`, resumable. ``run_timeout``
+plans each run in a child process that is killed at the limit (a row of status
+``timeout``).
 
 Examples
 --------

@@ -195,3 +195,14 @@ def test_cli_report_exports(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "wrote 12 OMPL benchmark logs" in out and "ompl_benchmark_statistics" in out
     assert "Times over every run with a time" in (tmp_path / "report" / "report.md").read_text()
+
+
+def test_rows_of_a_run_twice_are_reported(tmp_path, capsys):
+    from pgpp_geo.runs import RunsWriter
+
+    rows = _rows()
+    with RunsWriter(tmp_path / "runs.csv") as w:
+        w.write_all(rows + rows[:3])
+    assert main(["report", str(tmp_path), "--quiet", "--no-figures"]) == 0
+    assert "warning: 3 rows repeat a run" in capsys.readouterr().err
+    assert "**3 rows repeat a run" in (tmp_path / "report" / "report.md").read_text()

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from pgpp_geo.cli.args import add_names, add_out, names
 from pgpp_geo.report import (
     DEFAULT_GROUPS,
+    duplicate_runs,
     load_runs,
     write_ompl_logs,
     write_parquet,
@@ -67,6 +69,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the report; print the grouped table; exit 0."""
     records = load_runs(args.results)
+    twice = duplicate_runs(records)
+    if twice:
+        print(
+            f"pgpp report: warning: {twice} rows repeat a run already in the rows (the same "
+            "world, planner, configuration and seed); each counts as a run",
+            file=sys.stderr,
+        )
     by = names(args.by)
     out = args.out
     if out is None:
