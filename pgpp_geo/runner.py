@@ -449,7 +449,7 @@ class NoBar:
     def set_description(self, text: str) -> None:
         return None
 
-    def set_postfix_str(self, text: str) -> None:
+    def set_postfix_str(self, text: str, refresh: bool = True) -> None:
         return None
 
     def update(self, n: int = 1) -> None:

@@ -496,7 +496,8 @@ class _Progress:
         c = self.counts
         self.bar.set_postfix_str(
             f"failed {c['unsolved']} (errors {c['errors']}, timeouts {c['timeouts']})"
-            + (f", retried {c['retried']}" if c["retried"] else "")
+            + (f", retried {c['retried']}" if c["retried"] else ""),
+            refresh=False,  # update() redraws, at most every 0.1 s
         )
         self.bar.update()
         now = time.monotonic()

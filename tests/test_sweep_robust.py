@@ -327,3 +327,45 @@ def test_a_killed_scheduler_then_resume_gives_exactly_the_expected_rows(tmp_path
         assert {r.status for r in read_runs(rows)} == {"solved"}
     finally:
         _stop(*procs)
+
+
+@pytest.mark.slow
+def test_a_scheduler_restarted_within_the_window_is_reconnected_to(tmp_path):
+    from dask.distributed import Client
+
+    grid = ["--family", "paper", "--presets", "default,extended", "--seeds", "7"]
+    scheduler, address = _scheduler(tmp_path, "first")
+    workers = _workers(address)
+    procs = [scheduler, workers]
+    out = tmp_path / "r"
+    try:
+        with Client(address, timeout=30) as client:
+            client.wait_for_workers(2, timeout=60)
+        cmd = [sys.executable, "-m", "pgpp_geo", "sweep", *grid, "--scheduler", address,
+               "--reconnect", "120", "--log-every", "10", "--out", str(out)]  # fmt: skip
+        sweep = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV)
+        rows = out / "runs.csv"
+        _wait_for(lambda: rows.exists() and rows.read_bytes().count(b"\n") > 10, "10 rows")
+        scheduler.kill()
+        workers.wait(timeout=60)  # Dask workers end with their scheduler
+        port = address.rsplit(":", 1)[1]  # the same address, read back from the first
+        file = tmp_path / "second.json"
+        scheduler = subprocess.Popen(
+            [str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", port,
+             "--no-dashboard", "--scheduler-file", str(file)],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV,
+        )  # fmt: skip
+        _wait_for(lambda: file.exists() and "address" in file.read_text(), "the scheduler")
+        workers = _workers(address)
+        procs = [scheduler, workers]
+        _, err = sweep.communicate(timeout=180)
+        text = err.decode()
+        assert sweep.returncode == 0, text
+        # The kill came with at most ~20 of the 70 rows written: the loss was seen.
+        assert "lost the scheduler" in text and "reconnected to" in text, text
+        assert "Traceback" not in text
+        keys = _keys(rows)
+        assert len(keys) == len(set(keys)) == 70
+        assert {r.status for r in read_runs(rows)} == {"solved"}
+    finally:
+        _stop(*procs)
