@@ -369,7 +369,7 @@ class IsolatedRunner:
                     return failed_record(
                         spec,
                         TIMEOUT,
-                        f"timed out after {timeout:g} s in {_PHASES[step]}",
+                        f"timed out after {limit:g} s in {_PHASES[step]}",
                         workers=workers,
                         worker=worker,
                         time_s=elapsed if step == "plan" else math.nan,

@@ -712,7 +712,7 @@ def _sweep_locked(
         signal.signal(signal.SIGTERM, stop)
     except ValueError:  # not the main thread: no handler, Ctrl-C still works
         previous = None
-    call = {"replanned": len(dropped)}
+    call: dict[str, Any] = {"replanned": len(dropped)}
     try:
         if not todo or (scheduler is None and jobs == 1):
             _describe(out, spec, describe, len(specs), skipped, workers, None, call)
@@ -749,8 +749,9 @@ def _sweep_locked(
         writer.close()
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
-        with contextlib.suppress(OSError):
-            _end_call(out, new, stats, started)
+        if call.get("described"):  # not a call that failed to start
+            with contextlib.suppress(OSError):
+                _end_call(out, new, stats, started)
     real = max((r.workers for r in new), default=workers)
     return SweepResult(path, len(specs), skipped, new, real, time.perf_counter() - started,
                        lost=stats["lost"], retried=stats["retried"],
@@ -1035,9 +1036,10 @@ def _describe(
     skipped: int,
     workers: int,
     scheduler: str | None,
-    extra: Mapping[str, Any],
+    extra: dict[str, Any],
 ) -> None:
-    """Record the grid's specification and append this call's entry to ``sweep.json``."""
+    """Record the grid's specification and append this call's entry to ``sweep.json``
+    (``extra`` is the entry's other fields; ``described`` is set in it once written)."""
     data = _read_sweep_json(out)
     entries = data.get("calls", []) if isinstance(data.get("calls"), list) else []
     entries.append(
@@ -1054,6 +1056,7 @@ def _describe(
         }
     )
     _write_sweep_json(out, {"spec": spec, "calls": entries})
+    extra["described"] = True
 
 
 def _end_call(out: Path, new: Sequence[RunRecord], stats: Mapping[str, int], t0: float) -> None:
