@@ -47,8 +47,6 @@ from pgpp_geo.tables import (
     stats_of,
     stats_text,
     summarise,
-    write_csv,
-    write_text,
 )
 
 __all__ = [
@@ -432,8 +430,8 @@ def write_report(
     out = prepare_out_dir(out_dir)
     files: dict[str, Path] = {}
     table = summary_markdown(summaries, by)
-    files["summary.md"] = write_text(out / "summary.md", table + "\n")
-    files["summary.csv"] = write_csv(
+    files["summary.md"] = _write_text(out / "summary.md", table + "\n")
+    files["summary.csv"] = _write_csv(
         out / "summary.csv", [*by, *SUMMARY_CSV_COLUMNS], _summary_rows(summaries)
     )
     workers = sorted({r.workers for r in records})
@@ -466,19 +464,19 @@ def write_report(
         stems = file_stems(bench.worlds)
         for w in bench.worlds:
             stem = stems[w]
-            files[f"{stem}.md"] = write_text(
+            files[f"{stem}.md"] = _write_text(
                 out / f"{stem}.md", f"# {w}\n\n{bench.world_table(w)}\n"
             )
             parts += ["", f"## {w}", "", bench.world_table(w)]
-        files["table7.md"] = write_text(out / "table7.md", bench.table7() + "\n")
-        files["table8.md"] = write_text(out / "table8.md", bench.table8() + "\n")
+        files["table7.md"] = _write_text(out / "table7.md", bench.table7() + "\n")
+        files["table8.md"] = _write_text(out / "table8.md", bench.table8() + "\n")
         parts += ["", "## Table 7: validity", "", bench.table7()]
         parts += ["", f"## Table 8: time (over {over})", "", bench.table8()]
     if figures:
         made = write_figures(records, by, out, include_failures=include_failures)
         files.update(made)
         parts += ["", "## Figures", ""] + [f"![{name}]({name})" for name in made]
-    files["report.md"] = write_text(out / "report.md", "\n".join(parts) + "\n")
+    files["report.md"] = _write_text(out / "report.md", "\n".join(parts) + "\n")
     return files
 
 
@@ -519,8 +517,7 @@ def write_figures(
     files: dict[str, Path] = {}
 
     def save(name: str, fig: Figure) -> None:
-        fig.savefig(out / name, dpi=110)
-        files[name] = out / name
+        files[name] = _save_png(fig, out / name)
 
     # Success with its interval, the counts written beside each bar.
     fig = Figure(figsize=(8, height), layout="constrained")
@@ -583,6 +580,32 @@ def write_figures(
     return files
 
 
+def _save_png(fig: Any, path: Path) -> Path:
+    return _replace_atomically(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+
+
+def _write_text(path: Path, text: str) -> Path:
+    """``text`` as the whole of ``path``: written beside it, then renamed over it."""
+
+    def save(tmp: Path) -> None:
+        tmp.write_text(text, encoding="utf-8")
+
+    return _replace_atomically(path, save)
+
+
+def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> Path:
+    """A CSV file of ``header`` and ``rows``, written beside ``path`` then renamed over it."""
+    import csv
+
+    def save(tmp: Path) -> None:
+        with tmp.open("w", newline="", encoding="utf-8") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(header)
+            writer.writerows(rows)
+
+    return _replace_atomically(path, save)
+
+
 def _over(include_failures: bool) -> str:
     return "every run" if include_failures else "solved runs"
 
@@ -636,8 +659,7 @@ def _time_to_solve(
     ax.grid(True, which="both", alpha=0.25)
     ax.set_title("time to solve: the runs a group solved (valid) within t, of all its runs",
                  fontsize=9)  # fmt: skip
-    fig.savefig(out / "time_to_solve.png", dpi=110)
-    return {"time_to_solve.png": out / "time_to_solve.png"}
+    return {"time_to_solve.png": _save_png(fig, out / "time_to_solve.png")}
 
 
 def _heat_maps(
@@ -673,7 +695,9 @@ def _heat_maps(
         ("world_length_ratio.png", ratio, "median length / exact optimum (valid runs)",
          "magma_r", 1.0, max(top, 1.001), "{:.3f}"),
     ):  # fmt: skip
-        row_h = 0.2 if len(worlds) > 30 else 0.32
+        # Inches a world's row: large for a few worlds, small for many (a 200-world map
+        # is 28 in tall, read by scrolling, rather than 200 squeezed rows).
+        row_h = 0.32 if len(worlds) <= 30 else 0.2 if len(worlds) <= 100 else 0.13
         fig = Figure(
             figsize=(2.6 + 1.25 * len(labels), 1.6 + row_h * len(worlds)), layout="constrained"
         )
@@ -686,7 +710,7 @@ def _heat_maps(
                           interpolation="nearest")  # fmt: skip
         ax.set_xticks(range(len(labels)), labels, fontsize=8)
         ax.xaxis.tick_top()
-        small = 6 if len(worlds) > 30 else 8
+        small = 8 if len(worlds) <= 30 else 6 if len(worlds) <= 100 else 5
         ax.set_yticks(range(len(worlds)), worlds, fontsize=small)
         if len(worlds) * len(labels) <= 600:
             for (i, j), v in np.ndenumerate(data):
@@ -698,8 +722,7 @@ def _heat_maps(
                             color="white" if dark else "black")  # fmt: skip
         fig.colorbar(image, ax=ax, shrink=min(1.0, 8 / max(len(worlds), 1) + 0.3), pad=0.02)
         ax.set_title(f"{title}, per world ({len(worlds)} worlds; grey: none)", fontsize=9)
-        fig.savefig(out / name, dpi=110)
-        files[name] = out / name
+        files[name] = _save_png(fig, out / name)
     return files
 
 
