@@ -484,6 +484,19 @@ class _Progress:
         self.started = self.last_time = time.monotonic()
         self.last_done = done
         self.counts = {"unsolved": 0, "errors": 0, "timeouts": 0, "retried": 0}
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._beat: threading.Thread | None = None
+        if self.stream is not None and every_s > 0:
+            # A line every every_s seconds even while no run ends (long runs, a lost
+            # scheduler): a log that stops means the sweep stopped.
+            self._beat = threading.Thread(target=self._heartbeat, daemon=True)
+            self._beat.start()
+
+    def _heartbeat(self) -> None:
+        while not self._stop.wait(self.every_s / 4):
+            if time.monotonic() - self.last_time >= self.every_s:
+                self.line()
 
     def retried(self) -> None:
         self.counts["retried"] += 1
@@ -500,10 +513,8 @@ class _Progress:
             refresh=False,  # update() redraws, at most every 0.1 s
         )
         self.bar.update()
-        now = time.monotonic()
         if self.stream is not None and (
-            (self.every_runs > 0 and self.done - self.last_done >= self.every_runs)
-            or (self.every_s > 0 and now - self.last_time >= self.every_s)
+            self.every_runs > 0 and self.done - self.last_done >= self.every_runs
         ):
             self.line()
 
@@ -511,6 +522,11 @@ class _Progress:
         """One line of where the sweep is (to the stream; nothing without one)."""
         if self.stream is None:
             return
+        with self._lock:
+            self._line()
+
+    def _line(self) -> None:
+        assert self.stream is not None
         now = time.monotonic()
         elapsed = now - self.started
         made = self.done - self.start_done
@@ -530,11 +546,15 @@ class _Progress:
     def note(self, text: str) -> None:
         """A line about the sweep itself (a lost scheduler, a reconnection)."""
         if self.stream is not None:
-            print(f"sweep: {text}", file=self.stream, flush=True)
+            with self._lock:
+                print(f"sweep: {text}", file=self.stream, flush=True)
         elif not isinstance(self.bar, NoBar):
             self.bar.write(f"sweep: {text}", file=sys.stderr)
 
     def close(self) -> None:
+        self._stop.set()
+        if self._beat is not None:
+            self._beat.join()
         self.bar.close()
         if self.stream is not None and self.done != self.last_done:
             self.line()

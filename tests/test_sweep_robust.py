@@ -369,3 +369,15 @@ def test_a_scheduler_restarted_within_the_window_is_reconnected_to(tmp_path):
         assert {r.status for r in read_runs(rows)} == {"solved"}
     finally:
         _stop(*procs)
+
+
+def test_a_progress_line_comes_on_time_while_a_long_run_plans(tmp_path):
+    log = io.StringIO()
+    world = WorldSource.read(world_files("paper")[0])
+    # DE with a large population and budget: one run far longer than the line interval.
+    specs = sweep_specs([world], {"de": [{"population": 200}]}, [0], max_iterations=100000)
+    run_sweep(specs, tmp_path, log=log, log_every_runs=0, log_every_s=0.2, run_timeout=2.0,
+              warmup=False)  # fmt: skip
+    lines = log.getvalue().splitlines()
+    assert lines[0].startswith("sweep: 0/1 runs (0.0%)")  # before the run ended
+    assert lines[-1].startswith("sweep: 1/1 runs (100.0%); 1 not solved (0 errors, 1 timeouts)")

@@ -41,7 +41,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--option values and seeds, on a local Dask cluster (--jobs) or an existing one "
         "(--scheduler). Each run's row is appended to OUT/runs.csv as it finishes; "
         "--resume continues an interrupted sweep without planning a finished run again. "
-        "Rows carry the worker count: times measured in parallel say so. "
+        "Rows carry the worker count and the machine: times measured in parallel say so. "
+        "One sweep at a time writes into OUT (a lock); a lost worker or scheduler never "
+        "becomes a row (retried, or left for --resume); --run-timeout stops a run that "
+        "hangs. "
         "`pgpp report OUT` makes the tables."
     )
     p.add_argument(
@@ -154,10 +157,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--log-seconds",
-        type=_seconds,
+        type=_seconds_or_zero,
         default=60.0,
         metavar="SECONDS",
-        help="... and at least every SECONDS (default 60)",
+        help="... and every SECONDS, whether runs end or not (0: never; default 60)",
     )
     p.add_argument(
         "--no-warmup",
@@ -176,6 +179,10 @@ def _seconds(text: str) -> float:
     if not value > 0 or value == float("inf"):
         raise argparse.ArgumentTypeError(f"expected seconds > 0, got {shown(text)}")
     return value
+
+
+def _seconds_or_zero(text: str) -> float:
+    return 0.0 if text.strip() in ("0", "0.0") else _seconds(text)
 
 
 def parse_seeds(text: str) -> list[int]:
