@@ -58,8 +58,8 @@ ERROR = "error"
 TIMEOUT = "timeout"
 
 # Exception names of a lost scheduler, worker or connection: not a planner's failure. Rows
-# of status ``error`` with one of these (written by pgpp_geo before 0.2.1's sweeps retried
-# them) are planned again by ``--resume``.
+# of status ``error`` with one of these (as sweeps wrote them before they retried such
+# failures) are planned again by ``--resume``.
 INFRASTRUCTURE_ERRORS = (
     "CancelledError",
     "FutureCancelledError",
@@ -221,7 +221,7 @@ class RunRecord:
 
 # runs.csv columns: the run's identity and outcome first, then its provenance.
 RUN_COLUMNS = tuple(f.name for f in fields(RunRecord))
-# The machine and the moment of a run (appended after ``error`` in 0.2.1).
+# The machine and the moment of a run (appended after ``error``, issue 20).
 MACHINE_COLUMNS = RUN_COLUMNS[RUN_COLUMNS.index("error") + 1 :]
 # The columns of a runs.csv written before the machine columns: still read (their cells
 # empty), and upgraded in place by ``pgpp sweep --resume``.
@@ -232,7 +232,7 @@ MEASURED_COLUMNS = ("time_s", "workers", *MACHINE_COLUMNS)
 
 def is_infrastructure_error(record: RunRecord) -> bool:
     """Whether an ``error`` row records a lost scheduler, worker or connection (as sweeps
-    before 0.2.1 wrote them) rather than an exception inside the planner.
+    wrote them before they retried such failures), not an exception inside the planner.
 
     A planner's exception ends with where it was raised (``... at astar.py:120``);
     an infrastructure failure has no such place and names one of
@@ -260,8 +260,8 @@ def cell(value: Any) -> str:
 def read_runs(path: str | Path) -> list[RunRecord]:
     """Every complete row of a ``runs.csv`` (a torn last line is skipped).
 
-    A file of the columns before 0.2.1 (:data:`LEGACY_COLUMNS`, without the machine
-    columns) is read too, its machine cells empty.
+    A file of the older columns (:data:`LEGACY_COLUMNS`, without the machine columns) is
+    read too, its machine cells empty.
 
     Raises
     ------

@@ -191,7 +191,7 @@ def test_resume_plans_infrastructure_errors_and_retry_errors_the_rest(tmp_path, 
     args = ["sweep", *FAST, "--out", str(out)]
     assert main(args) == 0
     before = sorted(_keys(out / "runs.csv"))
-    # As sweeps before 0.2.1 wrote a run cancelled by a lost scheduler, and a planner's error.
+    # As sweeps before issue 20 wrote a run cancelled by a lost scheduler, and a planner's error.
     lost = ("FutureCancelledError: pgpp-run-01d288bc76fd72f0 cancelled for reason: "
             "scheduler-connection-lost.")  # fmt: skip
     _edit(out / "runs.csv", 3, status="error", valid="False", length="", error=lost)
