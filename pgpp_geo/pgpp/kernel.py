@@ -26,31 +26,24 @@ a millisecond and never imports numba. :func:`building_ahead` builds a missing o
 (``pgpp_geo.pgpp.planner.load_kernels``, which the ``pgpp`` command calls first); anything
 it does not cover (other argument types, no C compiler, ``NUMBA_DISABLE_JIT``) runs under
 numba as before. The module is machine code of the same source by the same numba, for the
-processor's x86-64 level: the same plans, tested against numba's own.
+processor's x86-64 level: the same plans, tested against numba's own. The machinery is
+:mod:`pgpp_geo.compiled`'s (this module's registry ``_KERNELS``).
 """
 
 from __future__ import annotations
 
-import contextlib
-import functools
-import hashlib
-import importlib.machinery
-import importlib.util
 import math
-import os
-import sys
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pgpp_geo import compiled
+from pgpp_geo.compiled import building_ahead
 from pgpp_geo.exact import box_slack
 from pgpp_geo.geometry import Circle, Rectangle
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterator
-
     from pgpp_geo.pgpp.params import PGPPParams
     from pgpp_geo.pgpp.plant import Plant
     from pgpp_geo.raster import Raster
@@ -118,255 +111,15 @@ _BUCKET_CACHE = 64
 # The eight neighbour steps in growth._MOVES order (stable tie order when sliding).
 _MOVES = np.array([(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b], dtype=np.int64)
 
-# -- loading (module notes) ------------------------------------------------------------------
+# -- loading (module notes; the machinery is pgpp_geo.compiled's) -----------------------------
 
-# Kernel name -> its Python function and numba.njit options, for _jit.
-_SOURCES: dict[str, tuple[Callable[..., Any], dict[str, Any]]] = {}
-
-
-def _kernel(*, prebuilt: bool = False, **options: Any) -> Callable[[Callable[..., Any]], Any]:
-    """``numba.njit(cache=True, **options)``, applied when a kernel first runs (:func:`_jit`);
-    ``prebuilt``: the kernel also runs from a module built ahead of time (:class:`_Prebuilt`).
-    """
-
-    def register(func: Callable[..., Any]) -> Any:
-        _SOURCES[func.__name__] = (func, options)
-        return _Prebuilt(func) if prebuilt else _Pending(func)
-
-    return register
-
-
-class _Pending:
-    """A kernel before numba has started: its first call starts it (:func:`_jit`)."""
-
-    def __init__(self, func: Callable[..., Any]) -> None:
-        functools.update_wrapper(self, func)
-        self.name = func.__name__
-
-    def __call__(self, *args: Any) -> Any:
-        return _jit()[self.name](*args)
-
-
-@functools.cache
-def _jit() -> dict[str, Any]:
-    """Every kernel as numba's dispatcher, by name; bound in this module too (but for the
-    prebuilt ones, whose name keeps their :class:`_Prebuilt`), where a kernel's calls find
-    the others."""
-    from numba import njit
-
-    jitted = {}
-    for name, (func, options) in _SOURCES.items():
-        jitted[name] = njit(cache=True, **options)(func)
-        if isinstance(globals()[name], _Pending):
-            globals()[name] = jitted[name]
-    return jitted
-
-
-class _Prebuilt:
-    """A kernel that runs from the module built ahead of time for the types of its arguments
-    when there is one (found, or built inside :func:`building_ahead`), else under numba."""
-
-    def __init__(self, func: Callable[..., Any]) -> None:
-        functools.update_wrapper(self, func)
-        self.name = func.__name__
-        self._modules: dict[Any, Callable[..., Any] | None] = {}
-
-    def __call__(self, *args: Any) -> Any:
-        key = _type_key(args)
-        if self._modules.get(key) is None and (key not in self._modules or _building):
-            self._modules[key] = _prebuilt(self.name, key, args)
-        func = self._modules[key]
-        return (func or _jit()[self.name])(*args)
-
-
-_building = False
-
-
-@contextlib.contextmanager
-def building_ahead() -> Iterator[None]:
-    """Inside, a call of :func:`grow` whose argument types have no prebuilt module builds
-    it (5-20 s, once a machine and version of this file), unless a build of it failed
-    before (``<name>.failed`` beside it says why); outside, such a call runs under numba.
-    """
-    global _building
-    before, _building = _building, True
-    try:
-        yield
-    finally:
-        _building = before
-
-
-def _type_key(value: Any) -> Any:
-    """A key (a string, or a tuple of keys for a tuple) equal for two values only when numba
-    types them alike (it also tells an unaligned array apart, which numba does not); None
-    for a value it does not cover."""
-    kind = type(value)
-    if kind is tuple:
-        keys = tuple(map(_type_key, value))
-        return None if None in keys else keys
-    if kind is np.ndarray:
-        # Looked up, not formatted: a plan's call has ~50 arrays, and formatting each key
-        # cost 0.2 ms a call.
-        spec = (value.dtype, value.ndim, value.flags.num & _KEY_FLAGS)
-        key = _ARRAY_KEYS.get(spec)
-        if key is None:
-            key = _ARRAY_KEYS[spec] = _array_key(value)
-        return key or None
-    if kind is bool or kind is np.bool_:
-        return "b"
-    if kind is int:
-        return "i8" if -(2**63) <= value < 2**63 else None
-    if kind is float:
-        return "f8"
-    if kind is np.random.Generator:
-        return "G"
-    return None
-
-
-# numpy's flag bits (ndarray.flags.num) that numba's type of an array, or the key, depends on.
-_C_CONTIGUOUS, _F_CONTIGUOUS, _ALIGNED, _WRITEABLE = 0x1, 0x2, 0x100, 0x400
-_KEY_FLAGS = _C_CONTIGUOUS | _F_CONTIGUOUS | _ALIGNED | _WRITEABLE
-# (dtype, ndim, flags) -> the key of such an array ("" where the key does not cover it).
-_ARRAY_KEYS: dict[tuple[np.dtype, int, int], str] = {}
-
-
-def _array_key(value: np.ndarray) -> str:
-    if value.dtype.kind not in "biuf" or not value.dtype.isnative:
-        return ""
-    f = value.flags
-    layout = "C" if f.c_contiguous else "F" if f.f_contiguous else "A"
-    return f"{value.dtype.str}{value.ndim}{layout}{'w' * f.writeable}{'a' * f.aligned}"
-
-
-def _prebuilt(name: str, key: Any, args: tuple) -> Callable[..., Any] | None:
-    """Kernel ``name`` from its module for argument types ``key``; None when there is none
-    (it is built first inside :func:`building_ahead`)."""
-    if key is None or os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
-        return None
-    # Where numba caches this file's kernels.
-    here = Path(__file__).parent
-    folder = (
-        Path(os.environ["NUMBA_CACHE_DIR"], *here.parts[1:])
-        if os.environ.get("NUMBA_CACHE_DIR")
-        else here / "__pycache__"
-    )
-    stem = f"pgpp_{name}_{_digest(key)}"
-    path = folder / (stem + _SUFFIX)
-    if not path.exists() and _building and not _failed(path).exists():
-        _build(name, args, path)
-    if not path.exists():
-        return None
-    spec = importlib.util.spec_from_file_location(stem, path)
-    if spec is None or spec.loader is None:
-        return None
-    try:
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    except ImportError:
-        return None  # not a module of this Python (a torn copy): numba then
-    return getattr(module, name, None)
-
-
-# The file name ending of this Python's extension modules.
-_SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
-
-
-def _failed(path: Path) -> Path:
-    """Where a failed build of the module ``path`` says why."""
-    return path.with_name(path.name + ".failed")
-
-
-def _digest(key: Any) -> str:
-    """Of what a prebuilt module depends on: this file, the argument types, the Python and
-    numpy versions, the numba installed (its file's size and time: importlib.metadata's
-    version takes 20 ms to import) and the processor level it targets."""
-    spec = importlib.util.find_spec("numba")
-    numba = os.stat(spec.origin) if spec is not None and spec.origin else None
-    installed = f"{numba.st_size} {numba.st_mtime_ns}" if numba else ""
-    h = hashlib.sha256(Path(__file__).read_bytes())
-    for part in (str(key), sys.version, np.__version__, installed, _target_cpu()):
-        h.update(part.encode() + b"\0")
-    return h.hexdigest()[:20]
-
-
-# x86-64 levels (the psABI's) and the /proc/cpuinfo flags each adds to the one below.
-_X86_LEVELS = (
-    ("x86-64-v2", {"cx16", "lahf_lm", "popcnt", "pni", "sse4_1", "sse4_2", "ssse3"}),
-    ("x86-64-v3", {"abm", "avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "movbe", "xsave"}),
-)
-
-
-@functools.cache
-def _target_cpu() -> str:
-    """The processor model the prebuilt code is for: the highest x86-64 level this one has
-    (its code runs on any processor of that level, about as fast as numba's own code for
-    this exact model; the generic model was 10 % slower), '' (LLVM's generic) elsewhere."""
-    if os.uname().machine != "x86_64":
-        return ""
-    try:
-        with open("/proc/cpuinfo") as f:
-            flags = next((line for line in f if line.startswith("flags")), "").split()
-    except OSError:
-        return ""
-    level, need = "", set()
-    for name, more in _X86_LEVELS:
-        need |= more
-        if not need <= set(flags):
-            break
-        level = name
-    return level
-
-
-def _build(name: str, args: tuple, path: Path) -> None:
-    """Build the module of ``path``: kernel ``name`` for the types of ``args``, compiled by
-    numba, in place of this kernel's older modules for this Python. A failure is written to
-    :func:`_failed`, which stops later attempts."""
-    import signal
-    import tempfile
-    import warnings
-
-    jitted = _jit()[name]
-    # Blocked here, and so in the compiler's processes: a Ctrl-C at the terminal reaches
-    # them too and would fail the build for good. It comes when the build is over.
-    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=path.parent, prefix=f".{path.name}-") as tmp:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # numba.pycc's deprecation, distutils'
-                import numba
-                from numba.pycc import CC
-
-                types = tuple(numba.typeof(a) for a in args)
-                jitted.compile(types)
-                returns = jitted.overloads[types].signature.return_type
-                cc = CC(path.name.removesuffix(_SUFFIX), source_module=__name__)
-                cc.output_dir, cc.output_file, cc.target_cpu = tmp, path.name, _target_cpu()
-                # The export only calls the kernel: pycc compiles an export with its own
-                # defaults (error_model="python"), the kernel keeps its numba options.
-                cc.export(name, returns(*types))(_calling(jitted, jitted.py_func))
-                cc.compile()
-            os.replace(Path(tmp) / path.name, path)
-    except Exception as exc:  # no compiler, no Python headers, a full disk: numba then
-        with contextlib.suppress(OSError):
-            _failed(path).write_text(f"{type(exc).__name__}: {exc}\n")
-        return
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-    for old in path.parent.glob(f"pgpp_{name}_*{_SUFFIX}*"):  # modules and failures
-        if old != path:
-            old.unlink(missing_ok=True)  # an earlier version's: never loaded again
-
-
-def _calling(kernel: Any, func: Callable[..., Any]) -> Callable[..., Any]:
-    """A function of ``func``'s parameters that returns ``kernel`` called with them (pycc
-    exports a function of as many parameters as its signature has types)."""
-    import inspect
-
-    names = ", ".join(inspect.signature(func).parameters)
-    namespace = {"kernel": kernel}
-    exec(f"def call({names}):\n    return kernel({names})", namespace)
-    return namespace["call"]
+# This module's kernels: its registry, numba cache folder and prebuilt modules (pgpp_*).
+_KERNELS = compiled.Kernels(__name__, "pgpp")
+_kernel = _KERNELS.kernel
+_jit = _KERNELS.jit
+_SOURCES = _KERNELS.sources
+_type_key = compiled.type_key
+_failed = compiled.failed
 
 
 @_kernel(inline="always")
