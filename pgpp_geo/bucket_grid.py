@@ -44,6 +44,8 @@ from typing import Any
 
 import numpy as np
 
+from pgpp_geo import bucket_kernel
+from pgpp_geo.bucket_kernel import FREE, IN_DOUBT
 from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry
 from pgpp_geo.geometry import Circle, Obstacle
 from pgpp_geo.world import BoxGrid, World
@@ -70,6 +72,14 @@ class BucketChecks:
         Whether the closed segment ``a -> b`` (each as ``p`` above) stays in the bounds and
         meets no obstacle: :meth:`CollisionChecker.segment_free
         <pgpp_geo.collision.CollisionChecker.segment_free>`'s answer.
+    plain_point_free, plain_segment_free : callable
+        The same tests in plain Python (what ``point_free`` and ``segment_free`` are when
+        the compiled checks are not loaded).
+    compiled : bool
+        Whether ``point_free`` and ``segment_free`` run the compiled kernels of
+        :mod:`pgpp_geo.bucket_kernel` (their prebuilt module was loaded when these checks
+        were made): the same verdicts, a query within the margin of a boundary handed to
+        the plain-Python test.
     grid : BoxGrid
         The cells (over the world's bounds) of the obstacles' padded boxes.
     margin : float
@@ -79,7 +89,9 @@ class BucketChecks:
     -----
     The tests are closures over local variables rather than methods: OMPL calls them
     hundreds of thousands of times a plan, and attribute look-ups cost about a seventh of a
-    point test (measured with benchmarks/peer_wiring.py's checker).
+    point test (measured with benchmarks/peer_wiring.py's checker). The compiled kernels
+    cut a segment test's time by 2-5x; a point test gains less (the call itself, numba's
+    argument unboxing, is most of its cost).
     """
 
     def __init__(self, world: World) -> None:
@@ -262,8 +274,45 @@ class BucketChecks:
                             return False
             return True
 
+        self.plain_point_free: Callable[[Point], bool] = point_free
+        self.plain_segment_free: Callable[[Point, Point], bool] = segment_free
         self.point_free: Callable[[Point], bool] = point_free
         self.segment_free: Callable[[Point, Point], bool] = segment_free
+        kernels = bucket_kernel.compiled_checks()
+        self.compiled = kernels is not None
+        if kernels is not None:
+            buffer = bucket_kernel.pack(world.bounds, grid, margin, params, is_circle)
+            self.point_free, self.segment_free = _compiled(
+                buffer, *kernels, point_free, segment_free
+            )
+
+
+def _compiled(
+    buffer: np.ndarray,
+    point_check: Callable[..., int],
+    segment_check: Callable[..., int],
+    plain_point_free: Callable[[Point], bool],
+    plain_segment_free: Callable[[Point, Point], bool],
+) -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
+    """``point_free`` and ``segment_free`` by the compiled kernels over the packed
+    ``buffer`` (:func:`pgpp_geo.bucket_kernel.pack`; the closures keep it alive), an
+    in-doubt query by the plain-Python closures (which ask the exact tests)."""
+    address = buffer.ctypes.data
+
+    def point_free(p: Point) -> bool:
+        r = point_check(p[0], p[1], address)
+        if r == IN_DOUBT:
+            return plain_point_free(p)
+        return r == FREE
+
+    def segment_free(a: Point, b: Point) -> bool:
+        r = segment_check(a[0], a[1], b[0], b[1], address)
+        if r == IN_DOUBT:
+            return plain_segment_free(a, b)
+        return r == FREE
+
+    point_free.buffer = segment_free.buffer = buffer  # type: ignore[attr-defined]
+    return point_free, segment_free
 
 
 def _slabs(px: float, py: float, qx: float, qy: float, hx: float, hy: float) -> bool:

@@ -59,6 +59,9 @@ class Kernels:
         self.prefix = prefix
         # Kernel name -> its Python function and numba.njit options, for jit().
         self.sources: dict[str, tuple[Callable[..., Any], dict[str, Any]]] = {}
+        # Functions of no argument returning globals to bind in the module when numba starts
+        # (numba's intrinsics, which cannot be made before numba is imported).
+        self.on_jit: list[Callable[[], dict[str, Any]]] = []
         self._jitted: dict[str, Any] | None = None
 
     def kernel(
@@ -82,6 +85,8 @@ class Kernels:
             from numba import njit
 
             namespace = vars(sys.modules[self.module])
+            for make in self.on_jit:
+                namespace.update(make())
             jitted = {}
             for name, (func, options) in self.sources.items():
                 jitted[name] = njit(cache=True, **options)(func)

@@ -100,12 +100,17 @@ def _terminate(signum: int, frame: object) -> None:
     raise Interrupted
 
 
+# The planners that run compiled kernels: PGPP's, and the bucket checks (pgpp_geo.bucket_kernel)
+# the OMPL peers call.
+_COMPILED_PLANNERS = ("pgpp", "ompl-rrtconnect", "ompl-bitstar")
+
+
 def _preload(args: argparse.Namespace) -> None:
     """Load now, with the signals held, what the command would otherwise load mid-run and
-    where a Ctrl-C is lost: the PGPP kernels (their prebuilt module, built first on a new
-    machine; numba's compiled code where there is none, whose llvmlite callbacks print and
-    swallow it) and matplotlib (its import turns it into a warning); the run then went on,
-    exit 0."""
+    where a Ctrl-C is lost: the compiled kernels of PGPP and of the bucket checks (their
+    prebuilt modules, built first on a new machine; numba's compiled code where there is
+    none, whose llvmlite callbacks print and swallow it) and matplotlib (its import turns it
+    into a warning); the run then went on, exit 0."""
     if args.command not in ("plan", "bench", "sweep"):
         return
     if args.command != "plan" or getattr(args, "out", None) is not None:
@@ -115,7 +120,7 @@ def _preload(args: argparse.Namespace) -> None:
             load_matplotlib()
         except ImportError:
             pass  # the plot says it is missing, later and apart from the plan's status
-    if args.command != "plan" or getattr(args, "planner", "pgpp") == "pgpp":
+    if args.command != "plan" or getattr(args, "planner", "pgpp") in _COMPILED_PLANNERS:
         from pgpp_geo.pgpp.planner import load_kernels
 
         load_kernels()

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from pgpp_geo import bucket_kernel
 from pgpp_geo.bucket_grid import bucket_checks_for
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.lifecycle import Outcome, run_plan
@@ -110,12 +111,17 @@ def load_kernels() -> None:
     :func:`pgpp_geo.pgpp.kernel.grow` built ahead of time (about a millisecond), built first
     if this machine has none (:func:`pgpp_geo.pgpp.kernel.building_ahead`, 5-20 s once);
     numba's compiled kernels where it cannot be built (read from numba's cache: 0.5-1 s).
+    And the module of the compiled bucket checks (:mod:`pgpp_geo.bucket_kernel`, which the
+    OMPL peers and PGPP's step 6 call through :class:`pgpp_geo.bucket_grid.BucketChecks`),
+    built first in the same way; without it they stay plain Python (numba is not started
+    for them).
 
     For a caller that must not be interrupted while they load: the ``pgpp`` command calls it
     with SIGINT held, because a Ctrl-C that lands in llvmlite's callbacks is printed and
     swallowed, and the run went on as if nothing had happened.
     """
     with kernel.building_ahead():
+        bucket_kernel.compiled_checks()
         plan_pgpp(World((0.0, 0.0, 4.0, 4.0), (0.5, 0.5), (3.5, 3.5)), seed=0, max_iterations=2)
 
 

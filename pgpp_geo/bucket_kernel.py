@@ -1,0 +1,311 @@
+"""Compiled point and segment checks (numba, built ahead of time) for :mod:`pgpp_geo.bucket_grid`.
+
+OMPL asks :class:`~pgpp_geo.bucket_grid.BucketChecks` about one state or one motion per call,
+hundreds of thousands of times a plan. The kernels here are its plain-Python closures'
+arithmetic written out over two packed arrays (:func:`pack`): the same bounds test, the same
+column-by-column cell walk, the same float filters with the same margin. They return
+:data:`FREE`, :data:`BLOCKED` or :data:`IN_DOUBT` (a query within the margin of some
+obstacle's boundary); ``BucketChecks`` hands an in-doubt query to its plain-Python closure,
+which asks the package's exact test, so the verdicts are bucket_grid's, never approximations
+of them (tests/test_bucket_kernel.py).
+
+They run only from the module built ahead of time (:mod:`pgpp_geo.compiled`: found in this
+file's numba cache folder, or built inside :func:`~pgpp_geo.compiled.building_ahead`, which
+``pgpp_geo.pgpp.planner.load_kernels`` enters), never under numba's own compiler at plan
+time: starting numba costs 0.5-1 s a process, more than most OMPL plans. Without the module
+(no C compiler, ``NUMBA_DISABLE_JIT``, nothing built yet), :func:`compiled_checks` is None and
+``BucketChecks`` keeps the plain-Python closures. The module's functions are called directly
+(no type dispatch per call) with floats and the buffer's address.
+
+The packed buffer (:func:`pack`), one int64 array the kernels read at its address (an int:
+no array to unbox a call, a third of the cost of two arrays' unboxing and reference counts):
+a header ``(nx, ny, circles, rectangles, ints, floats)``, the CSR arrays of the grid's cells
+per kind (the circles' starts and their own indices, then the rectangles'), then ``floats``
+float64 values: ``(xmin, ymin, xmax, ymax, x0, y0, cell, margin)``, the circles' rows
+``(cx, cy, (r + m)^2, (r - m)^2 or -1, r^2)`` and the rectangles' ``(cx, cy, cos, sin, hx,
+hy)``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from pgpp_geo import compiled
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
+    from pgpp_geo.world import BoxGrid
+
+__all__ = ["BLOCKED", "FREE", "IN_DOUBT", "compiled_checks", "pack"]
+
+BLOCKED, FREE, IN_DOUBT = 0, 1, 2
+_HEAD = 6  # the buffer's header: nx, ny, circles, rectangles, ints (with it), floats
+
+_KERNELS = compiled.Kernels(__name__, "bucket")
+_kernel = _KERNELS.kernel
+
+
+# numba.carray and pointers from an address for it (numba's intrinsics), bound when numba
+# starts (compiled.Kernels.on_jit).
+carray: Any = None
+_i64_ptr: Any = None
+_f64_ptr: Any = None
+
+
+def _pointers() -> dict[str, Any]:
+    import numba
+    from numba import types
+    from numba.extending import intrinsic
+
+    def pointer(kind: Any) -> Any:
+        @intrinsic
+        def to_pointer(typingctx: Any, address: Any) -> Any:
+            sig = types.CPointer(kind)(types.intp)
+
+            def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+                return builder.inttoptr(args[0], context.get_value_type(signature.return_type))
+
+            return sig, codegen
+
+        return to_pointer
+
+    return {
+        "carray": numba.carray,
+        "_i64_ptr": pointer(types.int64),
+        "_f64_ptr": pointer(types.float64),
+    }
+
+
+_KERNELS.on_jit.append(_pointers)
+
+
+@_kernel(inline="always")
+def _unpack(address):
+    """Views of the packed buffer at ``address`` (module notes): ints ``i``, floats ``f``,
+    the circles' and rectangles' rows, and the two kinds' CSR arrays."""
+    h = carray(_i64_ptr(address), (6,))
+    nc, nr, ni, nf = h[2], h[3], h[4], h[5]
+    ncell = h[0] * h[1]
+    i = carray(_i64_ptr(address), (ni,))
+    f = carray(_f64_ptr(address + 8 * ni), (nf,))
+    circ = f[8 : 8 + 5 * nc].reshape((nc, 5))
+    rect = f[8 + 5 * nc : 8 + 5 * nc + 6 * nr].reshape((nr, 6))
+    o = _HEAD
+    cst = i[o : o + ncell + 1]
+    o += ncell + 1
+    cit = i[o : o + cst[ncell]]
+    o += cst[ncell]
+    rst = i[o : o + ncell + 1]
+    o += ncell + 1
+    rit = i[o : o + rst[ncell]]
+    return i, f, circ, rect, cst, cit, rst, rit
+
+
+@_kernel(inline="always")
+def _point(x, y, f, i, circ, rect, cst, cit, rst, rit):
+    """bucket_grid's point_free: FREE, BLOCKED, or IN_DOUBT where it asks World.point_free."""
+    if not (f[0] <= x <= f[2] and f[1] <= y <= f[3]):
+        return BLOCKED
+    x0, y0, cell, margin = f[4], f[5], f[6], f[7]
+    last_x, ny = i[0] - 1, i[1]
+    last_y = ny - 1
+    ix = math.floor((x - x0) / cell)
+    iy = math.floor((y - y0) / cell)
+    c = (ix if ix < last_x else last_x) * ny + (iy if iy < last_y else last_y)
+    for j in range(cst[c], cst[c + 1]):
+        k = cit[j]
+        dx = x - circ[k, 0]
+        dy = y - circ[k, 1]
+        if dx * dx + dy * dy <= circ[k, 4]:  # in_disk's arithmetic: no margin needed
+            return BLOCKED
+    for j in range(rst[c], rst[c + 1]):
+        k = rit[j]
+        dx = x - rect[k, 0]
+        dy = y - rect[k, 1]
+        cs, sn, hx, hy = rect[k, 2], rect[k, 3], rect[k, 4], rect[k, 5]
+        lx = abs(dx * cs + dy * sn)
+        ly = abs(dy * cs - dx * sn)
+        if lx > hx + margin or ly > hy + margin:
+            continue
+        if lx < hx - margin and ly < hy - margin:
+            return BLOCKED
+        return IN_DOUBT
+    return FREE
+
+
+@_kernel(inline="always")
+def _slabs(px, py, qx, qy, hx, hy):
+    """bucket_grid._slabs: whether p + t q, t in [0, 1], meets |x| <= hx, |y| <= hy."""
+    t0 = 0.0
+    t1 = 1.0
+    if qx == 0.0:
+        if abs(px) > hx:
+            return False
+    else:
+        ta = (-hx - px) / qx
+        tb = (hx - px) / qx
+        if ta > tb:
+            ta, tb = tb, ta
+        t0 = max(t0, ta)
+        t1 = min(t1, tb)
+        if t0 > t1:
+            return False
+    if qy == 0.0:
+        if abs(py) > hy:
+            return False
+    else:
+        ta = (-hy - py) / qy
+        tb = (hy - py) / qy
+        if ta > tb:
+            ta, tb = tb, ta
+        t0 = max(t0, ta)
+        t1 = min(t1, tb)
+        if t0 > t1:
+            return False
+    return True
+
+
+@_kernel()
+def point_check(x, y, address):
+    """The point ``(x, y)``: FREE, BLOCKED or IN_DOUBT (the packed buffer at ``address``)."""
+    i, f, circ, rect, cst, cit, rst, rit = _unpack(address)
+    return _point(x, y, f, i, circ, rect, cst, cit, rst, rit)
+
+
+@_kernel()
+def segment_check(ax, ay, bx, by, address):
+    """The closed segment ``a -> b``: FREE, BLOCKED or IN_DOUBT (bucket_grid's walk)."""
+    i, f, circ, rect, cst, cit, rst, rit = _unpack(address)
+    xmin, ymin, xmax, ymax = f[0], f[1], f[2], f[3]
+    if not (
+        xmin <= ax <= xmax and ymin <= ay <= ymax and xmin <= bx <= xmax and ymin <= by <= ymax
+    ):
+        return BLOCKED
+    dx = bx - ax
+    dy = by - ay
+    dd = dx * dx + dy * dy
+    if dd == 0.0:
+        return _point(ax, ay, f, i, circ, rect, cst, cit, rst, rit)
+    x0, y0, cell, margin = f[4], f[5], f[6], f[7]
+    last_x, ny = i[0] - 1, i[1]
+    last_y = ny - 1
+    if dx >= 0.0:
+        sx, sy, ex, step_x, step_y = ax, ay, bx, dx, dy
+    else:
+        sx, sy, ex, step_x, step_y = bx, by, ax, -dx, -dy
+    first = math.floor((sx - margin - x0) / cell)
+    first = 0 if first < 0 else (last_x if first > last_x else first)
+    last = math.floor((ex + margin - x0) / cell)
+    last = last_x if last > last_x else last
+    in_doubt = False
+    for col in range(first, last + 1):
+        if step_x == 0.0 or first == last:
+            t0, t1 = 0.0, 1.0
+        else:
+            t0 = 0.0 if col == first else (x0 + col * cell - margin - sx) / step_x
+            t1 = 1.0 if col == last else (x0 + (col + 1) * cell + margin - sx) / step_x
+            t0 = 0.0 if t0 < 0.0 else t0
+            t1 = 1.0 if t1 > 1.0 else t1
+        y_lo = sy + t0 * step_y
+        y_hi = sy + t1 * step_y
+        if y_lo > y_hi:
+            y_lo, y_hi = y_hi, y_lo
+        row_lo = math.floor((y_lo - margin - y0) / cell)
+        row_lo = 0 if row_lo < 0 else (last_y if row_lo > last_y else row_lo)
+        row_hi = math.floor((y_hi + margin - y0) / cell)
+        row_hi = last_y if row_hi > last_y else row_hi
+        base = col * ny
+        for c in range(base + row_lo, base + row_hi + 1):
+            for j in range(cst[c], cst[c + 1]):
+                k = cit[j]
+                fx = ax - circ[k, 0]
+                fy = ay - circ[k, 1]
+                t = -(fx * dx + fy * dy) / dd
+                t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+                gx = fx + t * dx
+                gy = fy + t * dy
+                g2 = gx * gx + gy * gy
+                if g2 > circ[k, 2]:
+                    continue
+                if g2 < circ[k, 3]:
+                    return BLOCKED
+                in_doubt = True
+            for j in range(rst[c], rst[c + 1]):
+                k = rit[j]
+                fx = ax - rect[k, 0]
+                fy = ay - rect[k, 1]
+                cs, sn, hx, hy = rect[k, 2], rect[k, 3], rect[k, 4], rect[k, 5]
+                px = fx * cs + fy * sn
+                py = fy * cs - fx * sn
+                qx = dx * cs + dy * sn
+                qy = dy * cs - dx * sn
+                if not _slabs(px, py, qx, qy, hx + margin, hy + margin):
+                    continue
+                if hx > margin and hy > margin and _slabs(px, py, qx, qy, hx - margin, hy - margin):
+                    return BLOCKED
+                in_doubt = True
+    return IN_DOUBT if in_doubt else FREE
+
+
+def pack(
+    bounds: Sequence[float],
+    grid: BoxGrid,
+    margin: float,
+    params: Sequence[tuple[Any, ...]],
+    is_circle: np.ndarray,
+) -> np.ndarray:
+    """The packed buffer (module notes; int64, its float part viewed as float64) of
+    bucket_grid's per-obstacle ``params`` (circles' first five floats, rectangles' first
+    six) over its ``grid``. The kernels read it at its address (``buf.ctypes.data``): keep
+    it alive, unchanged, while they may."""
+    flags = is_circle.tolist()
+    circles = [p[:5] for p, c in zip(params, flags, strict=True) if c]
+    rects = [p[:6] for p, c in zip(params, flags, strict=True) if not c]
+    local = np.empty(len(params), dtype=np.int64)  # each obstacle's index within its kind
+    local[is_circle] = np.arange(len(circles))
+    local[~is_circle] = np.arange(len(rects))
+
+    def csr(kind: np.ndarray) -> list[np.ndarray]:
+        chosen = kind[grid.items]
+        starts = np.concatenate(([0], np.cumsum(chosen)))[grid.starts]
+        return [starts.astype(np.int64), local[grid.items[chosen]].astype(np.int64)]
+
+    floats = np.concatenate(
+        (
+            np.array([*bounds, grid.x0, grid.y0, grid.cell, margin], dtype=np.float64),
+            np.array(circles, dtype=np.float64).ravel(),
+            np.array(rects, dtype=np.float64).ravel(),
+        )
+    )
+    ints = np.concatenate((*csr(is_circle), *csr(~is_circle)))
+    ni = _HEAD + len(ints)
+    head = [grid.nx, grid.ny, len(circles), len(rects), ni, len(floats)]
+    buf = np.empty(ni + len(floats), dtype=np.int64)
+    buf[:_HEAD] = head
+    buf[_HEAD:ni] = ints
+    buf[ni:] = floats.view(np.int64)
+    return buf
+
+
+# The module's functions once loaded (point_check, segment_check); None: not found (looked
+# for again inside building_ahead); empty: not looked for yet.
+_LOADED: list[tuple[Callable[..., int], Callable[..., int]] | None] = []
+
+
+def compiled_checks() -> tuple[Callable[..., int], Callable[..., int]] | None:
+    """``(point_check, segment_check)`` from the module built ahead of time, None without
+    one (built first inside :func:`~pgpp_geo.compiled.building_ahead` if it can be)."""
+    if _LOADED and (_LOADED[0] is not None or not compiled._building):
+        return _LOADED[0]
+    exports = {"point_check": (0.0, 0.0, 0), "segment_check": (0.0, 0.0, 0.0, 0.0, 0)}
+    key = tuple((name, compiled.type_key(args)) for name, args in exports.items())
+    module = _KERNELS.load("checks", exports, key if None not in dict(key).values() else None)
+    found = None
+    if module is not None:
+        found = (module.point_check, module.segment_check)
+    _LOADED[:] = [found]
+    return found
