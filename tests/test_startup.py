@@ -97,12 +97,26 @@ def test_a_plan_runs_the_prebuilt_kernel_without_numba() -> None:
     assert not _packages(modules) & (HEAVY - {"scipy"}), sorted(_packages(modules))
 
 
-def _failed_builds() -> str:
-    """What failed builds of the prebuilt kernel wrote (kernel._failed), if any."""
-    folders = [Path(kernel.__file__).with_name("__pycache__")]
+def test_an_ompl_plan_runs_the_prebuilt_checks_without_numba() -> None:
+    """The compiled bucket checks (pgpp_geo.bucket_kernel) from their prebuilt module."""
+    pytest.importorskip("ompl")
+    for _ in range(2):
+        (modules,) = _loads(["plan", WORLD, "--planner", "ompl-rrtconnect"])
+        if "numba" not in modules:
+            break
+    else:
+        pytest.fail(f"numba was loaded: {_failed_builds('bucket_checks_*.failed')}")
+    assert "pgpp_geo.bucket_kernel" in modules
+    assert not _packages(modules) & (HEAVY - {"ompl"}), sorted(_packages(modules))
+
+
+def _failed_builds(pattern: str = "pgpp_grow_*.failed") -> str:
+    """What failed builds of a prebuilt module wrote (kernel._failed), if any."""
+    folders = [Path(kernel.__file__).parents[1] / "__pycache__"]
+    folders.append(Path(kernel.__file__).with_name("__pycache__"))
     if os.environ.get("NUMBA_CACHE_DIR"):
         folders.append(Path(os.environ["NUMBA_CACHE_DIR"]))
-    found = [p for folder in folders for p in folder.rglob("pgpp_grow_*.failed")]
+    found = [p for folder in folders if folder.exists() for p in folder.rglob(pattern)]
     return "; ".join(p.read_text().strip() for p in found)
 
 
