@@ -11,7 +11,12 @@ along a motion and no resolution setting is involved. Their verdicts are those o
 checker's ``segment_free`` until issue 17: the same verdicts, so the same paths for the same
 seed, checked on 97 plans of every family; six to eight times faster a query, since fcl's
 Python bindings cost a segment object and a Python callback per broad-phase pair). Both
-cost about the same at 10 obstacles as at 2000. The final path is still checked by
+cost about the same at 10 obstacles as at 2000. When the compiled bucket checks are loaded
+(:mod:`pgpp_geo.bucket_kernel`: a prebuilt module, found or built by
+:func:`pgpp_geo.pgpp.planner.load_kernels`, which the ``pgpp`` command calls first), both
+questions run their float filters compiled, with the same verdicts (a query within the
+margin of a boundary goes to the plain-Python test), so the same paths, in less time
+(benchmarks/bench_compiled_checks.py). The final path is still checked by
 :func:`~pgpp_geo.result.validated_result` like every planner's.
 
 The wiring against the yardstick of issue 17 (benchmarks/peer_wiring.py: a bucket-grid
