@@ -119,196 +119,218 @@ class BucketChecks:
                 params.append((cx, cy, math.cos(t), math.sin(t), o.size[0] / 2, o.size[1] / 2, o))
         is_circle = np.array([isinstance(o, Circle) for o in obstacles], dtype=bool)
 
-        def per_cell(kind: np.ndarray) -> list[tuple[tuple[Any, ...], ...]]:
-            chosen = kind[grid.items]
-            items = grid.items[chosen].tolist()
-            starts = np.concatenate(([0], np.cumsum(chosen)))[grid.starts].tolist()
-            entries = [params[k] for k in items]
-            return [tuple(entries[s:e]) for s, e in itertools.pairwise(starts)]
+        def plain_closures() -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
+            """The plain-Python closures (built when first asked for: with the compiled
+            kernels, only when a query is in doubt)."""
 
-        circle_cells = per_cell(is_circle)
-        rect_cells = per_cell(~is_circle)
-        x0, y0, cell, nx, ny = grid.x0, grid.y0, grid.cell, grid.nx, grid.ny
-        last_x, last_y = nx - 1, ny - 1
-        exact_point = world.point_free
-        # math.floor, not int(): int is a type and its call the slow path (1.2x a point
-        # test, benchmarks/peer_wiring.py); the same cells for the coordinates in the bounds.
-        floor = math.floor
+            def per_cell(kind: np.ndarray) -> list[tuple[tuple[Any, ...], ...]]:
+                chosen = kind[grid.items]
+                items = grid.items[chosen].tolist()
+                starts = np.concatenate(([0], np.cumsum(chosen)))[grid.starts].tolist()
+                entries = [params[k] for k in items]
+                return [tuple(entries[s:e]) for s, e in itertools.pairwise(starts)]
 
-        def point_free(p: Point) -> bool:
-            x = p[0]
-            y = p[1]
-            if not (xmin <= x <= xmax and ymin <= y <= ymax):
-                return False
-            # BoxGrid.cell_of, written out: a call costs as much as the rest of a free point.
-            ix = floor((x - x0) / cell)
-            iy = floor((y - y0) / cell)
-            c = (ix if ix < last_x else last_x) * ny + (iy if iy < last_y else last_y)
-            for cx, cy, _, _, r2, _ in circle_cells[c]:
-                dx = x - cx
-                dy = y - cy
-                # in_disk's arithmetic (World.point_free's): the same answer, no margin needed.
-                if dx * dx + dy * dy <= r2:
+            circle_cells = per_cell(is_circle)
+            rect_cells = per_cell(~is_circle)
+            x0, y0, cell, nx, ny = grid.x0, grid.y0, grid.cell, grid.nx, grid.ny
+            last_x, last_y = nx - 1, ny - 1
+            exact_point = world.point_free
+            # math.floor, not int(): int is a type and its call the slow path (1.2x a point
+            # test, benchmarks/peer_wiring.py); the same cells for the coordinates in the bounds.
+            floor = math.floor
+
+            def point_free(p: Point) -> bool:
+                x = p[0]
+                y = p[1]
+                if not (xmin <= x <= xmax and ymin <= y <= ymax):
                     return False
-            for cx, cy, cs, sn, hx, hy, _ in rect_cells[c]:
-                dx = x - cx
-                dy = y - cy
-                lx = abs(dx * cs + dy * sn)
-                ly = abs(dy * cs - dx * sn)
-                if lx > hx + margin or ly > hy + margin:
-                    continue
-                if lx < hx - margin and ly < hy - margin:
+                # BoxGrid.cell_of, written out: a call costs as much as the rest of a free point.
+                ix = floor((x - x0) / cell)
+                iy = floor((y - y0) / cell)
+                c = (ix if ix < last_x else last_x) * ny + (iy if iy < last_y else last_y)
+                for cx, cy, _, _, r2, _ in circle_cells[c]:
+                    dx = x - cx
+                    dy = y - cy
+                    # in_disk's arithmetic (World.point_free's): the same answer, no margin needed.
+                    if dx * dx + dy * dy <= r2:
+                        return False
+                for cx, cy, cs, sn, hx, hy, _ in rect_cells[c]:
+                    dx = x - cx
+                    dy = y - cy
+                    lx = abs(dx * cs + dy * sn)
+                    ly = abs(dy * cs - dx * sn)
+                    if lx > hx + margin or ly > hy + margin:
+                        continue
+                    if lx < hx - margin and ly < hy - margin:
+                        return False
+                    # Within rounding of the boundary, where World rounds its own way.
+                    return bool(exact_point((x, y)))
+                return True
+
+            def exact_hit(ax: float, ay: float, dx: float, dy: float, o: Obstacle) -> bool:
+                # The package's kernels on validation's operands (a, b - a), for a segment
+                # within the margin of the obstacle's boundary.
+                a, d = np.array((ax, ay)), np.array((dx, dy))
+                if isinstance(o, Circle):
+                    return circle_entry(a, d, o.center, o.radius) is not None
+                half = (o.size[0] / 2, o.size[1] / 2)
+                return rectangle_entry(a, d, o.center, o.axes, half) is not None
+
+            def segment_free(a: Point, b: Point) -> bool:
+                ax = a[0]
+                ay = a[1]
+                bx = b[0]
+                by = b[1]
+                # The bounds are convex: the segment stays inside iff both ends do.
+                if not (
+                    xmin <= ax <= xmax
+                    and ymin <= ay <= ymax
+                    and xmin <= bx <= xmax
+                    and ymin <= by <= ymax
+                ):
                     return False
-                # Within rounding of the boundary, where World rounds its own way.
-                return bool(exact_point((x, y)))
-            return True
-
-        def exact_hit(ax: float, ay: float, dx: float, dy: float, o: Obstacle) -> bool:
-            # The package's kernels on validation's operands (a, b - a), for a segment
-            # within the margin of the obstacle's boundary.
-            a, d = np.array((ax, ay)), np.array((dx, dy))
-            if isinstance(o, Circle):
-                return circle_entry(a, d, o.center, o.radius) is not None
-            half = (o.size[0] / 2, o.size[1] / 2)
-            return rectangle_entry(a, d, o.center, o.axes, half) is not None
-
-        def segment_free(a: Point, b: Point) -> bool:
-            ax = a[0]
-            ay = a[1]
-            bx = b[0]
-            by = b[1]
-            # The bounds are convex: the segment stays inside iff both ends do.
-            if not (
-                xmin <= ax <= xmax
-                and ymin <= ay <= ymax
-                and xmin <= bx <= xmax
-                and ymin <= by <= ymax
-            ):
-                return False
-            dx = bx - ax
-            dy = by - ay
-            dd = dx * dx + dy * dy
-            if dd == 0.0:
-                return point_free((ax, ay))
-            # Columns from the end with the smaller x; in each, the rows the segment's slab
-            # of x covers, everything widened by the margin so rounding never skips a cell.
-            # (One function, clamps written out: a call per cell cost a third of the test.)
-            if dx >= 0.0:
-                sx, sy, ex, step_x, step_y = ax, ay, bx, dx, dy
-            else:
-                sx, sy, ex, step_x, step_y = bx, by, ax, -dx, -dy
-            first = floor((sx - margin - x0) / cell)
-            first = 0 if first < 0 else (last_x if first > last_x else first)
-            last = floor((ex + margin - x0) / cell)
-            last = last_x if last > last_x else last
-            for col in range(first, last + 1):
-                if step_x == 0.0 or first == last:
-                    t0, t1 = 0.0, 1.0
+                dx = bx - ax
+                dy = by - ay
+                dd = dx * dx + dy * dy
+                if dd == 0.0:
+                    return point_free((ax, ay))
+                # Columns from the end with the smaller x; in each, the rows the segment's slab
+                # of x covers, everything widened by the margin so rounding never skips a cell.
+                # (One function, clamps written out: a call per cell cost a third of the test.)
+                if dx >= 0.0:
+                    sx, sy, ex, step_x, step_y = ax, ay, bx, dx, dy
                 else:
-                    t0 = 0.0 if col == first else (x0 + col * cell - margin - sx) / step_x
-                    t1 = 1.0 if col == last else (x0 + (col + 1) * cell + margin - sx) / step_x
-                    t0 = 0.0 if t0 < 0.0 else t0
-                    t1 = 1.0 if t1 > 1.0 else t1
-                y_lo = sy + t0 * step_y
-                y_hi = sy + t1 * step_y
-                if y_lo > y_hi:
-                    y_lo, y_hi = y_hi, y_lo
-                row_lo = floor((y_lo - margin - y0) / cell)
-                row_lo = 0 if row_lo < 0 else (last_y if row_lo > last_y else row_lo)
-                row_hi = floor((y_hi + margin - y0) / cell)
-                row_hi = last_y if row_hi > last_y else row_hi
-                base = col * ny
-                for c in range(base + row_lo, base + row_hi + 1):
-                    for cx, cy, outer2, inner2, _, o in circle_cells[c]:
-                        fx = ax - cx
-                        fy = ay - cy
-                        t = -(fx * dx + fy * dy) / dd  # the segment's point nearest the centre
-                        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-                        gx = fx + t * dx
-                        gy = fy + t * dy
-                        g2 = gx * gx + gy * gy
-                        if g2 > outer2:
-                            continue
-                        if g2 < inner2 or exact_hit(ax, ay, dx, dy, o):
-                            return False
-                    for cx, cy, cs, sn, hx, hy, o in rect_cells[c]:
-                        fx = ax - cx
-                        fy = ay - cy
-                        # Start and direction in the rectangle's frame, then slabs.
-                        px = fx * cs + fy * sn
-                        py = fy * cs - fx * sn
-                        qx = dx * cs + dy * sn
-                        qy = dy * cs - dx * sn
-                        # The slabs of the box grown by the margin, written out (the
-                        # common case: most candidates are missed).
-                        gx = hx + margin
-                        gy = hy + margin
-                        if qx == 0.0:
-                            if abs(px) > gx:
+                    sx, sy, ex, step_x, step_y = bx, by, ax, -dx, -dy
+                first = floor((sx - margin - x0) / cell)
+                first = 0 if first < 0 else (last_x if first > last_x else first)
+                last = floor((ex + margin - x0) / cell)
+                last = last_x if last > last_x else last
+                for col in range(first, last + 1):
+                    if step_x == 0.0 or first == last:
+                        t0, t1 = 0.0, 1.0
+                    else:
+                        t0 = 0.0 if col == first else (x0 + col * cell - margin - sx) / step_x
+                        t1 = 1.0 if col == last else (x0 + (col + 1) * cell + margin - sx) / step_x
+                        t0 = 0.0 if t0 < 0.0 else t0
+                        t1 = 1.0 if t1 > 1.0 else t1
+                    y_lo = sy + t0 * step_y
+                    y_hi = sy + t1 * step_y
+                    if y_lo > y_hi:
+                        y_lo, y_hi = y_hi, y_lo
+                    row_lo = floor((y_lo - margin - y0) / cell)
+                    row_lo = 0 if row_lo < 0 else (last_y if row_lo > last_y else row_lo)
+                    row_hi = floor((y_hi + margin - y0) / cell)
+                    row_hi = last_y if row_hi > last_y else row_hi
+                    base = col * ny
+                    for c in range(base + row_lo, base + row_hi + 1):
+                        for cx, cy, outer2, inner2, _, o in circle_cells[c]:
+                            fx = ax - cx
+                            fy = ay - cy
+                            t = -(fx * dx + fy * dy) / dd  # the segment's point nearest the centre
+                            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+                            gx = fx + t * dx
+                            gy = fy + t * dy
+                            g2 = gx * gx + gy * gy
+                            if g2 > outer2:
                                 continue
-                            t0, t1 = 0.0, 1.0
-                        else:
-                            t0 = (-gx - px) / qx
-                            t1 = (gx - px) / qx
-                            if t0 > t1:
-                                t0, t1 = t1, t0
-                            t0 = 0.0 if t0 < 0.0 else t0
-                            t1 = 1.0 if t1 > 1.0 else t1
-                            if t0 > t1:
-                                continue
-                        if qy == 0.0:
-                            if abs(py) > gy:
-                                continue
-                        else:
-                            ta = (-gy - py) / qy
-                            tb = (gy - py) / qy
-                            if ta > tb:
-                                ta, tb = tb, ta
-                            if (t0 if t0 > ta else ta) > (t1 if t1 < tb else tb):
-                                continue
-                        if (
-                            hx > margin
-                            and hy > margin
-                            and _slabs(px, py, qx, qy, hx - margin, hy - margin)
-                        ) or exact_hit(ax, ay, dx, dy, o):
-                            return False
-            return True
+                            if g2 < inner2 or exact_hit(ax, ay, dx, dy, o):
+                                return False
+                        for cx, cy, cs, sn, hx, hy, o in rect_cells[c]:
+                            fx = ax - cx
+                            fy = ay - cy
+                            # Start and direction in the rectangle's frame, then slabs.
+                            px = fx * cs + fy * sn
+                            py = fy * cs - fx * sn
+                            qx = dx * cs + dy * sn
+                            qy = dy * cs - dx * sn
+                            # The slabs of the box grown by the margin, written out (the
+                            # common case: most candidates are missed).
+                            gx = hx + margin
+                            gy = hy + margin
+                            if qx == 0.0:
+                                if abs(px) > gx:
+                                    continue
+                                t0, t1 = 0.0, 1.0
+                            else:
+                                t0 = (-gx - px) / qx
+                                t1 = (gx - px) / qx
+                                if t0 > t1:
+                                    t0, t1 = t1, t0
+                                t0 = 0.0 if t0 < 0.0 else t0
+                                t1 = 1.0 if t1 > 1.0 else t1
+                                if t0 > t1:
+                                    continue
+                            if qy == 0.0:
+                                if abs(py) > gy:
+                                    continue
+                            else:
+                                ta = (-gy - py) / qy
+                                tb = (gy - py) / qy
+                                if ta > tb:
+                                    ta, tb = tb, ta
+                                if (t0 if t0 > ta else ta) > (t1 if t1 < tb else tb):
+                                    continue
+                            if (
+                                hx > margin
+                                and hy > margin
+                                and _slabs(px, py, qx, qy, hx - margin, hy - margin)
+                            ) or exact_hit(ax, ay, dx, dy, o):
+                                return False
+                return True
 
-        self.plain_point_free: Callable[[Point], bool] = point_free
-        self.plain_segment_free: Callable[[Point, Point], bool] = segment_free
-        self.point_free: Callable[[Point], bool] = point_free
-        self.segment_free: Callable[[Point, Point], bool] = segment_free
+            return point_free, segment_free
+
+        plain: list[tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]] = []
+
+        def plain_checks() -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
+            if not plain:
+                plain.append(plain_closures())
+            return plain[0]
+
+        self._plain_checks = plain_checks
+        self.point_free: Callable[[Point], bool]
+        self.segment_free: Callable[[Point, Point], bool]
         kernels = bucket_kernel.compiled_checks()
         self.compiled = kernels is not None
-        if kernels is not None:
+        if kernels is None:
+            self.point_free, self.segment_free = plain_checks()
+        else:
             buffer = bucket_kernel.pack(world.bounds, grid, margin, params, is_circle)
-            self.point_free, self.segment_free = _compiled(
-                buffer, *kernels, point_free, segment_free
-            )
+            self.point_free, self.segment_free = _compiled(buffer, *kernels, plain_checks)
+
+    @property
+    def plain_point_free(self) -> Callable[[Point], bool]:
+        """The plain-Python point test (module notes)."""
+        return self._plain_checks()[0]
+
+    @property
+    def plain_segment_free(self) -> Callable[[Point, Point], bool]:
+        """The plain-Python segment test (module notes)."""
+        return self._plain_checks()[1]
 
 
 def _compiled(
     buffer: np.ndarray,
     point_check: Callable[..., int],
     segment_check: Callable[..., int],
-    plain_point_free: Callable[[Point], bool],
-    plain_segment_free: Callable[[Point, Point], bool],
+    plain_checks: Callable[[], tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]],
 ) -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
     """``point_free`` and ``segment_free`` by the compiled kernels over the packed
     ``buffer`` (:func:`pgpp_geo.bucket_kernel.pack`; the closures keep it alive), an
-    in-doubt query by the plain-Python closures (which ask the exact tests)."""
+    in-doubt query by the plain-Python closures (which ask the exact tests; ``plain_checks()``
+    builds them the first time)."""
     address = buffer.ctypes.data
 
     def point_free(p: Point) -> bool:
         r = point_check(p[0], p[1], address)
         if r == IN_DOUBT:
-            return plain_point_free(p)
+            return plain_checks()[0](p)
         return r == FREE
 
     def segment_free(a: Point, b: Point) -> bool:
         r = segment_check(a[0], a[1], b[0], b[1], address)
         if r == IN_DOUBT:
-            return plain_segment_free(a, b)
+            return plain_checks()[1](a, b)
         return r == FREE
 
     point_free.buffer = segment_free.buffer = buffer  # type: ignore[attr-defined]
