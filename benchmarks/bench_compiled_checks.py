@@ -215,9 +215,10 @@ def main() -> None:
     ap.add_argument("--calls", action="store_true", help="ns per query instead of plans")
     ap.add_argument("--startup", action="store_true", help="a fresh child's module load")
     args = ap.parse_args()
-    load_kernels()  # the prebuilt module (built first on a new machine)
-    if bucket_kernel is not None and ORIGINAL() is None:
-        sys.exit("the compiled checks' module could not be built or loaded")
+    if bucket_kernel is not None:
+        load_kernels()  # the prebuilt module (built first on a new machine)
+        if ORIGINAL() is None:
+            sys.exit("the compiled checks' module could not be built or loaded")
     families = args.family or list(FAMILIES)
     if args.startup:
         for _ in range(3):

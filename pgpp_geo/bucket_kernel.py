@@ -40,7 +40,7 @@ if TYPE_CHECKING:
 
     from pgpp_geo.world import BoxGrid
 
-__all__ = ["BLOCKED", "FREE", "IN_DOUBT", "compiled_checks", "pack"]
+__all__ = ["BLOCKED", "FREE", "IN_DOUBT", "compiled_checks", "load_checks", "pack"]
 
 BLOCKED, FREE, IN_DOUBT = 0, 1, 2
 _HEAD = 6  # the buffer's header: nx, ny, circles, rectangles, ints (with it), floats
@@ -309,3 +309,12 @@ def compiled_checks() -> tuple[Callable[..., int], Callable[..., int]] | None:
         found = (module.point_check, module.segment_check)
     _LOADED[:] = [found]
     return found
+
+
+def load_checks() -> bool:
+    """Load the compiled checks now (their prebuilt module, about a millisecond), built first
+    if this machine has none (5-20 s once); whether they are loaded. The ``pgpp`` command
+    calls it first for the OMPL planners (``pgpp_geo.pgpp.planner.load_kernels`` does too).
+    """
+    with compiled.building_ahead():
+        return compiled_checks() is not None

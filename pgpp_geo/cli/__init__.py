@@ -100,9 +100,9 @@ def _terminate(signum: int, frame: object) -> None:
     raise Interrupted
 
 
-# The planners that run compiled kernels: PGPP's, and the bucket checks (pgpp_geo.bucket_kernel)
-# the OMPL peers call.
-_COMPILED_PLANNERS = ("pgpp", "ompl-rrtconnect", "ompl-bitstar")
+# The planners that call the compiled bucket checks (pgpp_geo.bucket_kernel) but not PGPP's
+# kernels (load_kernels' plan of a tiny world costs ~35 ms, the checks' module ~1 ms).
+_CHECKING_PLANNERS = ("ompl-rrtconnect", "ompl-bitstar")
 
 
 def _preload(args: argparse.Namespace) -> None:
@@ -120,10 +120,15 @@ def _preload(args: argparse.Namespace) -> None:
             load_matplotlib()
         except ImportError:
             pass  # the plot says it is missing, later and apart from the plan's status
-    if args.command != "plan" or getattr(args, "planner", "pgpp") in _COMPILED_PLANNERS:
+    planner = getattr(args, "planner", "pgpp")
+    if args.command != "plan" or planner == "pgpp":
         from pgpp_geo.pgpp.planner import load_kernels
 
-        load_kernels()
+        load_kernels()  # the bucket checks' too
+    elif planner in _CHECKING_PLANNERS:
+        from pgpp_geo.bucket_kernel import load_checks
+
+        load_checks()
 
 
 def _say_interrupted(exc: KeyboardInterrupt) -> int:

@@ -120,8 +120,8 @@ def load_kernels() -> None:
     with SIGINT held, because a Ctrl-C that lands in llvmlite's callbacks is printed and
     swallowed, and the run went on as if nothing had happened.
     """
+    bucket_kernel.load_checks()
     with kernel.building_ahead():
-        bucket_kernel.compiled_checks()
         plan_pgpp(World((0.0, 0.0, 4.0, 4.0), (0.5, 0.5), (3.5, 3.5)), seed=0, max_iterations=2)
 
 
