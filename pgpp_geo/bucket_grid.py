@@ -90,8 +90,9 @@ class BucketChecks:
     The tests are closures over local variables rather than methods: OMPL calls them
     hundreds of thousands of times a plan, and attribute look-ups cost about a seventh of a
     point test (measured with benchmarks/peer_wiring.py's checker). The compiled kernels
-    cut a segment test's time by 2-5x; a point test gains less (the call itself, numba's
-    argument unboxing, is most of its cost).
+    cut a short segment test's time 5-10x and a point test's 1.5-2.5x (the call itself,
+    with numba's argument unboxing, is most of what is left;
+    benchmarks/bench_compiled_checks.py --calls).
     """
 
     def __init__(self, world: World) -> None:

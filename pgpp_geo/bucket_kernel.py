@@ -18,7 +18,7 @@ time: starting numba costs 0.5-1 s a process, more than most OMPL plans. Without
 (no type dispatch per call) with floats and the buffer's address.
 
 The packed buffer (:func:`pack`), one int64 array the kernels read at its address (an int:
-no array to unbox a call, a third of the cost of two arrays' unboxing and reference counts):
+no array to unbox and reference-count a call, ~90 ns less than two arrays on this machine):
 a header ``(nx, ny, circles, rectangles, ints, floats)``, the CSR arrays of the grid's cells
 per kind (the circles' starts and their own indices, then the rectangles'), then ``floats``
 float64 values: ``(xmin, ymin, xmax, ymax, x0, y0, cell, margin)``, the circles' rows
