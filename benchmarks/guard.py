@@ -8,7 +8,9 @@ one whole raster (``raster-dense-*``). It gives two kinds of numbers, each compa
   cell divisions and plant cells, the collision checker's work during the call
   (:class:`pgpp_geo.collision.CheckCounts`: point checks, segment queries, fcl broad-phase
   pairs, exact confirmations) and the plain-Python bucket checks' queries (counted by
-  wrapping the world's instance for that one run); a raster check's tiles. A counter more
+  wrapping the world's instance for that one run), and how many of those the plain-Python
+  closures answered instead of the compiled module (``bucket_plain``); a raster check's
+  tiles. A counter more
   than :data:`COUNT_FACTOR` times its baseline (plus :data:`COUNT_SLACK`) fails, whatever
   the machine's load.
 - **Time ratio**: the call's time (planning and exact validation, the best of
@@ -189,6 +191,11 @@ def run_check(check: Check, world: World, repeats: int = REPEATS) -> dict[str, A
         checks.point_free, checks.segment_free = plain
     after = vars(checker.counts)
     counts = {f"checker_{k}": after[k] - before[k] for k in before} | bucket
+    # Queries answered by the plain-Python closures rather than the compiled module
+    # (bucket_kernel): all of them when the module is not loaded, which costs OMPL 2-3x.
+    counts["bucket_plain"] = (
+        0 if checks.compiled else bucket["bucket_points"] + bucket["bucket_segments"]
+    )
     counts["iterations"] = int(result.iterations)
     counts["cell_divisions"] = int(result.cell_divisions)
     counts["plant_cells"] = int(result.extra.get("plant_cells", 0))
