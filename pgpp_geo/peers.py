@@ -54,6 +54,7 @@ from pgpp_geo.lifecycle import Outcome, run_plan
 from pgpp_geo.limits import check_int
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus
+from pgpp_geo.search_record import MotionRecorder
 from pgpp_geo.world import World
 
 __all__ = ["PEERS_HINT", "ompl_available", "plan_ompl_bitstar", "plan_ompl_rrtconnect"]
@@ -98,11 +99,13 @@ def _plan(
     simplify: bool,
     optimise_length: bool,
     iteration_count: Callable[[Any, int], int],
+    step: str = "iteration",
 ) -> PlanResult:
     """Plan with the OMPL planner ``make_planner(ob, og, si)`` and validate the result.
 
     ``iteration_count(planner, motion_checks)`` gives the planner's iteration count, used
-    both for the budget and for ``iterations``.
+    both for the budget and for ``iterations``; a recording logs each motion the search
+    checks at that count, on a timeline whose step is one ``step``.
     """
     ob, og, ou = _ompl(name)
     time_limit = check_positive("time_limit", time_limit)
@@ -116,6 +119,8 @@ def _plan(
         checks = bucket_checks_for(world)
         segment_free = checks.segment_free
         motions = [0]
+        # Recording: each motion the search checks, at its iteration (search_record.py).
+        log = None if active is None else MotionRecorder(active, name, step)
 
         # ompl's classes come from a runtime import: a base the checker cannot see.
         class ExactMotionValidator(ob.MotionValidator):  # type: ignore[name-defined]
@@ -123,7 +128,11 @@ def _plan(
 
             def checkMotion(self, a: Any, b: Any, *last_valid: Any) -> bool:
                 motions[0] += 1
-                return segment_free(a, b)
+                if log is None:
+                    return segment_free(a, b)
+                free = segment_free(a, b)
+                log.check(a, b, free, iteration_count(planner, motions[0]))
+                return free
 
         previous_level = ou.getLogLevel()
         ou.setLogLevel(ou.LOG_NONE)  # OMPL logs to stdout; it also warns on every re-seed
@@ -161,7 +170,11 @@ def _plan(
                     lambda: iteration_count(planner, motions[0]) >= max_iterations
                 )
                 stop = ob.plannerOrTerminationCondition(stop, budget)
+            if log is not None:
+                log.start()
             ompl_status = ss.solve(stop)
+            if log is not None:
+                log.stop()
             solve_time = time.perf_counter() - t0
             planner_checks = motions[0]
             iterations = iteration_count(planner, planner_checks)
@@ -179,11 +192,6 @@ def _plan(
                         for s in (solution.getState(i) for i in range(solution.getStateCount()))
                     ]
                 )
-            if active is not None:
-                tree = _tree_edges(ob, si, planner)
-                active.set_iteration(0)
-                active.lines(f"{name}/tree", tree)
-                active.scalars({"edges": float(len(tree)), "motion_checks": float(planner_checks)})
         finally:
             ou.setLogLevel(previous_level)
         extra = {
@@ -198,20 +206,6 @@ def _plan(
         return Outcome(path, PlanStatus.ITERATION_LIMIT, int(iterations), {"extra": extra})
 
     return run_plan(world, name, search, seed=seed, recorder=recorder)
-
-
-def _tree_edges(ob: Any, si: Any, planner: Any) -> list[np.ndarray]:
-    """The planner's graph as 2-point polylines, each (2, 2) float.
-
-    Only for recordings: after ``getPlannerData`` the bindings never free the motion
-    validator (nanobind reports it leaked at exit), a few kB per recorded plan.
-    """
-    data = ob.PlannerData(si)
-    planner.getPlannerData(data)
-    xy = np.array(
-        [(v[0], v[1]) for v in (data.getVertex(i).getState() for i in range(data.numVertices()))]
-    ).reshape(-1, 2)
-    return [xy[[u, v]] for u in range(len(xy)) for v in data.getEdges(u)]
 
 
 def plan_ompl_rrtconnect(
@@ -234,7 +228,8 @@ def plan_ompl_rrtconnect(
     max_iterations : int, optional
         Cap on the motion checks RRTConnect makes (each extension of a tree makes one).
     recorder : Recorder, optional
-        Records the final trees (``ompl-rrtconnect/tree``) and the path.
+        Records every motion checked (``ompl-rrtconnect/tree``, ``.../rejected``), one
+        step each, and the path.
     time_limit : float
         Wall-time budget (s) of the search; the simplifier runs to completion after it.
     simplify : bool
@@ -261,7 +256,7 @@ def plan_ompl_rrtconnect(
     return _plan(
         world, "ompl-rrtconnect", make, seed=seed, max_iterations=max_iterations,
         recorder=recorder, time_limit=time_limit, simplify=simplify, optimise_length=False,
-        iteration_count=lambda planner, checks: checks,
+        iteration_count=lambda planner, checks: checks, step="motion check (a tree extension)",
     )  # fmt: skip
 
 
@@ -285,7 +280,8 @@ def plan_ompl_bitstar(
     max_iterations : int, optional
         Cap on BIT*'s own iterations (``numIterations``); with it, a plan is reproducible.
     recorder : Recorder, optional
-        Records the final search graph (``ompl-bitstar/tree``) and the path.
+        Records every motion checked (``ompl-bitstar/tree``, ``.../rejected``) at its
+        BIT* iteration, and the path.
     time_limit : float
         Wall-time budget (s): BIT* improves its solution until it ends.
     simplify : bool
@@ -311,4 +307,5 @@ def plan_ompl_bitstar(
         world, "ompl-bitstar", make, seed=seed, max_iterations=max_iterations,
         recorder=recorder, time_limit=time_limit, simplify=simplify, optimise_length=True,
         iteration_count=lambda planner, checks: int(planner.numIterations()),
+        step="BIT* iteration (with the motions it checked)",
     )  # fmt: skip

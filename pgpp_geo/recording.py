@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_OVERLAY_LIMIT",
+    "IDS_SHOWN_UP_TO",
     "ArrowStyle",
     "Layout",
     "LineStyle",
@@ -47,6 +48,9 @@ __all__ = [
 # plan on a 2000 x 2000 world then records at most 2.1 times the 250-iteration file; with
 # 64, up to 2.9 times (docs/rerun.md, Size).
 DEFAULT_OVERLAY_LIMIT = 16
+# Up to this many obstacles a recording shows their ids; above, they start hidden (300
+# labels cover a map), and a planner's labels need not keep clear of them.
+IDS_SHOWN_UP_TO = 40
 
 
 class ArrowStyle(TypedDict, total=False):
@@ -110,11 +114,19 @@ class Layout:
     transient : tuple of str
         Entity names that describe the current iteration only (light sectors, labels,
         vectors): cleared when the plan ends, so the final frame shows the plant and path.
+    key : str
+        Markdown shown in the recording's key panel: what each of the planner's colours
+        means (the recorder adds the world's: obstacles, start, goal, path).
+    step : str
+        What one step of the ``iteration`` timeline is (``"expansion"``, ``"generation"``,
+        ``"motion check"``), in the key and the plots' titles.
     """
 
     series: tuple[Series, ...] = ()
     accumulating: tuple[str, ...] = ()
     transient: tuple[str, ...] = ()
+    key: str = ""
+    step: str = "iteration"
 
 
 @runtime_checkable

@@ -22,21 +22,30 @@ import rerun.blueprint as rrb
 
 from pgpp_geo.errors import ParameterError, RecordingError
 from pgpp_geo.geometry import Circle
-from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT, ArrowStyle, Layout, LineStyle, PointStyle
+from pgpp_geo.recording import (
+    DEFAULT_OVERLAY_LIMIT,
+    IDS_SHOWN_UP_TO,
+    ArrowStyle,
+    Layout,
+    LineStyle,
+    PointStyle,
+)
 from pgpp_geo.rerun_view import ViewerProcess
 
 if TYPE_CHECKING:
     from pgpp_geo.result import PlanResult
     from pgpp_geo.world import World
 
-__all__ = ["RerunRecorder"]
+__all__ = ["RerunRecorder", "key_text"]
 
 # Colours of the static world and of the validated path, RGB uint8. They are mid-tones
 # that read on the viewer's dark and light themes alike (pure yellow does not on light).
 BOUNDS_COLOR = (120, 120, 120)
 OBSTACLE_COLOR = (90, 110, 200)
-START_COLOR = (160, 100, 40)
-GOAL_COLOR = (230, 170, 0)  # the light source
+# The start teal (a brown one blended into PGPP's tan plant), the goal a pale yellow
+# (PGPP's light source; its light sectors are a darker amber).
+START_COLOR = (0, 190, 190)
+GOAL_COLOR = (255, 235, 120)
 # The path is the answer: a saturated green (red where the exact check finds a hit),
 # three times as wide as the plant's tan branches and drawn above everything else.
 PATH_OK_COLOR = (0, 200, 90)
@@ -48,8 +57,10 @@ HIT_COLORS = {"collision": PATH_HIT_COLOR, "bounds": (200, 0, 200), "clearance":
 LINE_WIDTH = rr.Radius.ui_points(1.0)
 PATH_WIDTH = rr.Radius.ui_points(3.0)
 MARKER_RADIUS = rr.Radius.ui_points(5.0)
+END_RADIUS = rr.Radius.ui_points(7.0)  # the start and goal markers, above the plant
 ARROW_WIDTH = rr.Radius.ui_points(2.0)
 LABEL_RADIUS = rr.Radius.ui_points(1.0)  # a dot under an id label
+DOT_RADIUS = rr.Radius.ui_points(2.0)  # points a planner gives no size (A*'s expanded nodes)
 
 # Stacking of the 2-D view, bottom to top (rerun draws a higher draw order on top). The
 # per-iteration light overlays go under the plant, the growth vectors over it (they were
@@ -78,7 +89,7 @@ LINE_WIDTHS = {"light/best": rr.Radius.ui_points(1.5), "light/sectors": rr.Radiu
 # shows on a 2000-unit world as on a 130-unit one (rerun's default is one world unit).
 POINT_RADII = {
     "plant/buds": rr.Radius.ui_points(3.0),
-    "plant/dead": rr.Radius.ui_points(1.5),
+    "plant/dead": rr.Radius.ui_points(2.5),
     "light/labels": rr.Radius.ui_points(0.5),
 }
 
@@ -95,6 +106,13 @@ FLUSH_TICK = timedelta(seconds=0.5)
 # file came out 18 % smaller and the same on every run.
 FILE_FLUSH_TICK = timedelta(days=1)
 FLUSH_BYTES = 8 * 1024 * 1024
+
+# The world's part of every recording's key (the planner's part comes first).
+WORLD_KEY = f"""\
+- *blue* obstacles (ids at their centres, hidden above {IDS_SHOWN_UP_TO}) · *grey* bounds ·
+  *teal* start · *pale yellow* goal
+- **green, 3 pt: the final path** · *red*: a collision the exact check found
+"""
 
 
 def _check_target(path: Path) -> None:
@@ -226,6 +244,8 @@ class RerunRecorder:
         self._layout = Layout()
         self._layout_sent: Layout | None = None
         self._logged: set[str] = set()
+        self._n_obstacles = 0
+        self._planner = "plan"
         self._rec = rr.RecordingStream(
             application_id,
             recording_id=recording_id,
@@ -279,6 +299,7 @@ class RerunRecorder:
         """
         rec = self._rec
         rec.send_recording_name(f"{planner} {world.name}".strip())
+        self._planner = planner
         self._bounds = world.bounds
         xmin, ymin, xmax, ymax = world.bounds
         # The 2-D view draws +y downwards; flip the world so it reads like the paper's maps.
@@ -296,7 +317,11 @@ class RerunRecorder:
         ]
         centers = np.array([o.center for o, _ in circles], dtype=float).reshape(-1, 2)
         radii = np.array([o.radius for o, _ in circles], dtype=float)
-        circle_ids = _labels([i for _, i in circles])
+        # Every obstacle's id, at its centre, as one entity of its own so that the
+        # blueprint can hide them (the outlines keep their ids for hovering, not drawn).
+        self._n_obstacles = len(world.obstacles)
+        id_points = np.array([o.center for o in world.obstacles], dtype=float).reshape(-1, 2)
+        hidden = {"show_labels": False}
         order = DRAW_ORDER["obstacles"]
         entities = {
             "bounds": rr.LineStrips2D(
@@ -307,24 +332,30 @@ class RerunRecorder:
                 half_sizes=np.repeat(radii[:, None], 2, axis=1),
                 colors=OBSTACLE_COLOR,
                 line_radii=LINE_WIDTH,
-                **circle_ids,
+                labels=[i for _, i in circles],
+                **hidden,
                 draw_order=order,
-            ),
-            "obstacles/circles/ids": rr.Points2D(
-                centers, colors=OBSTACLE_COLOR, radii=LABEL_RADIUS, **circle_ids, draw_order=order
             ),
             "obstacles/rectangles": rr.LineStrips2D(
                 [np.vstack([o.corners, o.corners[:1]]) for o, _ in rects],
                 colors=OBSTACLE_COLOR,
                 radii=LINE_WIDTH,
-                **_labels([i for _, i in rects]),
+                labels=[i for _, i in rects],
+                **hidden,
+                draw_order=order,
+            ),
+            "obstacles/ids": rr.Points2D(
+                id_points,
+                colors=OBSTACLE_COLOR,
+                radii=LABEL_RADIUS,
+                **_labels(list(world.obstacle_ids)),
                 draw_order=order,
             ),
             **{
                 name: rr.Points2D(
                     [xy],
                     colors=color,
-                    radii=MARKER_RADIUS,
+                    radii=END_RADIUS,
                     **_labels([label]),
                     draw_order=DRAW_ORDER[name],
                 )
@@ -358,8 +389,15 @@ class RerunRecorder:
         if self._layout_sent is self._layout or self._bounds is None:
             return
         self._layout_sent = self._layout
+        self._rec.log(
+            "key",
+            rr.TextDocument(key_text(self._layout, self._planner), media_type="text/markdown"),
+            static=True,
+        )
         self._rec.send_blueprint(
-            _blueprint(self._bounds, self._layout), make_active=True, make_default=True
+            _blueprint(self._bounds, self._layout, self._n_obstacles),
+            make_active=True,
+            make_default=True,
         )
 
     def set_iteration(self, iteration: int) -> None:
@@ -379,7 +417,7 @@ class RerunRecorder:
             rr.Points2D(
                 np.asarray(xy, dtype=float).reshape(-1, 2),
                 colors=style.get("colors"),
-                radii=POINT_RADII.get(name) if radii is None else radii,
+                radii=POINT_RADII.get(name, DOT_RADIUS) if radii is None else radii,
                 **_labels(style.get("labels")),
                 draw_order=_draw_order(name),
             ),
@@ -556,12 +594,22 @@ class RerunRecorder:
         self.close()
 
 
-def _blueprint(bounds: tuple[float, float, float, float], layout: Layout) -> rrb.Blueprint:
-    """The world in 2-D beside one time-series plot per panel of ``layout`` and the events.
+def key_text(layout: Layout, planner: str = "plan") -> str:
+    """The key panel's markdown: the planner's colours and timeline step, the world's."""
+    head = f"**{planner}**: a timeline step is one {layout.step}\n\n"
+    return head + (layout.key.strip() + "\n\n" if layout.key else "") + WORLD_KEY
+
+
+def _blueprint(
+    bounds: tuple[float, float, float, float], layout: Layout, n_obstacles: int = 0
+) -> rrb.Blueprint:
+    """The world in 2-D over the key and the events, beside one time-series plot per panel.
 
     Accumulating entities are shown over ``(-inf, cursor]`` on the ``iteration`` timeline
-    (every row up to the current iteration), all others at the latest row. The side
-    panels start collapsed so the world view gets the room.
+    (every row up to the current iteration), all others at the latest row; the obstacle
+    ids are hidden above :data:`IDS_SHOWN_UP_TO` obstacles. The plots share one linked
+    time axis (the same range and cursor) and split the column's height, each at least a
+    quarter of it. The side panels start collapsed so the world view gets the room.
     """
     xmin, ymin, xmax, ymax = bounds
     # With the y flip on ``world`` the view's y range is the negated world range.
@@ -571,32 +619,40 @@ def _blueprint(bounds: tuple[float, float, float, float], layout: Layout) -> rrb
         start=rrb.TimeRangeBoundary.infinite(),
         end=rrb.TimeRangeBoundary.cursor_relative(seq=0),
     )
+    overrides: dict = {f"/world/{name}": history for name in layout.accumulating}
+    if n_obstacles > IDS_SHOWN_UP_TO:
+        overrides["/world/obstacles/ids"] = rrb.EntityBehavior(visible=False)
     world = rrb.Spatial2DView(
         # Rooted at "/" so the y flip logged on "world" applies to everything below it.
         origin="/",
         contents="/world/**",
         name="world",
         visual_bounds=visual,
-        overrides={f"/world/{name}": history for name in layout.accumulating},
+        overrides=overrides,
     )
     panels: dict[str, list] = {}
     for series in layout.series:
         panels.setdefault(series.panel, []).append(series)
+    linked = rrb.TimeAxis(link="LinkToGlobal")
     plots = [
         rrb.TimeSeriesView(
             origin="/scalars",
             contents=[f"/scalars/{s.key}" for s in members],
             name=panel,
+            axis_x=linked,
             # One series: the title names it. Two: a small legend in the upper left.
             plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=len(members) > 1),
         )
         for panel, members in panels.items()
-    ] or [rrb.TimeSeriesView(origin="/scalars", name="scalars")]
+    ] or [rrb.TimeSeriesView(origin="/scalars", name="scalars", axis_x=linked)]
     events = rrb.TextLogView(origin="/", contents=["/events", "/status"], name="events")
+    key = rrb.TextDocumentView(origin="/key", name="key")
     return rrb.Blueprint(
         rrb.Horizontal(
-            world,
-            rrb.Vertical(*plots, events, row_shares=[2] * len(plots) + [3]),
+            rrb.Vertical(
+                world, rrb.Horizontal(key, events, column_shares=[3, 2]), row_shares=[2, 1]
+            ),
+            rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
         rrb.BlueprintPanel(state="collapsed"),

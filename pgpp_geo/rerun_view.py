@@ -41,6 +41,11 @@ __all__ = [
 # viewer's start-up notices fade after about five).
 LOAD_TIMEOUT_S = 60.0
 SETTLE_S = 1.5
+# Seconds from the viewer's start until its start-up notices (pop-ups over the plots)
+# have faded: no screenshot is taken earlier.
+STARTUP_S = 6.0
+# The viewer's window size in logical points for screenshots.
+WINDOW_SIZE = (1920, 1080)
 # Seconds for a viewer process to start listening.
 START_TIMEOUT_S = 20.0
 
@@ -184,8 +189,10 @@ def screenshots(
     rrd: str | os.PathLike,
     shots: Sequence[tuple[int | None, str | os.PathLike]],
     settle: float = SETTLE_S,
+    startup: float = STARTUP_S,
+    size: tuple[int, int] = WINDOW_SIZE,
 ) -> list[Path]:
-    """Render ``rrd`` in a headless rerun viewer, one PNG (1920 x 1080) per ``(iteration, png)``.
+    """Render ``rrd`` in a headless rerun viewer, one PNG per ``(iteration, png)``.
 
     Parameters
     ----------
@@ -195,7 +202,12 @@ def screenshots(
         The iteration to show (None: the last one, the final frame) and the PNG to write.
     settle : float
         Seconds between moving the time cursor and the screenshot (a screenshot waits for
-        a painted frame anyway; the wait lets plots finish and start-up notices fade).
+        a painted frame anyway; the wait lets plots finish).
+    startup : float
+        Seconds after the viewer's start before the first screenshot, so that its
+        start-up notices have faded (they cover the plots for about five seconds).
+    size : (int, int)
+        The viewer's window, width x height in logical points (the PNG's pixels).
 
     Returns
     -------
@@ -213,7 +225,9 @@ def screenshots(
     if problem is not None:
         raise RuntimeError(f"cannot render a recording here: {problem}")
     port = _free_port()
-    viewer = ViewerProcess(["--headless", "--port", str(port)], [port])
+    started = time.monotonic()
+    window = f"{int(size[0])}x{int(size[1])}"
+    viewer = ViewerProcess(["--headless", "--window-size", window, "--port", str(port)], [port])
     written = []
     try:
         client = ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
@@ -222,7 +236,7 @@ def screenshots(
         for iteration, png in shots:
             at = final if iteration is None else int(iteration)
             client.set_time("iteration", sequence=at, play_state="paused")
-            time.sleep(settle)
+            time.sleep(max(settle, startup - (time.monotonic() - started)))
             target = Path(png).resolve()
             client.save_screenshot(str(target))
             written.append(target)

@@ -44,7 +44,7 @@ TRANSIENT = tuple(f"/world/{name}" for name in LAYOUT.transient)
 STATIC = (
     "/world/bounds",
     "/world/obstacles/circles",
-    "/world/obstacles/circles/ids",
+    "/world/obstacles/ids",
     "/world/start",
     "/world/goal",
 )
@@ -71,15 +71,18 @@ def test_one_row_per_iteration(recorded) -> None:
         assert its == expected, entity
 
 
-def test_static_world_present_with_circle_ids_shown(recorded) -> None:
-    _, _, static, _, _ = recorded
+def test_static_world_present_with_obstacle_ids_shown(recorded) -> None:
+    _, _, static, path, _ = recorded
     for entity in STATIC:
         assert entity in static, entity
-    ids = static["/world/obstacles/circles/ids"]
+    ids = static["/world/obstacles/ids"]
     circles = static["/world/obstacles/circles"]
     assert ids["Points2D:labels"] == ["1", "2", "3"]
     assert ids["Points2D:show_labels"] == [True]
+    assert circles["Ellipses2D:show_labels"] == [False], "drawn once, by the ids entity"
     np.testing.assert_allclose(ids["Points2D:positions"], circles["Ellipses2D:centers"])
+    # Three obstacles: the ids are not hidden.
+    assert not [e for e in blueprint_rows(path) if e.endswith("/world/obstacles/ids")]
 
 
 def test_path_logged_once_after_the_last_iteration_on_top(recorded) -> None:
@@ -279,9 +282,10 @@ def _recorded_plan(limit: int) -> tuple[object, MemoryRecorder]:
     return result, recorder
 
 
-def test_overlays_are_drawn_for_the_buds_nearest_the_light() -> None:
+def test_overlays_are_drawn_for_the_clusters_nearest_the_light() -> None:
+    """One overlay per cluster of nearby buds; the bound keeps the clusters nearest the light."""
     full_result, full = _recorded_plan(0)
-    result, bounded = _recorded_plan(8)
+    result, bounded = _recorded_plan(3)
     np.testing.assert_array_equal(result.path, full_result.path)  # recording never steers
     goal = np.asarray(random_world((0, 0, 400, 400), 20, seed=2).goal)
     growing = [len(c.data) for c in full.of("lines", "light/sectors")]
@@ -289,20 +293,33 @@ def test_overlays_are_drawn_for_the_buds_nearest_the_light() -> None:
         name: [len(c.data) for c in bounded.of("lines", name)]
         for name in ("light/sectors", "light/best")
     }
-    assert max(growing) > 8
-    assert drawn["light/sectors"] == drawn["light/best"] == [min(g, 8) for g in growing]
+    assert max(growing) > 3
+    assert drawn["light/sectors"] == drawn["light/best"] == [min(g, 3) for g in growing]
     for name in ("plant/vectors/new", "plant/vectors/light", "plant/vectors/last"):
         for every, shown in zip(full.of("arrows", name), bounded.of("arrows", name), strict=True):
             origins, vectors = every.data
-            # The shown buds are the 8 nearest the light, in the order they grew.
-            nearest = np.sort(np.argsort(np.hypot(*(origins - goal).T), kind="stable")[:8])
+            # The shown clusters are the 3 nearest the light, in the order they grew.
+            nearest = np.sort(np.argsort(np.hypot(*(origins - goal).T), kind="stable")[:3])
             np.testing.assert_array_equal(shown.data[0], origins[nearest])
             np.testing.assert_array_equal(shown.data[1], vectors[nearest])
     for every, shown in zip(
         full.of("lines", "light/sectors"), bounded.of("lines", "light/sectors"), strict=True
     ):
         assert {s.tobytes() for s in shown.data} <= {s.tobytes() for s in every.data}
-    assert all(len(c.options["labels"]) <= 8 for c in bounded.of("points", "light/labels"))
+    assert all(len(c.options["labels"]) <= 3 for c in bounded.of("points", "light/labels"))
+    # Every growing bud of a drawn cluster has its light value in a label, within three
+    # lines a cluster (the rest counted as "+k more"); the buds outnumber the fans.
+    live = [c.data["buds"] for c in full.of("scalars")]
+    assert max(live) > max(growing)
+    for call in full.of("points", "light/labels"):
+        for label in call.options["labels"]:
+            lines = label.split("\n")
+            assert all(line.startswith(("bud ", "+")) for line in lines), label
+            assert all(
+                ("Li " in line) or ("light in range" in line)
+                for line in lines
+                if line.startswith("bud ")
+            ), label
     # The plant and the scalars are recorded in full whatever the bound.
     for kind, name in (("points", "plant/buds"), ("lines", "plant/branches")):
         for a, b in zip(full.of(kind, name), bounded.of(kind, name), strict=True):
@@ -329,7 +346,7 @@ def test_latest_at_shows_every_live_bud_while_overlays_are_bounded(tmp_path: Pat
     live = {it: row["Scalars:scalars"][0] for it, row in rows["/scalars/buds"]}
     assert max(live.values()) > DEFAULT_OVERLAY_LIMIT
     drawn = [len(row.get("LineStrips2D:strips") or []) for _, row in rows["/world/light/sectors"]]
-    assert max(drawn) == DEFAULT_OVERLAY_LIMIT
+    assert 1 <= max(drawn) <= DEFAULT_OVERLAY_LIMIT
     branches = sorted(rows["/world/plant/branches"], key=lambda r: r[0])
     for time in (30, 60, 90, 119, final):
         buds = latest_at(rows["/world/plant/buds"], time)["Points2D:positions"]

@@ -18,8 +18,9 @@ starting positions, a synchronous variant of the sequential original); the onloo
 are evaluated together and then applied in turn, so two onlookers on one source both count.
 The best source ever seen is kept apart from the colony.
 
-``iterations`` counts generations. When a recorder is enabled, each generation records the
-best path (``abc/best``), the food sources' paths (``abc/sources``) and ``best_cost``,
+``iterations`` counts generations. When a recorder is enabled, each generation (timeline
+steps 1 .. ``iterations``) records the best path (``abc/best``), the food sources' paths
+(``abc/population``) and ``best_cost``,
 ``best_length``, ``best_threat`` and ``population_mean_cost`` (of the sources).
 """
 
@@ -40,6 +41,7 @@ from pgpp_geo.lifecycle import Outcome
 from pgpp_geo.limits import check_int
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult
+from pgpp_geo.search_record import population_layout, record_generation
 from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_ABC_GENERATIONS", "plan_abc"]
@@ -128,6 +130,8 @@ def plan_abc(
         evaluations = n_sources
         scouts = 0
         all_sources = np.arange(n_sources)
+        if recorder is not None:
+            recorder.declare(population_layout("abc", "food sources"))
 
         for generation in range(generations):
             # Employed bees: one try per source, greedy.
@@ -162,17 +166,19 @@ def plan_abc(
                 evaluations += 1
                 scouts += 1
             if recorder is not None:
-                recorder.set_iteration(generation)
                 _, length, threat = problem.evaluate(best_x)
-                recorder.lines("abc/best", [problem.decode(best_x)])
-                recorder.lines("abc/sources", list(problem.decode(x)))
-                recorder.scalars(
+                record_generation(
+                    recorder,
+                    "abc",
+                    generation + 1,
+                    problem.decode(x),
+                    problem.decode(best_x),
                     {
                         "best_cost": best_cost,
                         "best_length": float(length),
                         "best_threat": float(threat),
                         "population_mean_cost": float(cost.mean()),
-                    }
+                    },
                 )
 
         return problem.outcome(

@@ -21,11 +21,12 @@ start and the goal join the cell they lie in (inside its free square), so both c
 be free: otherwise the grid has no path and the status is NO_PATH with ``extra["reason"]``
 saying which end.
 
-``iterations`` counts expanded nodes. When a recorder is enabled, one recorded iteration is a
+``iterations`` counts expanded nodes. When a recorder is enabled, one recorded step is a
 batch of ``record_every`` expansions (default 50; a timeline step per expansion would be
-thousands): the batch's expanded nodes go to ``<planner>/expanded/<batch>`` (one entity per
-batch, so a viewer shows them all accumulated), the path to the last node expanded to
-``<planner>/current``, and ``expanded``, ``open`` and ``f`` to the scalars.
+thousands), logged at the time of the expansions so far (50, 100, ..., ``iterations``):
+the batch's expanded nodes go to ``<planner>/expanded`` (accumulating: a viewer shows all
+of them up to the cursor), the path to the last node expanded to ``<planner>/current``,
+and ``expanded``, ``open`` and ``f`` to the scalars (:func:`pgpp_geo.search_record.astar_layout`).
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from pgpp_geo.limits import check_int, to_float
 from pgpp_geo.raster import auto_cell_size, check_grid_size, raster_for
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
+from pgpp_geo.search_record import BEST_COLOR, SEARCH_COLOR, astar_layout
 from pgpp_geo.text import shown
 from pgpp_geo.world import World
 
@@ -199,13 +201,21 @@ class _Search:
         last: Node = start
         f = h0
 
+        if recorder is not None:
+            recorder.declare(astar_layout(name, record_every))
+
         def flush() -> None:
             assert recorder is not None  # flushed only when recording
-            k = (self.expanded - 1) // record_every
-            recorder.set_iteration(k)
-            recorder.points(f"{name}/expanded/{k:05d}", np.array([self.position(n) for n in batch]))
+            recorder.set_iteration(self.expanded)
+            recorder.points(
+                f"{name}/expanded",
+                np.array([self.position(n) for n in batch]),
+                colors=SEARCH_COLOR,
+            )
             recorder.lines(
-                f"{name}/current", [np.array([self.position(n) for n in self.chain(last)])]
+                f"{name}/current",
+                [np.array([self.position(n) for n in self.chain(last)])],
+                colors=BEST_COLOR,
             )
             recorder.scalars({"expanded": float(self.expanded), "open": float(len(heap)), "f": f})
             batch.clear()

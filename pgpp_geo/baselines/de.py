@@ -17,8 +17,9 @@ The run stops after ``max_iterations`` generations, or earlier at scipy's conver
 default ``tol = 0`` stops only when the population has become identical.
 
 ``iterations`` counts generations (``nit``). When a recorder is enabled, each generation
-records the best path (``de/best``), and ``best_cost``, ``best_length``, ``best_threat``
-and ``population_mean_cost`` (of the trial vectors evaluated in that generation).
+(timeline steps 1 .. ``nit``) records the population's paths (``de/population``), the best
+path (``de/best``), and ``best_cost``, ``best_length``, ``best_threat`` and
+``population_mean_cost`` (of the trial vectors evaluated in that generation).
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ from pgpp_geo.lifecycle import Outcome
 from pgpp_geo.limits import check_int
 from pgpp_geo.recording import Recorder
 from pgpp_geo.result import PlanResult
+from pgpp_geo.search_record import population_layout, record_generation
 from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_DE_GENERATIONS", "plan_de"]
@@ -131,20 +133,25 @@ def plan_de(
             return costs
 
         generation = [0]
+        if recorder is not None:
+            recorder.declare(population_layout("de", "individuals"))
 
         def callback(intermediate_result: OptimizeResult) -> None:
             assert recorder is not None  # the callback is passed only when recording
-            recorder.set_iteration(generation[0])
             generation[0] += 1
             cost, length, threat = problem.evaluate(intermediate_result.x)
-            recorder.lines("de/best", [problem.decode(intermediate_result.x)])
-            recorder.scalars(
+            record_generation(
+                recorder,
+                "de",
+                generation[0],
+                problem.decode(intermediate_result.population),
+                problem.decode(intermediate_result.x),
                 {
                     "best_cost": float(cost),
                     "best_length": float(length),
                     "best_threat": float(threat),
                     "population_mean_cost": last_mean[0],
-                }
+                },
             )
 
         res = differential_evolution(

@@ -28,7 +28,7 @@ from pgpp_geo.pgpp.light import (
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.pgpp.plant import Plant
 from pgpp_geo.raster import Raster
-from pgpp_geo.recording import Layout, Recorder, Series
+from pgpp_geo.recording import IDS_SHOWN_UP_TO, Layout, Recorder, Series
 
 __all__ = ["LAYOUT", "IterationRecorder", "branch_lines"]
 
@@ -36,7 +36,7 @@ __all__ = ["LAYOUT", "IterationRecorder", "branch_lines"]
 # plant is tan so that the final path (green, or red where invalid) stands out from it.
 BRANCH_COLOR = (170, 130, 80)
 BUD_COLOR = (220, 60, 160)
-DEAD_COLOR = (115, 115, 115)
+DEAD_COLOR = (165, 165, 165)
 SECTOR_COLOR = (215, 160, 0, 170)
 BEST_COLOR = (235, 120, 0, 255)
 LABEL_COLOR = (200, 110, 0)
@@ -54,8 +54,18 @@ SERIES = (
     Series("growth_rate", "mean |G_L| (Eq. 14)", "auxin and growth rate", (0, 160, 160)),
     Series("distance_to_light", "nearest bud to the light", "distance to light", (40, 110, 230)),
 )
+KEY = """\
+- *tan* branches · *magenta* live buds · *light grey* dead buds
+- *amber* outline: a bud's 12 light sectors, long as their light sums (Eq. 9-10) ·
+  *orange* wedge: the sector it follows · *orange* label: bud, sector, its sum Li
+- one fan per cluster (buds within a fan's radius), drawn for the bud nearest the
+  light; its label has a line per bud · *grey-blue*: shadows in the buds' ranges
+- arrows: *amber* light · *brown* gravity · *grey* previous · *blue* new growth
+"""
 LAYOUT = Layout(
     series=SERIES,
+    key=KEY,
+    step="iteration (each growing bud grows a cell)",
     accumulating=("plant/branches", "plant/dead"),
     transient=(
         "light/sectors",
@@ -72,13 +82,22 @@ LAYOUT = Layout(
 # A sector's drawn length is its share of the bud's brightest sector, never below this
 # fraction of R, so a dark sector still shows where it is.
 _MIN_SECTOR_LENGTH = 0.12
-# Labels closer than this fraction of the world's longer side share one label: the viewer
-# does not move overlapping labels apart. About 40 px on a 1200 px wide view.
-_LABEL_SPACING = 1 / 30
-# Where a bud's label goes, along its chosen sector, in units of R.
+# Where a bud's label goes, along its chosen sector, in units of the fan's radius.
 _LABEL_OFFSET = 1.3
-# Most buds named in one shared label.
+# Most buds named in one cluster's label, a line each.
 _LABEL_MAX_BUDS = 3
+# The world view's size (pixels) that overlays and labels are laid out for: about what a
+# 1920 x 1080 viewer window gives it (3/5 of the width, 5/7 of the height). Labels are
+# drawn in screen pixels, centred below their point; the viewer does not move
+# overlapping labels apart, so they are placed here.
+_VIEW_PX = (1100.0, 680.0)
+_CHAR_PX = 7.0  # a label's character width
+_LINE_PX = 16.0  # and line height, padding included
+# A bud's fan (and its growth vectors, at the same scale) is drawn at least this large
+# (radius, pixels): R of a 2000 x 2000 world is a few pixels.
+_MIN_FAN_PX = 45.0
+# Buds closer than this fraction of the drawn fan radius form one cluster: one overlay.
+_CLUSTER = 1.5
 
 
 def branch_lines(plant: Plant, raster: Raster) -> tuple[np.ndarray, ...]:
@@ -144,7 +163,21 @@ class IterationRecorder:
         self.goal = np.asarray(raster.world.goal, dtype=float)
         xmin, ymin, xmax, ymax = raster.world.bounds
         self.bounds_box = shapely.box(xmin, ymin, xmax, ymax)
-        self.label_spacing = _LABEL_SPACING * max(xmax - xmin, ymax - ymin)
+        # World units per pixel of the world view, as the viewer fits the bounds in it.
+        self.pixel = max((xmax - xmin) / _VIEW_PX[0], (ymax - ymin) / _VIEW_PX[1])
+        self.radius = self.params.reference_radius * self.cell_size  # R, world units
+        self.fan_radius = max(self.radius, _MIN_FAN_PX * self.pixel)
+        # Boxes other labels must not cover: the start's, the goal's and the obstacle ids'
+        # (when the blueprint shows them), as (m, 4) xmin, ymin, xmax, ymax.
+        world = raster.world
+        fixed = [(world.start, "start"), (world.goal, "light")]
+        if len(world.obstacles) <= IDS_SHOWN_UP_TO:
+            fixed += [
+                (o.center, i) for o, i in zip(world.obstacles, world.obstacle_ids, strict=True)
+            ]
+        self._fixed_boxes = np.array(
+            [self._label_box(np.asarray(xy, dtype=float), [text]) for xy, text in fixed]
+        ).reshape(-1, 4)
         # The plant as far as it has been logged: rows of plant.cells, and dead buds.
         self._cells_logged = 1  # the seed; its first branch piece starts from it
         self._dead_logged = np.zeros(0, dtype=bool)
@@ -205,14 +238,35 @@ class IterationRecorder:
         rec = self.recorder
         rec.set_iteration(iteration)
         origins = self._centres(cells)
+        all_sums = all_sums[rows]  # (g, 12); inf where the light is
+        leaders, members = self._clusters(origins)
         limit = rec.overlay_limit
-        if limit and len(buds) > limit:
-            # The nearest to the light, kept in the order the buds grew.
-            shown = np.sort(np.argsort(np.hypot(*(origins - self.goal).T), kind="stable")[:limit])
-            buds, origins, rows, sectors = buds[shown], origins[shown], rows[shown], sectors[shown]
-            rate, last, vectors = rate[shown], last[shown], vectors[shown]
-        radius = self.params.reference_radius * self.cell_size
-        sums = all_sums[rows]  # (n, 12); inf where the light is
+        if limit and len(leaders) > limit:
+            leaders = leaders[:limit]  # the nearest to the light
+        leaders = np.sort(leaders)  # in the order the buds grew
+        light_text = [_light_text(buds[k], sectors[k], all_sums[k, sectors[k]]) for k in leaders]
+        texts = [
+            [light_text[j]]
+            + [
+                _light_text(buds[m], sectors[m], all_sums[m, sectors[m]])
+                for m in members[k][1:_LABEL_MAX_BUDS]
+            ]
+            + (
+                [f"+{len(members[k]) - _LABEL_MAX_BUDS} more"]
+                if len(members[k]) > _LABEL_MAX_BUDS
+                else []
+            )
+            for j, k in enumerate(leaders)
+        ]
+        buds, origins, rows, sectors = (
+            buds[leaders],
+            origins[leaders],
+            rows[leaders],
+            sectors[leaders],
+        )
+        rate, last, vectors = rate[leaders], last[leaders], vectors[leaders]
+        sums = all_sums[leaders]
+        radius = self.fan_radius  # drawn; the shadows are clipped to the true R
         axes = alpha[rows]
         rec.lines(
             "light/sectors",
@@ -229,11 +283,12 @@ class IterationRecorder:
         directions = np.column_stack([np.cos(angles), np.sin(angles)])
         # Labels just beyond the tip of the sector each bud follows, off the bud and its fan.
         tips = origins + _LABEL_OFFSET * radius * directions
-        anchors, labels = self._labels(tips, buds, sectors, sums)
+        anchors, labels = self._place_labels(tips, texts)
         rec.points("light/labels", anchors, colors=LABEL_COLOR, labels=labels)
-        rec.lines("light/shadows", self._shadows(origins, axes, radius), colors=SHADOW_COLOR)
+        rec.lines("light/shadows", self._shadows(origins, axes, self.radius), colors=SHADOW_COLOR)
         n = len(buds)
-        s = self.cell_size  # vectors count cells; the world is drawn in world units
+        # Vectors count cells; the world is drawn in world units, at the fan's scale.
+        s = self.cell_size * self.fan_radius / self.radius
         rec.arrows(
             "plant/vectors/light",
             origins,
@@ -249,48 +304,105 @@ class IterationRecorder:
         rec.arrows("plant/vectors/last", origins, last * s, colors=LAST_VECTOR_COLOR)
         rec.arrows("plant/vectors/new", origins, vectors * s, colors=NEW_VECTOR_COLOR)
 
-    def _labels(
-        self, anchors: np.ndarray, buds: np.ndarray, sectors: np.ndarray, sums: np.ndarray
-    ) -> tuple[np.ndarray, list[str]]:
-        """One label per group of nearby buds: which sector each follows and its sum Li.
+    def _clusters(self, origins: np.ndarray) -> tuple[np.ndarray, dict[int, list[int]]]:
+        """Group the growing buds whose fans would overlap, nearest the light first.
 
-        Buds whose anchors lie within ``label_spacing`` of a group's first share its
-        label (``"buds 3, 7: s5, s6"``), since the viewer draws overlapping labels over
-        each other. The nearest bud to the light labels its group first.
+        A bud within ``_CLUSTER`` drawn fan radii of a leader joins the nearest such
+        leader; otherwise it leads a cluster of its own.
+
+        Parameters
+        ----------
+        origins : (g, 2) float
+            Where each growing bud grows from.
 
         Returns
         -------
-        anchors : (g, 2) float
-        labels : list of g str
+        leaders : (c,) int
+            Rows of the cluster leaders, nearest the light first.
+        members : dict of int to list of int
+            Each leader's cluster, itself first, then the others nearest the light first.
         """
-        if not len(buds):
-            return np.empty((0, 2)), []
-        order = np.argsort(np.hypot(*(anchors - self.goal).T), kind="stable")
-        heads: list[int] = []
+        order = np.argsort(np.hypot(*(origins - self.goal).T), kind="stable")
+        reach = _CLUSTER * self.fan_radius
+        leaders: list[int] = []
         members: dict[int, list[int]] = defaultdict(list)
-        for k in order:
-            if heads:
-                gaps = np.hypot(*(anchors[heads] - anchors[k]).T)
+        for k in order.tolist():
+            if leaders:
+                gaps = np.hypot(*(origins[leaders] - origins[k]).T)
                 nearest = int(np.argmin(gaps))
-                if gaps[nearest] < self.label_spacing:
-                    members[heads[nearest]].append(int(k))
+                if gaps[nearest] < reach:
+                    members[leaders[nearest]].append(k)
                     continue
-            heads.append(int(k))
-            members[int(k)].append(int(k))
-        labels = []
-        for head in heads:
-            group = members[head]
-            if len(group) == 1:
-                li = sums[head, sectors[head]]
-                light = "light in range" if math.isinf(li) else f"Li {li:.3g}"
-                labels.append(f"bud {buds[head]}: s{sectors[head] + 1}, {light}")
+            leaders.append(k)
+            members[k].append(k)
+        return np.array(leaders, dtype=np.int64), members
+
+    def _label_box(self, anchor: np.ndarray, lines: list[str]) -> tuple[float, float, float, float]:
+        """The world box (xmin, ymin, xmax, ymax) a label of ``lines`` covers at ``anchor``:
+        centred below it on screen (the view shows +y up)."""
+        width = (max(len(line) for line in lines) * _CHAR_PX + 8) * self.pixel
+        height = (len(lines) * _LINE_PX + 6) * self.pixel
+        x, y = float(anchor[0]), float(anchor[1])
+        return x - width / 2, y - height, x + width / 2, y
+
+    def _place_labels(
+        self, tips: np.ndarray, texts: list[list[str]]
+    ) -> tuple[np.ndarray, list[str]]:
+        """Put each cluster's label near its fan's tip where it covers no other label.
+
+        Tried in order: the tip, then spots around it nearest first (up to two label
+        widths and three heights away); a label with no free spot there joins the label
+        it overlaps least, as more lines (so every bud's light value stays on screen).
+        The start's, the goal's and the shown obstacle ids' labels count as placed.
+
+        Parameters
+        ----------
+        tips : (c, 2) float
+        texts : list of c lists of str
+            Each label's lines.
+
+        Returns
+        -------
+        anchors : (k, 2) float
+        labels : list of k str
+        """
+        boxes = [tuple(b) for b in self._fixed_boxes]
+        fixed = len(boxes)
+        anchors: list[np.ndarray] = []
+        lines: list[list[str]] = []
+        offsets = sorted(
+            ((dx, dy) for dx in (-1.0, -0.5, 0.0, 0.5, 1.0) for dy in (-2, -1, 0, 1, 2, 3)),
+            key=lambda o: math.hypot(o[0] * 3, o[1]),
+        )
+        for tip, text in zip(tips, texts, strict=True):
+            x0, y0, x1, y1 = self._label_box(tip, text)
+            w, h = x1 - x0, y1 - y0
+            best, overlaps = None, []
+            for dx, dy in offsets:
+                anchor = tip + np.array([dx * w, dy * h])
+                box = self._label_box(anchor, text)
+                cover = [_overlap(box, other) for other in boxes]
+                if not any(c > 0 for c in cover):
+                    best = anchor
+                    break
+                overlaps.append(cover)
+            if best is not None:
+                boxes.append(self._label_box(best, text))
+                anchors.append(best)
+                lines.append(list(text))
                 continue
-            shown = group[:_LABEL_MAX_BUDS]
-            more = f" +{len(group) - len(shown)}" if len(group) > len(shown) else ""
-            ids = ", ".join(str(buds[k]) for k in shown)
-            chosen = ", ".join(f"s{sectors[k] + 1}" for k in shown)
-            labels.append(f"buds {ids}{more}: {chosen}")
-        return anchors[heads], labels
+            # No free spot: join the placed label the tip's box overlaps most.
+            cover = overlaps[0][fixed:]
+            if not cover:
+                anchors.append(tip)
+                lines.append(list(text))
+                boxes.append(self._label_box(tip, text))
+                continue
+            j = int(np.argmax(cover))
+            lines[j] += text
+            boxes[fixed + j] = self._label_box(anchors[j], lines[j])
+        labels = ["\n".join(text) for text in lines]
+        return np.array(anchors, dtype=float).reshape(-1, 2), labels
 
     def _shadows(self, origins: np.ndarray, axes: np.ndarray, radius: float) -> list[np.ndarray]:
         """Outlines of the shadows the buds' ranges see, one shape per obstacle.
@@ -350,6 +462,19 @@ class IterationRecorder:
                 "cells": float(len(plant)),
             }
         )
+
+
+def _light_text(bud: int, sector: int, li: float) -> str:
+    """``bud 7: s7, Li 0.773`` (sector numbers from 1), or ``light in range``."""
+    light = "light in range" if math.isinf(li) else f"Li {li:.3g}"
+    return f"bud {bud}: s{sector + 1}, {light}"
+
+
+def _overlap(a: tuple, b: tuple) -> float:
+    """The area two boxes (xmin, ymin, xmax, ymax) share."""
+    w = min(a[2], b[2]) - max(a[0], b[0])
+    h = min(a[3], b[3]) - max(a[1], b[1])
+    return w * h if w > 0 and h > 0 else 0.0
 
 
 def _sector_rose(origin: np.ndarray, axis: float, sums: np.ndarray, radius: float) -> np.ndarray:
