@@ -82,6 +82,14 @@ DRAW_ORDER = {
     "goal": 50.0,
 }
 DEFAULT_DRAW_ORDER = 18.0  # other planners' entities: above the light, under the plant
+# Other planners' entities by the last part of their name: a population under the rest,
+# the current best (DE, ABC) or the path to the node expanded (A*) over it, under the path.
+SUFFIX_DRAW_ORDER = {"population": 16.0, "best": 36.0, "current": 36.0}
+SUFFIX_LINE_WIDTHS = {
+    "population": rr.Radius.ui_points(0.5),
+    "best": rr.Radius.ui_points(2.0),
+    "current": rr.Radius.ui_points(2.0),
+}
 
 # Line widths by protocol name (else LINE_WIDTH).
 LINE_WIDTHS = {"light/best": rr.Radius.ui_points(1.5), "light/sectors": rr.Radius.ui_points(0.75)}
@@ -146,7 +154,13 @@ def _draw_order(name: str) -> float:
         order = DRAW_ORDER.get("/".join(parts[:k]))
         if order is not None:
             return order
-    return DEFAULT_DRAW_ORDER
+    return SUFFIX_DRAW_ORDER.get(parts[-1], DEFAULT_DRAW_ORDER)
+
+
+def _line_width(name: str) -> rr.Radius:
+    """The line width of protocol name ``name`` (UI points)."""
+    width = LINE_WIDTHS.get(name)
+    return SUFFIX_LINE_WIDTHS.get(name.split("/")[-1], LINE_WIDTH) if width is None else width
 
 
 def _labels(labels: list[str] | None) -> dict:
@@ -431,7 +445,7 @@ class RerunRecorder:
                 strips,
                 colors=style.get("colors"),
                 **_labels(style.get("labels")),
-                radii=LINE_WIDTHS.get(name, LINE_WIDTH),
+                radii=_line_width(name),
                 draw_order=_draw_order(name),
             ),
         )

@@ -107,8 +107,8 @@ def population_layout(name: str, members: str) -> Layout:
         ),
         transient=(f"{name}/population", f"{name}/best"),
         key=(
-            f"- *translucent orange*: the {members} of this generation, each a waypoint path\n"
-            f"- *violet*: the best path so far"
+            f"- *thin orange*: the {members} of this generation, each a waypoint path\n"
+            f"- *violet*, 2 pt: the best path so far"
         ),
         step="generation",
     )
