@@ -361,3 +361,36 @@ def test_latest_at_shows_every_live_bud_while_overlays_are_bounded(tmp_path: Pat
         assert {tuple(b) for b in buds} <= plant, time
     for entity in ("/world/light/sectors", "/world/light/labels"):
         assert "Clear:is_recursive" in latest_at(rows[entity], final), entity
+
+
+@pytest.mark.parametrize(
+    ("world_name", "preset"), [("combination", "default"), ("combination", "paper")]
+)
+def test_labels_do_not_overlap_where_buds_crowd(world_name: str, preset: str) -> None:
+    """Combination, seed 2, each iteration: the label boxes (as the viewer draws them,
+    centred below their point, in a 1920 x 1080 window) cover no other label nor the start
+    and goal labels, and every label has a light value per bud line."""
+    from pgpp_geo.pgpp import record
+
+    world = load_world(PAPER / f"{world_name}.toml")
+    recorder = MemoryRecorder(overlay_limit=DEFAULT_OVERLAY_LIMIT)
+    plan_pgpp(world, seed=2, params=PGPPParams.preset(preset), recorder=recorder)
+    xmin, ymin, xmax, ymax = world.bounds
+    pixel = max((xmax - xmin) / record._VIEW_PX[0], (ymax - ymin) / record._VIEW_PX[1])
+
+    def box(xy, text: str) -> tuple[float, float, float, float]:
+        lines = text.split("\n")
+        w = (max(map(len, lines)) * record._CHAR_PX + 8) * pixel
+        h = (len(lines) * record._LINE_PX + 6) * pixel
+        return xy[0] - w / 2, xy[1] - h, xy[0] + w / 2, xy[1]
+
+    fixed = [box(world.start, "start"), box(world.goal, "light")]
+    crowded = 0
+    for call in recorder.of("points", "light/labels"):
+        labels = call.options["labels"]
+        boxes = [box(xy, text) for xy, text in zip(call.data, labels, strict=True)]
+        crowded += sum(text.count("\n") > 0 for text in labels)
+        for i, a in enumerate(boxes):
+            for b in boxes[i + 1 :] + fixed:
+                assert record._overlap(a, b) == 0, (call.iteration, labels)
+    assert crowded > 0, "some clusters hold more than one bud"
