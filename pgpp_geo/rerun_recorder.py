@@ -269,6 +269,9 @@ class RerunRecorder:
             ),
         )
 
+        # No wall-clock ``log_time`` timeline: the ``iteration`` one is the plan's time, and
+        # without it every row and chunk is smaller and a file repeats byte for byte.
+        self._rec.set_log_time_enabled(False)
         sinks: list[rr.FileSink | rr.GrpcSink] = []
         try:
             if self.path is not None:

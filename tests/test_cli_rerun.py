@@ -100,7 +100,8 @@ def test_rerun_view_names_a_missing_file(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("limit", [2, 0])
 def test_overlay_limit_reaches_the_recording(tmp_path: Path, limit: int) -> None:
-    """At most ``limit`` sector outlines an iteration (0: one per growing bud, up to 5 here)."""
+    """At most ``limit`` sector outlines an iteration (0: one per cluster of nearby growing
+    buds, fewer than the buds here)."""
     from rrd_helpers import temporal_rows
 
     path = tmp_path / "plan.rrd"
@@ -109,7 +110,9 @@ def test_overlay_limit_reaches_the_recording(tmp_path: Path, limit: int) -> None
     rows = temporal_rows(path)
     drawn = [len(row.get("LineStrips2D:strips") or []) for _, row in rows["/world/light/sectors"]]
     live = max(row["Scalars:scalars"][0] for _, row in rows["/scalars/buds"])
-    assert max(drawn) == (limit or 5) <= live
+    assert 1 <= max(drawn) <= (limit or live) <= live
+    if limit:
+        assert max(drawn) == limit
 
 
 def test_overlay_limit_must_be_a_count(capsys: pytest.CaptureFixture[str]) -> None:
