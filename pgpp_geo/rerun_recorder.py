@@ -8,6 +8,7 @@ entity table and the layout (blueprint) the file carries.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import warnings
@@ -119,7 +120,8 @@ FLUSH_BYTES = 8 * 1024 * 1024
 WORLD_KEY = f"""\
 - *blue* obstacles (ids at their centres, hidden above {IDS_SHOWN_UP_TO}) · *grey* bounds ·
   *teal* start · *pale yellow* goal
-- **green, 3 pt: the final path** · *red*: a collision the exact check found
+- **green, 3 pt: the final path**, valid (touching an outline on the map is not a hit:
+  its clearance is in the status line) · *red*: a collision the exact check found
 """
 
 
@@ -684,6 +686,10 @@ def _status_line(result: PlanResult) -> str:
         verdict = "no path"
     elif result.valid:
         verdict = f"valid path, length {result.length:.4g}"
+        clearance = result.validation.min_clearance if result.validation is not None else None
+        if clearance is not None and math.isfinite(clearance):
+            # A path that passes a corner at 0.002 looks like a hit on the map: say it.
+            verdict += f", clearance {clearance:.3g}"
     else:
         hits = len(result.validation.hits) if result.validation is not None else 0
         verdict = f"INVALID path ({hits} hits), length {result.length:.4g}"

@@ -268,11 +268,8 @@ class IterationRecorder:
         sums = all_sums[leaders]
         radius = self.fan_radius  # drawn; the shadows are clipped to the true R
         axes = alpha[rows]
-        rec.lines(
-            "light/sectors",
-            [_sector_rose(o, a, s, radius) for o, a, s in zip(origins, axes, sums, strict=True)],
-            colors=SECTOR_COLOR,
-        )
+        roses = [_sector_rose(o, a, s, radius) for o, a, s in zip(origins, axes, sums, strict=True)]
+        rec.lines("light/sectors", roses, colors=SECTOR_COLOR)
         mids = sector_mid_angles()
         angles = axes + mids[sectors]
         rec.lines(
@@ -283,7 +280,8 @@ class IterationRecorder:
         directions = np.column_stack([np.cos(angles), np.sin(angles)])
         # Labels just beyond the tip of the sector each bud follows, off the bud and its fan.
         tips = origins + _LABEL_OFFSET * radius * directions
-        anchors, labels = self._place_labels(tips, texts)
+        fans = np.array([[*r.min(axis=0), *r.max(axis=0)] for r in roses]).reshape(-1, 4)
+        anchors, labels = self._place_labels(tips, texts, fans)
         rec.points("light/labels", anchors, colors=LABEL_COLOR, labels=labels)
         rec.lines("light/shadows", self._shadows(origins, axes, self.radius), colors=SHADOW_COLOR)
         n = len(buds)
@@ -346,20 +344,24 @@ class IterationRecorder:
         return x - width / 2, y - height, x + width / 2, y
 
     def _place_labels(
-        self, tips: np.ndarray, texts: list[list[str]]
+        self, tips: np.ndarray, texts: list[list[str]], fans: np.ndarray | None = None
     ) -> tuple[np.ndarray, list[str]]:
         """Put each cluster's label near its fan's tip where it covers no other label.
 
         Tried in order: the tip, then spots around it nearest first (up to two label
-        widths and three heights away); a label with no free spot there joins the label
-        it overlaps least, as more lines (so every bud's light value stays on screen).
-        The start's, the goal's and the shown obstacle ids' labels count as placed.
+        widths and three heights away), first for a spot that covers no fan either, then
+        for one that only covers no label; a label with no free spot there joins the
+        label it overlaps most, as more lines (so every bud's light value stays on
+        screen). The start's, the goal's and the shown obstacle ids' labels count as
+        placed.
 
         Parameters
         ----------
         tips : (c, 2) float
         texts : list of c lists of str
             Each label's lines.
+        fans : (f, 4) float, optional
+            Boxes (xmin, ymin, xmax, ymax) of the drawn fans, kept clear where possible.
 
         Returns
         -------
@@ -368,6 +370,7 @@ class IterationRecorder:
         """
         boxes = [tuple(b) for b in self._fixed_boxes]
         fixed = len(boxes)
+        soft = [] if fans is None else [tuple(b) for b in fans]
         anchors: list[np.ndarray] = []
         lines: list[list[str]] = []
         offsets = sorted(
@@ -377,15 +380,20 @@ class IterationRecorder:
         for tip, text in zip(tips, texts, strict=True):
             x0, y0, x1, y1 = self._label_box(tip, text)
             w, h = x1 - x0, y1 - y0
-            best, overlaps = None, []
+            best, fallback, overlaps = None, None, []
             for dx, dy in offsets:
                 anchor = tip + np.array([dx * w, dy * h])
                 box = self._label_box(anchor, text)
                 cover = [_overlap(box, other) for other in boxes]
-                if not any(c > 0 for c in cover):
+                overlaps.append(cover)
+                if any(c > 0 for c in cover):
+                    continue
+                if not any(_overlap(box, fan) > 0 for fan in soft):
                     best = anchor
                     break
-                overlaps.append(cover)
+                if fallback is None:
+                    fallback = anchor
+            best = fallback if best is None else best
             if best is not None:
                 boxes.append(self._label_box(best, text))
                 anchors.append(best)
