@@ -13,8 +13,8 @@ file grows with the new data, not with the whole plant again every iteration. En
 declared *transient* belong to their iteration only and are cleared when the plan ends.
 
 A recorder's ``overlay_limit`` bounds the per-iteration overlays a planner draws (PGPP: the
-light sectors, labels, shadows and growth vectors of each growing bud) to that many objects
-an iteration, so that what an iteration logs stays bounded while the plant grows.
+light sectors, labels, shadows and growth vectors of each cluster of buds) to that many
+objects an iteration, so that what an iteration logs stays bounded while the plant grows.
 """
 
 from __future__ import annotations
@@ -140,7 +140,8 @@ class Recorder(Protocol):
     enabled : bool
     overlay_limit : int
         The most objects a planner draws its per-iteration overlays for, each iteration
-        (0: all of them); the planner picks which (PGPP: the buds nearest the light).
+        (0: all of them); the planner picks which (PGPP: the clusters of nearby buds nearest
+        the light).
     """
 
     enabled: bool

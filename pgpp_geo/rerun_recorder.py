@@ -14,7 +14,7 @@ import sys
 import warnings
 from datetime import timedelta
 from pathlib import Path
-from typing import TYPE_CHECKING, Unpack
+from typing import TYPE_CHECKING, Any, Unpack
 from urllib.parse import quote
 
 import numpy as np
@@ -159,7 +159,7 @@ def _draw_order(name: str) -> float:
     return SUFFIX_DRAW_ORDER.get(parts[-1], DEFAULT_DRAW_ORDER)
 
 
-def _line_width(name: str) -> rr.Radius:
+def _line_width(name: str) -> Any:
     """The line width of protocol name ``name`` (UI points)."""
     width = LINE_WIDTHS.get(name)
     return SUFFIX_LINE_WIDTHS.get(name.split("/")[-1], LINE_WIDTH) if width is None else width
@@ -196,10 +196,10 @@ class RerunRecorder:
     open_browser : bool
         With ``serve``, open the default browser on the web viewer.
     overlay_limit : int
-        The most objects a planner draws its per-iteration overlays for (PGPP: the growing
-        buds nearest the light get their light sectors, label, shadows and growth vectors
-        drawn); 0 draws them for all. The default, 16, keeps what an iteration logs bounded
-        while the plant grows (docs/rerun.md, Size).
+        The most objects a planner draws its per-iteration overlays for (PGPP: the clusters
+        of nearby growing buds nearest the light get their light sectors, label, shadows
+        and growth vectors drawn); 0 draws them for all. The default, 16, keeps what an
+        iteration logs bounded while the plant grows (docs/rerun.md, Size).
 
     Raises
     ------

@@ -78,6 +78,7 @@ def snippets_ran(scratch: Path) -> Path:
     return scratch
 
 
+@pytest.mark.slow  # the snippets render two frames: ~12 s, 6 of them the viewer's start-up
 def test_python_snippets_run(snippets_ran: Path) -> None:
     for name in ("run.rrd", "shot.rrd"):
         assert RrdReader(snippets_ran / name).recordings(), name
@@ -119,15 +120,16 @@ def test_shell_lines_run(scratch: Path) -> None:
 
 
 def picture(png: Path) -> np.ndarray:
-    """The world view of a 1920 x 1080 viewer screenshot, (h, w, 3) int."""
+    """The world view of a 1920 x 1080 viewer screenshot (the upper two thirds of the left
+    three fifths), (h, w, 3) int."""
     image = np.asarray(Image.open(png).convert("RGB"), dtype=np.int32)
     h, w = image.shape[:2]
     assert h >= 600 and w >= 1000
     packed = (image[..., 0] << 16) | (image[..., 1] << 8) | image[..., 2]
     assert len(np.unique(packed)) > 50, f"{png.name} is blank"
     # Left of the plots, below the menu bar (whose "Software rasterizer" notice is
-    # orange) and above the time panel.
-    return image[int(0.06 * h) : int(0.95 * h), : int(0.58 * w)]
+    # orange) and above the key and the events (whose INFO levels are green).
+    return image[int(0.06 * h) : int(0.64 * h), : int(0.58 * w)]
 
 
 def pixels_near(image: np.ndarray, color: tuple[int, ...], tolerance: float = 40) -> int:

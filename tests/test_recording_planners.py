@@ -85,7 +85,9 @@ def test_the_timeline_counts_the_planners_iterations_and_its_search_grows(
         added = {it: 0 for it in steps}
         for name in ("expanded", "tree", "rejected"):
             for it, row in rows.get(f"/world/{planner}/{name}", []):
-                added[it] += len(row.get("Points2D:positions") or row.get("LineStrips2D:strips"))
+                added[it] += len(
+                    row.get("Points2D:positions") or row.get("LineStrips2D:strips") or []
+                )
         assert all(added[it] > 0 for it in steps)
         if "expanded" in entities:
             assert sum(added.values()) == result.iterations, "every expansion once"

@@ -94,8 +94,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         type=count_value,
         default=DEFAULT_OVERLAY_LIMIT,
         metavar="N",
-        help="draw PGPP's light overlays (sectors, shadows, growth vectors) for the N growing "
-        f"buds nearest the light each iteration, 0 for every bud (default: "
+        help="draw PGPP's light overlays (sectors, shadows, growth vectors) for the N clusters "
+        f"of growing buds nearest the light each iteration, 0 for every cluster (default: "
         f"{DEFAULT_OVERLAY_LIMIT}; the plant and every bud are always recorded)",
     )
     p.add_argument(

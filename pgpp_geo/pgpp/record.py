@@ -4,8 +4,10 @@ Only a plan with an enabled recorder builds any of this (the planner checks firs
 plant is logged incrementally: each iteration sends the branch segments it grew and the
 buds that died in it (the recorder accumulates them), plus the live buds, so a recording
 grows with what the plant grows, not with the whole plant again every iteration. The
-light overlays (sectors, wedge, label, shadows, growth vectors) are drawn for the
-recorder's ``overlay_limit`` growing buds nearest the light, a bounded amount an iteration.
+light overlays (sectors, wedge, shadows, growth vectors) are drawn once per cluster of
+nearby growing buds, for its bud nearest the light, and for the recorder's
+``overlay_limit`` clusters nearest the light, a bounded amount an iteration; each cluster's
+label has a line per bud (its sector and light sum), placed where it covers no other.
 """
 
 from __future__ import annotations
@@ -232,8 +234,9 @@ class IterationRecorder:
     ) -> None:
         """The light the growing buds saw and the vectors they grew by (transient entities).
 
-        Drawn for the recorder's ``overlay_limit`` buds nearest the light (all if 0): the
-        buds that decide the plan, and a bounded amount of data an iteration.
+        One overlay per cluster of nearby buds (:meth:`_clusters`), for the recorder's
+        ``overlay_limit`` clusters nearest the light (all if 0): the buds that decide the
+        plan, and a bounded amount of data an iteration.
         """
         rec = self.recorder
         rec.set_iteration(iteration)
