@@ -191,9 +191,12 @@ def test_recording_in_batches() -> None:
     result = plan_astar8(paper("circles-2"), recorder=recorder, record_every=100)
     assert (recorder.calls[0].kind, recorder.calls[0].data) == ("begin", "astar8")
     assert (recorder.calls[-1].kind, recorder.calls[-1].data) == ("end", result)
+    # One step per batch of 100, at the expansions so far: 100, 200, ..., iterations.
     iterations = [c.data for c in recorder.of("iteration")]
-    assert iterations == list(range(math.ceil(result.iterations / 100)))
-    batches = recorder.of("points")
-    assert sum(len(c.data) for c in batches) == result.iterations
-    assert len({c.name for c in batches}) == len(batches)
+    batches = math.ceil(result.iterations / 100)
+    assert iterations == [min(100 * k, result.iterations) for k in range(1, batches + 1)]
+    points = recorder.of("points")
+    assert sum(len(c.data) for c in points) == result.iterations
+    assert {c.name for c in points} == {"astar8/expanded"}  # accumulating, each node once
+    assert "astar8/expanded" in recorder.layout.accumulating
     assert recorder.of("scalars")[-1].data["expanded"] == result.iterations

@@ -235,7 +235,9 @@ def test_recording_once_per_generation(plan, name: str) -> None:
     assert (recorder.calls[0].kind, recorder.calls[0].data) == ("begin", name)
     assert (recorder.calls[-1].kind, recorder.calls[-1].data) == ("end", result)
     iterations = [c.data for c in recorder.of("iteration")]
-    assert iterations == list(range(result.iterations))
+    assert iterations == list(range(1, result.iterations + 1))  # generation k at step k
+    populations = recorder.of("lines", f"{name}/population")
+    assert [c.iteration for c in populations] == iterations
     scalars = [c.data for c in recorder.of("scalars")]
     assert scalars[-1]["best_cost"] == pytest.approx(result.extra["cost"])
     assert all(s["best_cost"] <= s["population_mean_cost"] + 1e-9 for s in scalars)
