@@ -52,6 +52,8 @@ GOAL_COLOR = (255, 235, 120)
 PATH_OK_COLOR = (0, 200, 90)
 PATH_HIT_COLOR = (225, 30, 30)
 # Contact markers by SegmentHit.kind: a clearance shortfall is not a collision.
+# What a planner logs without a colour (the optimum's graph): a neutral lavender grey.
+UNKEYED_COLOR = (150, 150, 180)
 HIT_COLORS = {"collision": PATH_HIT_COLOR, "bounds": (200, 0, 200), "clearance": (240, 140, 0)}
 
 # Line widths in UI points, so they stay readable whatever the world's scale.
@@ -157,6 +159,12 @@ def _draw_order(name: str) -> float:
         if order is not None:
             return order
     return SUFFIX_DRAW_ORDER.get(parts[-1], DEFAULT_DRAW_ORDER)
+
+
+def _color(colors: Any) -> Any:
+    """The colours a planner gave, or :data:`UNKEYED_COLOR` (rerun's own pick per entity
+    can be the path's green)."""
+    return UNKEYED_COLOR if colors is None else colors
 
 
 def _line_width(name: str) -> Any:
@@ -435,7 +443,7 @@ class RerunRecorder:
             name,
             rr.Points2D(
                 np.asarray(xy, dtype=float).reshape(-1, 2),
-                colors=style.get("colors"),
+                colors=_color(style.get("colors")),
                 radii=POINT_RADII.get(name, DOT_RADIUS) if radii is None else radii,
                 **_labels(style.get("labels")),
                 draw_order=_draw_order(name),
@@ -448,7 +456,7 @@ class RerunRecorder:
             name,
             rr.LineStrips2D(
                 strips,
-                colors=style.get("colors"),
+                colors=_color(style.get("colors")),
                 **_labels(style.get("labels")),
                 radii=_line_width(name),
                 draw_order=_draw_order(name),
@@ -464,7 +472,7 @@ class RerunRecorder:
             rr.Arrows2D(
                 origins=np.asarray(origins, dtype=float).reshape(-1, 2),
                 vectors=np.asarray(vectors, dtype=float).reshape(-1, 2),
-                colors=style.get("colors"),
+                colors=_color(style.get("colors")),
                 radii=ARROW_WIDTH,
                 draw_order=_draw_order(name),
             ),
@@ -616,7 +624,8 @@ class RerunRecorder:
 def key_text(layout: Layout, planner: str = "plan") -> str:
     """The key panel's markdown: the planner's colours and timeline step, the world's."""
     head = f"**{planner}**: a timeline step is one {layout.step}\n\n"
-    return head + (layout.key.strip() + "\n\n" if layout.key else "") + WORLD_KEY
+    key = layout.key.strip() if layout.key else f"- *lavender grey*: what {planner} logged"
+    return head + key + "\n\n" + WORLD_KEY
 
 
 def _blueprint(
