@@ -13,8 +13,8 @@ file grows with the new data, not with the whole plant again every iteration. En
 declared *transient* belong to their iteration only and are cleared when the plan ends.
 
 A recorder's ``overlay_limit`` bounds the per-iteration overlays a planner draws (PGPP: the
-light sectors, labels, shadows and growth vectors of each growing bud) to that many objects
-an iteration, so that what an iteration logs stays bounded while the plant grows.
+light sectors, labels, shadows and growth vectors of each cluster of buds) to that many
+objects an iteration, so that what an iteration logs stays bounded while the plant grows.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_OVERLAY_LIMIT",
+    "IDS_SHOWN_UP_TO",
     "ArrowStyle",
     "Layout",
     "LineStyle",
@@ -47,6 +48,9 @@ __all__ = [
 # plan on a 2000 x 2000 world then records at most 2.1 times the 250-iteration file; with
 # 64, up to 2.9 times (docs/rerun.md, Size).
 DEFAULT_OVERLAY_LIMIT = 16
+# Up to this many obstacles a recording shows their ids; above, they start hidden (300
+# labels cover a map), and a planner's labels need not keep clear of them.
+IDS_SHOWN_UP_TO = 40
 
 
 class ArrowStyle(TypedDict, total=False):
@@ -110,11 +114,19 @@ class Layout:
     transient : tuple of str
         Entity names that describe the current iteration only (light sectors, labels,
         vectors): cleared when the plan ends, so the final frame shows the plant and path.
+    key : str
+        Markdown shown in the recording's key panel: what each of the planner's colours
+        means (the recorder adds the world's: obstacles, start, goal, path).
+    step : str
+        What one step of the ``iteration`` timeline is (``"expansion"``, ``"generation"``,
+        ``"motion check"``), in the key and the plots' titles.
     """
 
     series: tuple[Series, ...] = ()
     accumulating: tuple[str, ...] = ()
     transient: tuple[str, ...] = ()
+    key: str = ""
+    step: str = "iteration"
 
 
 @runtime_checkable
@@ -128,7 +140,8 @@ class Recorder(Protocol):
     enabled : bool
     overlay_limit : int
         The most objects a planner draws its per-iteration overlays for, each iteration
-        (0: all of them); the planner picks which (PGPP: the buds nearest the light).
+        (0: all of them); the planner picks which (PGPP: the clusters of nearby buds nearest
+        the light).
     """
 
     enabled: bool
