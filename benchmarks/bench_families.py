@@ -21,9 +21,10 @@ grid's construction, which it repeats on every call where a user would keep it. 
 - ``peer``: the reference wiring of ``peer_wiring.py`` (OMPL RRTConnect + simplify, a
   pure-Python bucket-grid point checker, OMPL's discrete motion checks): the wiring a
   careful Python user builds, the yardstick of the package's own;
-- ``rrt``: the package's ``ompl-rrtconnect`` (exact motion checks on a bucket grid): the
-  fastest valid wiring measured (faster than ``peer``, and never invalid), so PGPP's
-  ratios are against it.
+- ``rrt``: the package's ``ompl-rrtconnect`` (exact motion checks on a bucket grid,
+  compiled ahead of time: :mod:`pgpp_geo.bucket_kernel`): the fastest valid wiring
+  measured (2-3x faster warm than the same checks in plain Python, 3-5x faster than
+  ``peer``, and never invalid), so PGPP's ratios are against it.
 
 Ratios are per (world, seed) and their median is reported; success is status ``solved``
 and a path valid on the exact shapes; length / best known uses the exact optimum
