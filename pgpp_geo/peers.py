@@ -126,6 +126,11 @@ def _plan(
         motions = [0]
         # Recording: each motion the search checks, at its iteration (search_record.py).
         log = None if active is None else MotionRecorder(active, name, step)
+        # The planner while it plans, for a recording's iteration count: read through this
+        # list, emptied at the end, so that the validator (owned by ``si``) does not hold the
+        # planner (which holds ``si``) in its closure, a cycle through C++ that Python's
+        # collector cannot break (nanobind reported the leak at exit).
+        current: list[Any] = []
 
         # ompl's classes come from a runtime import: a base the checker cannot see.
         class ExactMotionValidator(ob.MotionValidator):  # type: ignore[name-defined]
@@ -136,7 +141,7 @@ def _plan(
                 if log is None:
                     return segment_free(a, b)
                 free = segment_free(a, b)
-                log.check(a, b, free, iteration_count(planner, motions[0]))
+                log.check(a, b, free, iteration_count(current[0], motions[0]))
                 return free
 
         previous_level = ou.getLogLevel()
@@ -167,6 +172,7 @@ def _plan(
             if optimise_length:
                 ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
             planner = make_planner(ob, og, si)
+            current.append(planner)
             ss.setPlanner(planner)
             ss.setup()
             stop = ob.timedPlannerTerminationCondition(float(time_limit))
@@ -199,6 +205,7 @@ def _plan(
                 )
         finally:
             ou.setLogLevel(previous_level)
+            current.clear()
         extra = {
             "ompl_status": str(ompl_status),
             "ompl_seed": ompl_seed,
