@@ -360,10 +360,5 @@ def _slabs(px: float, py: float, qx: float, qy: float, hx: float, hy: float) -> 
 
 
 def bucket_checks_for(world: World) -> BucketChecks:
-    """The :class:`BucketChecks` of ``world``, built once and cached on the world instance."""
-    checks = world.__dict__.get("_bucket_checks")
-    if checks is None:
-        checks = BucketChecks(world)
-        # World is frozen; its __dict__ still takes a cache entry (as cached_property does).
-        world.__dict__["_bucket_checks"] = checks
-    return checks
+    """The :class:`BucketChecks` of ``world``, built once and kept in :attr:`World.derived`."""
+    return world.derived.get("bucket_checks", lambda: BucketChecks(world))

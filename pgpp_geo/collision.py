@@ -794,13 +794,8 @@ def _as_path(path: np.ndarray) -> np.ndarray:
 
 
 def checker_for(world: World) -> CollisionChecker:
-    """The checker of ``world``, built once and cached on the world instance."""
-    checker = world.__dict__.get("_collision_checker")
-    if checker is None:
-        checker = CollisionChecker(world)
-        # World is frozen; its __dict__ still takes a cache entry (as cached_property does).
-        world.__dict__["_collision_checker"] = checker
-    return checker
+    """The checker of ``world``, built once and kept in :attr:`World.derived`."""
+    return world.derived.get("collision_checker", lambda: CollisionChecker(world))
 
 
 def validate_path(world: World, path: np.ndarray, clearance: float = 0.0) -> PathValidation:

@@ -623,9 +623,10 @@ def auto_cell_size(world: World) -> float:
     >>> auto_cell_size(World((0, 0, 10000, 10000), (1, 1), (9000, 9000)))
     100.0
     """
-    cached = world.__dict__.get("_auto_cell_size")
-    if cached is not None:
-        return cached
+    return world.derived.get("auto_cell_size", lambda: _auto_cell_size(world))
+
+
+def _auto_cell_size(world: World) -> float:
     xmin, ymin, xmax, ymax = world.bounds
     size = _nice(max(xmax - xmin, ymax - ymin) / AUTO_CELLS_ACROSS, up=False)
     gaps = obstacle_gaps(world)
@@ -639,7 +640,6 @@ def auto_cell_size(world: World) -> float:
         size = max(_nice(size * (1 - 1e-9), up=False), finest)
     else:
         size = first  # no connection close to it (a walled-in goal?): keep the first size
-    world.__dict__["_auto_cell_size"] = size
     return size
 
 
@@ -745,9 +745,6 @@ def raster_for(
     Tiles once rasterised serve every later plan on the same world (as
     :func:`pgpp_geo.collision.checker_for` keeps one fcl tree per world).
     """
-    cache = world.__dict__.setdefault("_rasters", {})
-    key = (float(cell_size), mode)
-    raster = cache.get(key)
-    if raster is None:
-        raster = cache[key] = Raster(world, cell_size, mode)
-    return raster
+    return world.derived.get(
+        "raster", lambda: Raster(world, cell_size, mode), key=(float(cell_size), mode)
+    )

@@ -6,8 +6,10 @@ import collections
 import dataclasses
 import itertools
 import math
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any, TypeVar
 
 import numpy as np
 import shapely
@@ -27,7 +29,7 @@ from pgpp_geo.limits import (
 from pgpp_geo.text import shown
 
 # box_slack lives with the exact kernels; importable from here too, as before.
-__all__ = ["BoxGrid", "World", "box_slack", "obstacle_range_problem"]
+__all__ = ["BoxGrid", "Derived", "World", "box_slack", "obstacle_range_problem"]
 
 # BoxGrid sizing: aim at no more than this many cells per item (so an empty world, or one of
 # tiny obstacles, still gets a small grid) ...
@@ -307,6 +309,54 @@ class _Membership:
         return pt[hit], ob[hit]
 
 
+_T = TypeVar("_T")
+
+
+class Derived:
+    """What is derived from one :class:`World` and kept for its later plans: one owner of
+    every cache, held by the world (:attr:`World.derived`) and dropped when it is pickled.
+
+    Each entry is built on first use by the module that knows how, through :meth:`get`,
+    under a name and, where one world has several, a key:
+
+    - ``"raster"`` (:func:`pgpp_geo.raster.raster_for`), keyed by (cell size, mode), and
+      ``"auto_cell_size"`` (:func:`pgpp_geo.raster.auto_cell_size`);
+    - ``"collision_checker"`` (:func:`pgpp_geo.collision.checker_for`): the fcl model;
+    - ``"bucket_checks"`` (:func:`pgpp_geo.bucket_grid.bucket_checks_for`);
+    - ``"kernel_obstacles"`` (:func:`pgpp_geo.pgpp.kernel.kernel_obstacles`);
+    - ``"pgpp_seed_cell"`` and ``"pgpp_reach_cells"`` (:mod:`pgpp_geo.pgpp.planner`),
+      keyed by the grid.
+
+    Examples
+    --------
+    >>> from pgpp_geo import World
+    >>> world = World((0, 0, 10, 10), (1, 1), (9, 9))
+    >>> world.derived.get("answer", lambda: 42), world.derived.get("answer", lambda: 0)
+    (42, 42)
+    >>> world.derived.names()
+    ['answer']
+    """
+
+    def __init__(self) -> None:
+        self._entries: dict[tuple[str, Hashable], Any] = {}
+
+    def get(self, name: str, build: Callable[[], _T], key: Hashable = None) -> _T:
+        """The entry ``name`` (under ``key``), built by ``build()`` the first time."""
+        try:
+            return self._entries[name, key]
+        except KeyError:
+            value = self._entries[name, key] = build()
+            return value
+
+    def names(self) -> list[str]:
+        """The names of the entries built so far, sorted, each once."""
+        return sorted({name for name, _ in self._entries})
+
+    def clear(self) -> None:
+        """Drop every entry (they are built again when next asked for)."""
+        self._entries.clear()
+
+
 @dataclass(frozen=True)
 class World:
     """A 2-D planning problem over exact shapes.
@@ -386,6 +436,11 @@ class World:
     def obstacle_ids(self) -> list[str]:
         """Each obstacle's ``id``, or its index as a string when it has none."""
         return [o.id if o.id is not None else str(k) for k, o in enumerate(self.obstacles)]
+
+    @cached_property
+    def derived(self) -> Derived:
+        """The caches of what planners derive from this world (:class:`Derived`)."""
+        return Derived()
 
     @cached_property
     def shapes(self) -> list[BaseGeometry]:

@@ -397,7 +397,7 @@ def test_a_world_that_has_planned_pickles_without_its_caches():
     world = load_world("worlds/paper/circles-1.toml")
     first = plan_pgpp(world, seed=2)
     copy = pickle.loads(pickle.dumps(world))
-    assert copy == world and "_collision_checker" not in copy.__dict__
+    assert copy == world and "derived" not in copy.__dict__
     np.testing.assert_array_equal(plan_pgpp(copy, seed=2).path, first.path)
 
 

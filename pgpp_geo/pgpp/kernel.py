@@ -1118,20 +1118,20 @@ class KernelObstacles:
 
 
 def kernel_obstacles(world: World) -> KernelObstacles:
-    """The kernel arrays of ``world``'s obstacles, built once and cached on the world."""
-    cached = world.__dict__.get("_kernel_obstacles")
-    if cached is None:
+    """The kernel arrays of ``world``'s obstacles, built once and kept in ``world.derived``."""
+
+    def build() -> KernelObstacles:
         circles = [o for o in world.obstacles if isinstance(o, Circle)]
         rects = [o for o in world.obstacles if isinstance(o, Rectangle)]
-        cached = KernelObstacles(
+        return KernelObstacles(
             circles=np.array([(*o.center, o.radius) for o in circles], dtype=float).reshape(-1, 3),
             rect_center=np.array([o.center for o in rects], dtype=float).reshape(-1, 2),
             rect_axes=np.array([o.axes for o in rects], dtype=float).reshape(-1, 2, 2),
             rect_half=np.array([o.size for o in rects], dtype=float).reshape(-1, 2) / 2,
             bounds=np.array([o.bounds for o in circles + rects], dtype=float).reshape(-1, 4),
         )
-        world.__dict__["_kernel_obstacles"] = cached
-    return cached
+
+    return world.derived.get("kernel_obstacles", build)
 
 
 def fparams_for(

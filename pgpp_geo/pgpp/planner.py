@@ -278,11 +278,8 @@ class _Growth:
         behind an obstacle; the 5 x 5 cells around it are tried, nearest first. A property
         of the world's start and grid: cached on the world for later plans.
         """
-        cache = self.world.__dict__.setdefault("_pgpp_seed_cell", {})
         key = (self.cell_size, self.params.raster_mode)
-        if key not in cache:
-            cache[key] = self._find_seed_cell()
-        return cache[key]
+        return self.world.derived.get("pgpp_seed_cell", self._find_seed_cell, key=key)
 
     def _find_seed_cell(self) -> tuple[int, int] | None:
         base = self.raster.cell_of(self.start[None])[0]
@@ -300,11 +297,8 @@ class _Growth:
 
         A property of the world's goal and grid: cached on the world for later plans.
         """
-        cache = self.world.__dict__.setdefault("_pgpp_reach_cells", {})
         key = (self.cell_size, self.tolerance)
-        if key not in cache:
-            cache[key] = self._find_reach_cells()
-        return cache[key]
+        return self.world.derived.get("pgpp_reach_cells", self._find_reach_cells, key=key)
 
     def _find_reach_cells(self) -> np.ndarray:
         k = math.ceil(self.tolerance / self.cell_size) + 1
