@@ -381,3 +381,14 @@ def test_a_progress_line_comes_on_time_while_a_long_run_plans(tmp_path):
     lines = log.getvalue().splitlines()
     assert lines[0].startswith("sweep: 0/1 runs (0.0%)")  # before the run ended
     assert lines[-1].startswith("sweep: 1/1 runs (100.0%); 1 not solved (0 errors, 1 timeouts)")
+
+
+def test_seeds_zero_says_that_n_is_a_count() -> None:
+    import argparse
+
+    from pgpp_geo.cli.sweep import parse_seeds
+
+    assert parse_seeds("0-0") == [0]
+    assert parse_seeds("3") == [0, 1, 2]
+    with pytest.raises(argparse.ArgumentTypeError, match="for seed 0 alone write 0-0"):
+        parse_seeds("0")

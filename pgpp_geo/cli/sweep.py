@@ -199,7 +199,15 @@ def parse_seeds(text: str) -> list[int]:
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected N, A-B or A,B,..., got {shown(text)}") from None
     if count < 1 or low < 0:
-        raise argparse.ArgumentTypeError(f"expected seeds >= 0 (at least one), got {shown(text)}")
+        # "N" counts seeds (0..N-1): "0" names none, which reads like seed 0.
+        hint = (
+            "; N is a count (seeds 0..N-1): for seed 0 alone write 0-0"
+            if text.strip() == "0"
+            else ""
+        )
+        raise argparse.ArgumentTypeError(
+            f"expected seeds >= 0 (at least one), got {shown(text)}{hint}"
+        )
     # Counted before the list is made (10**400 seeds was an OverflowError from range).
     if count > MAX_SEEDS:
         raise argparse.ArgumentTypeError(f"at most {MAX_SEEDS:,} seeds, got {shown(text)}")
