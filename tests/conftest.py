@@ -1,17 +1,46 @@
-"""Shared test settings: hypothesis's "ci" profile, loaded when the environment says CI.
+"""Shared test settings: hypothesis's "ci" profile, rerun's analytics off, optional extras.
 
 ``CI=true`` (as CI services set it) makes every property test derandomised: the same
 examples on every run, so a CI failure reproduces and CI time is stable. Locally the default
 profile draws new examples each run.
+
+Rerun's usage analytics are off for the whole run, in this process and every process it
+starts (``pgpp``, the ``rerun`` viewer and ``rerun rrd``): rerun turns them off when the
+variable ``CI`` exists, whatever its value, so a local run gets ``CI=""`` (which leaves the
+"ci" profile above unloaded) and ``FORCE_RERUN_ANALYTICS`` is removed.
+tests/test_docs_rerun.py checks that ``rerun`` says so.
+
+The extras: a test marked ``@pytest.mark.ompl`` (the OMPL peers, ``.[peers]``) or
+``@pytest.mark.matplotlib`` (pictures, ``.[plot]``) is skipped, with the reason, where that
+package is not installed; each test needing one says so with the marker, not by failing.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 
+import pytest
 from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
 
 if os.environ.get("CI", "").strip().lower() in ("1", "true", "yes"):
     settings.load_profile("ci")
+
+# After the profile: hypothesis read CI at its import already.
+os.environ.setdefault("CI", "")
+os.environ.pop("FORCE_RERUN_ANALYTICS", None)
+
+EXTRAS = {"ompl": "peers", "matplotlib": "plot"}
+
+
+def installed(module: str) -> bool:
+    """``module`` can be imported (without importing it)."""
+    return importlib.util.find_spec(module) is not None
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    for module, extra in EXTRAS.items():
+        if item.get_closest_marker(module) is not None and not installed(module):
+            pytest.skip(f"needs {module}: pip install -e '.[{extra}]'")

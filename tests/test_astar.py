@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -131,12 +130,14 @@ def walled_in_goal() -> World:
 
 @pytest.mark.parametrize("plan", [plan_astar, plan_astar8])
 def test_walled_in_goal_is_no_path(plan) -> None:
-    t0 = time.perf_counter()
     result = plan(walled_in_goal())
     assert result.status is PlanStatus.NO_PATH
     assert len(result.path) == 0
-    assert result.iterations > 0
-    assert time.perf_counter() - t0 < 10
+    # It ends by running out of cells, not of budget: each lattice node expanded once at
+    # most (astar's lattice is every step-th cell of the grid).
+    step = result.extra.get("step", 1)
+    nodes = (math.floor(40 / (step * result.extra["cell_size"])) + 1) ** 2
+    assert 0 < result.iterations <= nodes
 
 
 @pytest.mark.parametrize("plan", [plan_astar, plan_astar8])

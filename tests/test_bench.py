@@ -365,4 +365,5 @@ def test_bench_preset_labels_pgpp_in_every_table(tmp_path) -> None:
     assert "| pgpp | extended |" in (out / "circles-2.md").read_text()
     assert "| pgpp [extended] |" in (out / "table7.md").read_text()
     assert "| pgpp [extended] |" in (out / "table8.md").read_text()
-    assert main(["bench", world, "--planners", "astar8", "--preset", "paper", "--quiet"]) == 2
+    refused = ["bench", world, "--planners", "astar8", "--preset", "paper", "--quiet"]
+    assert main([*refused, "--out", str(tmp_path / "refused")]) == 2

@@ -10,6 +10,7 @@ says why.
 
 from __future__ import annotations
 
+import os
 import re
 import shlex
 import subprocess
@@ -134,3 +135,18 @@ def pixels_near(image: np.ndarray, color: tuple[int, ...], tolerance: float = 40
     """Pixels of ``image`` (h, w, 3) within ``tolerance`` of ``color`` (RGB distance)."""
     gaps = image - np.asarray(color[:3], dtype=np.int32)
     return int(((gaps * gaps).sum(axis=2) < tolerance**2).sum())
+
+
+def test_rerun_analytics_are_off_for_what_the_suite_starts(tmp_path: Path) -> None:
+    """tests/conftest.py's ``CI``: a ``rerun`` started with the suite's environment says its
+    analytics are off, and queues no event (its config and data folders redirected into
+    ``tmp_path``, so the user's own are not touched). The page says how a user does it."""
+    env = dict(os.environ, XDG_CONFIG_HOME=str(tmp_path / "c"), XDG_DATA_HOME=str(tmp_path / "d"))
+    env["RUST_LOG"] = "debug"
+    done = subprocess.run(
+        [str(BIN / "rerun"), "analytics", "config"], env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert "Analytics disabled on CI" in done.stdout + done.stderr
+    assert not list((tmp_path / "d").rglob("*.json")), "an analytics event was queued"
+    assert "rerun analytics disable`" in DOC.read_text()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -128,11 +127,11 @@ def walled_in_goal() -> World:
 
 
 def test_walled_in_goal_has_no_path() -> None:
-    t0 = time.perf_counter()
     result = plan_optimal(walled_in_goal())
     assert result.status is PlanStatus.NO_PATH
     assert len(result.path) == 0
-    assert time.perf_counter() - t0 < 5
+    # Dijkstra over the visibility graph settles each node once at most, then stops.
+    assert 0 < result.iterations <= result.extra["nodes"]
     assert shortest_path(walled_in_goal()) == (None, math.inf)
 
 

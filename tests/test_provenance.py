@@ -109,7 +109,7 @@ def test_bench_rows_carry_the_provenance(tmp_path):
 def test_bench_world_names_never_write_outside_out_nor_over_its_files(tmp_path):
     worlds = tmp_path / "w"
     worlds.mkdir()
-    names = ["../../x", "/abs/y", "runs", "report", "sub/dir", "table7"]
+    names = ["../../x", str(tmp_path / "abs" / "y"), "runs", "report", "sub/dir", "table7"]
     files = []
     for k, name in enumerate(names):
         f = worlds / f"w{k}.toml"

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import socket
-import time
 import urllib.request
 from pathlib import Path
 
 import numpy as np
 import psutil
 import pytest
+from net_helpers import free_ports, on_free_ports
 from rerun.chunk import RrdReader
 from rrd_helpers import blueprint_rows, latest_at, static_rows, temporal_rows
 
@@ -243,12 +243,6 @@ def test_spawn_without_display_fails_fast(monkeypatch: pytest.MonkeyPatch) -> No
         RerunRecorder(spawn=True)
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def listening_addresses(pid: int) -> set[tuple[str, int]]:
     """The (address, port) pairs a process listens on (TCP)."""
     return {
@@ -259,9 +253,16 @@ def listening_addresses(pid: int) -> set[tuple[str, int]]:
 
 
 def test_serve_hosts_web_viewer_and_grpc_until_close(world: World, tmp_path: Path) -> None:
-    grpc_port, web_port = free_port(), free_port()
     file = tmp_path / "served.rrd"
-    recorder = RerunRecorder(file, serve=True, grpc_port=grpc_port, web_port=web_port)
+
+    ports: list[int] = []
+
+    def serve(*tried: int) -> RerunRecorder:
+        ports[:] = tried
+        return RerunRecorder(file, serve=True, grpc_port=tried[0], web_port=tried[1])
+
+    recorder = on_free_ports(serve, in_use=RecordingError)  # again if a port was taken
+    grpc_port, web_port = ports
     assert recorder.viewer_url.startswith(
         f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A"
     )
@@ -282,14 +283,9 @@ def test_serve_hosts_web_viewer_and_grpc_until_close(world: World, tmp_path: Pat
     recorder.close()
     assert server.poll() is not None, "close() ends the server process"
     assert "/world/path" in temporal_rows(file)
-    deadline = time.monotonic() + 5
-    while time.monotonic() < deadline:
-        with socket.socket() as s:
-            if s.connect_ex(("127.0.0.1", grpc_port)) != 0:
-                break
-        time.sleep(0.05)
-    else:
-        pytest.fail(f"gRPC port {grpc_port} still open after close()")
+    # Its process has ended, so its sockets are closed: nothing accepts on the port.
+    with socket.socket() as s:
+        assert s.connect_ex(("127.0.0.1", grpc_port)) != 0, f"gRPC port {grpc_port} still open"
 
 
 def test_null_recorder_is_a_recorder() -> None:
@@ -367,25 +363,24 @@ def test_memory_recorder_keeps_options_and_layout() -> None:
     assert recorder.of("text")[0].options == {"level": "WARN"}
 
 
-def test_cost_per_iteration_call(
-    world: World, tmp_path: Path, capsys: pytest.CaptureFixture
-) -> None:
-    """Prints the median cost of set_iteration + points(50) to a file (no timing assert)."""
+def test_each_iteration_call_is_one_row_at_its_iteration(world: World, tmp_path: Path) -> None:
+    """2,000 set_iteration + points(50) calls: one row each, at its iteration, every point
+    and colour kept (the per-call cost is benchmarked apart, not timed here)."""
     file = tmp_path / "cost.rrd"
     recorder = RerunRecorder(file)
     recorder.begin(world, "pgpp")
-    xy = np.random.default_rng(0).uniform(0, 50, (50, 2))
+    rng = np.random.default_rng(0)
+    frames = [rng.uniform(0, 50, (50, 2)) for _ in range(2000)]
     colors = np.full((50, 3), 200, np.uint8)
-    times = []
-    for i in range(2000):
-        t0 = time.perf_counter()
+    for i, xy in enumerate(frames):
         recorder.set_iteration(i)
         recorder.points("plant/buds", xy, colors=colors)
-        times.append(time.perf_counter() - t0)
     recorder.close()
-    with capsys.disabled():
-        print(f"\nset_iteration + points(50): median {np.median(times) * 1e6:.0f} us")
-    assert len(temporal_rows(file)["/world/plant/buds"]) == 2000
+    rows = sorted(temporal_rows(file)["/world/plant/buds"], key=lambda r: r[0])
+    assert [it for it, _ in rows] == list(range(2000))
+    for k in (0, 999, 1999):
+        np.testing.assert_allclose(rows[k][1]["Points2D:positions"], frames[k], rtol=1e-6)
+    assert {len(row["Points2D:colors"]) for _, row in rows} == {50}
 
 
 def test_serve_on_a_busy_port_is_a_recording_error(tmp_path: Path) -> None:
@@ -393,5 +388,6 @@ def test_serve_on_a_busy_port_is_a_recording_error(tmp_path: Path) -> None:
         busy.bind(("127.0.0.1", 0))
         busy.listen()
         port = busy.getsockname()[1]
+        (web_port,) = free_ports(1)
         with pytest.raises(RecordingError, match=f"port {port} is in use"):
-            RerunRecorder(tmp_path / "a.rrd", serve=True, grpc_port=port, web_port=free_port())
+            RerunRecorder(tmp_path / "a.rrd", serve=True, grpc_port=port, web_port=web_port)

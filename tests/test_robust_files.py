@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -95,16 +94,34 @@ def test_far_coordinates_fail_world_check_instead_of_crashing_fcl(tmp_path: Path
         assert "outside the supported range" in done.stdout + done.stderr
 
 
+# Paths no code may open blocking: such an open raises (audit event "open", raised before
+# the open itself, so a blocking open of a FIFO without a writer fails here instead of
+# waiting for ever). O_NONBLOCK opens return at once, and are allowed.
+UNOPENABLE: set[str] = set()
+
+
+def _refuse_opening(event: str, args: tuple) -> None:
+    if event != "open" or not UNOPENABLE or not isinstance(args[0], (str, bytes, os.PathLike)):
+        return
+    if os.fsdecode(args[0]) in UNOPENABLE and not args[2] & os.O_NONBLOCK:
+        raise AssertionError(f"opened {os.fsdecode(args[0])} blocking")
+
+
+sys.addaudithook(_refuse_opening)  # an audit hook stays for the process: idle while empty
+
+
 def test_a_fifo_is_refused_without_blocking(tmp_path: Path, capsys) -> None:
     fifo = tmp_path / "pipe.toml"
     os.mkfifo(fifo)
-    t0 = time.monotonic()
-    with pytest.raises(WorldFileError, match="is a FIFO"):
-        load_world(fifo)
-    with pytest.raises(PathFileError, match="is a FIFO"):
-        load_path(fifo)
-    assert main(["world", "check", str(fifo)]) == 1
-    assert time.monotonic() - t0 < 5
+    UNOPENABLE.add(str(fifo))
+    try:
+        with pytest.raises(WorldFileError, match="is a FIFO"):
+            load_world(fifo)
+        with pytest.raises(PathFileError, match="is a FIFO"):
+            load_path(fifo)
+        assert main(["world", "check", str(fifo)]) == 1
+    finally:
+        UNOPENABLE.clear()
     assert "FAIL" in capsys.readouterr().out
     with pytest.raises(WorldFileError, match="is a character device"):
         load_world("/dev/null")
@@ -147,10 +164,8 @@ def test_path_json_deep_nesting_huge_integers_and_duplicate_keys(tmp_path: Path)
 
 def test_a_huge_unknown_key_is_cut_in_the_message() -> None:
     key = "k" * 10_000_000
-    t0 = time.monotonic()
     with pytest.raises(WorldFileError) as info:
         loads_world(f'{HEAD}"{key}" = 1\n')
-    assert time.monotonic() - t0 < 5
     assert len(str(info.value)) < 300
     assert "(10,000,000 characters)" in str(info.value)
 

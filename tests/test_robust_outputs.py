@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -65,9 +64,13 @@ def test_an_empty_or_unusable_out_is_refused_before_planning(tmp_path: Path, cap
     assert info.value.code == 2
     assert "--out: must be a folder, got an empty path" in capsys.readouterr().err
     (tmp_path / "file").write_text("x")
-    t0 = time.monotonic()
+    import pgpp_geo.baselines.de
+
+    def planned(*args, **kwargs):
+        raise AssertionError("planned before the --out folder was made")
+
+    monkeypatch.setattr(pgpp_geo.baselines.de, "plan_de", planned)  # found before planning
     assert main(["plan", WORLD, "--planner", "de", "--out", "file/sub"]) == 2
-    assert time.monotonic() - t0 < 5  # found before the 1000 generations
     assert "Not a directory" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
@@ -197,8 +200,13 @@ def test_the_manifest_never_removes_anything_but_plain_names(tmp_path: Path) -> 
     out.mkdir()
     (tmp_path / "precious").write_text("keep")
     (out / "mine.txt").write_text("keep")
-    (out / MANIFEST_NAME).write_text(json.dumps({"files": ["../precious", "/etc/passwd", "a/b"]}))
+    # An absolute name: a sentinel of this test's own, never a file of the machine.
+    sentinel = tmp_path / "elsewhere" / "sentinel"
+    sentinel.parent.mkdir()
+    sentinel.write_text("keep")
+    names = ["../precious", str(sentinel), "a/b"]
+    (out / MANIFEST_NAME).write_text(json.dumps({"files": names}))
     assert main(["plan", WORLD, "--seed", "1", "--out", str(out)]) == 0
     assert (tmp_path / "precious").read_text() == "keep"
     assert (out / "mine.txt").read_text() == "keep"
-    assert os.path.exists("/etc/passwd")
+    assert sentinel.read_text() == "keep"

@@ -6,8 +6,6 @@ whose objective cost grew with every obstacle, ``max_iterations`` checks.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -73,11 +71,15 @@ def test_astar_on_a_tiny_world_finds_the_detour(plan) -> None:
 
 @pytest.mark.parametrize("plan", [plan_astar, plan_astar8])
 def test_astar_on_a_huge_world_ends_fast(plan) -> None:
-    """A 1e6-wide world on a unit grid (1e12 cells) ran without end."""
-    t0 = time.monotonic()
-    result = plan(scaled(load_world(PAPER), 1e6 / 130))
-    assert time.monotonic() - t0 < 20
+    """A 1e6-wide world on a unit grid (1e12 cells) ran without end: the grid follows the
+    world's scale, so the search is the size of the 130-wide map's (~1e4 cells)."""
+    world = scaled(load_world(PAPER), 1e6 / 130)
+    result = plan(world)
     assert result.solved
+    xmin, ymin, xmax, ymax = world.bounds
+    cells = (xmax - xmin) * (ymax - ymin) / result.extra["cell_size"] ** 2
+    assert cells <= 4 * 130 * 90
+    assert result.iterations <= cells
 
 
 def test_no_path_says_what_was_searched() -> None:
@@ -117,7 +119,7 @@ def test_optimal_checks_max_iterations_like_the_others(bad) -> None:
             get_planner(name)(world, max_iterations=bad)
 
 
-def test_the_waypoint_objective_is_indexed_for_many_obstacles() -> None:
+def test_the_waypoint_objective_is_indexed_for_many_obstacles(monkeypatch) -> None:
     """DE at 2,000 obstacles: 640 ms a generation over every obstacle; now the same costs
     from each sample's candidates, in a fraction of the time."""
     world = random_world((0, 0, 1000, 1000), 2000, seed=1)
@@ -129,9 +131,13 @@ def test_the_waypoint_objective_is_indexed_for_many_obstacles() -> None:
     dense = problem.evaluate(y)
     for a, b in zip(indexed, dense, strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-12)
-    t0 = time.monotonic()
+
+    # The planner's own problem takes the indexed costs: the dense ones are never asked for.
+    def dense(*args, **kwargs):
+        raise AssertionError("the dense depth at 2,000 obstacles")
+
+    monkeypatch.setattr(WaypointProblem, "_dense_depth", dense)
     result = get_planner("de")(world, seed=1, max_iterations=20)
-    assert time.monotonic() - t0 < 10
     assert result.iterations == 20
 
 

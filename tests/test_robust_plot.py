@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -10,11 +9,11 @@ import pytest
 
 from pgpp_geo.errors import PlotError
 from pgpp_geo.geometry import Circle
-from pgpp_geo.plot import plot_results
+from pgpp_geo.plot import LABEL_CHARS, plot_results
 from pgpp_geo.result import PlanStatus, validated_result
 from pgpp_geo.world import World
 
-pytest.importorskip("matplotlib")
+pytestmark = pytest.mark.matplotlib
 
 
 def straight(world: World):
@@ -36,7 +35,7 @@ def test_extreme_aspect_and_scale_draw_a_bounded_image(tmp_path: Path, bounds) -
         assert max(image.size) <= 2000
 
 
-def test_huge_ids_mathtext_names_and_far_obstacles_are_cheap(tmp_path: Path) -> None:
+def test_huge_ids_mathtext_names_and_far_obstacles_are_cheap(tmp_path: Path, monkeypatch) -> None:
     """A 10 MB id took minutes and 4.9 GB; 100k obstacles outside the bounds, 210 s (here 30k)."""
     far = tuple(Circle((100.0 + k % 300, 100.0 + k // 300), 0.4) for k in range(30_000))
     world = World(
@@ -46,9 +45,31 @@ def test_huge_ids_mathtext_names_and_far_obstacles_are_cheap(tmp_path: Path) -> 
         (Circle((5, 5), 1, id="x" * 10_000_000), Circle((2, 8), 1, id="$\\frac{a}{"), *far),
         name="$^{unbalanced",
     )
-    t0 = time.monotonic()
-    plot_results(world, straight(world), tmp_path / "p.png", title="$x_{")
-    assert time.monotonic() - t0 < 30
+    from matplotlib.collections import PatchCollection
+    from matplotlib.figure import Figure
+
+    figures = []
+    savefig = Figure.savefig
+
+    def kept(self, *args, **kwargs):
+        figures.append(self)
+        return savefig(self, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", kept)
+    out = plot_results(world, straight(world), tmp_path / "p.png", title="$x_{")
+    assert out.stat().st_size > 0
+    ((ax,),) = [figure.axes for figure in figures]
+    # What is drawn is what is visible: the two circles inside, none of the 30,000 far ones.
+    (patches,) = [c for c in ax.collections if isinstance(c, PatchCollection)]
+    assert len(patches.get_paths()) == 2
+    # The ids as plain text, the 10 MB one cut; the title and the name never as mathtext.
+    labels = sorted(ax.texts, key=lambda t: len(t.get_text()))
+    assert [t.get_text() for t in labels] == [
+        "$\\frac{a}{",
+        f"{'x' * LABEL_CHARS}... (10,000,000 characters)",
+    ]
+    assert not any(t.get_parse_math() for t in [*labels, ax.title])
+    assert ax.title.get_text() == "$x_{"
 
 
 def test_a_failure_to_draw_is_a_plot_error(tmp_path: Path) -> None:
