@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from geometry_oracle import circumscribed, connected, free_space, inscribed, margin_of
 
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
@@ -217,7 +218,16 @@ def test_random_worlds_against_sampled_bound(seed: int) -> None:
     world = random_world(rng)
     bound = sampled_bound(world, rng)
     result = plan_optimal(world)
-    if math.isinf(bound) and result.status is PlanStatus.NO_PATH:
+    # Whether a path exists, from the free space's components (shapely, tests/geometry_oracle):
+    # start and goal apart around inscribed polygons means none, together around
+    # circumscribed ones means one (the obstacles overlap or stand 2 apart: never between).
+    inside = free_space(world, [inscribed(o) for o in world.obstacles])
+    outside = free_space(world, [circumscribed(o, 2 * margin_of(world)) for o in world.obstacles])
+    solvable = connected(world, inside)
+    assert solvable == connected(world, outside)
+    if not solvable:
+        assert math.isinf(bound)  # no sampled path either
+        assert result.status is PlanStatus.NO_PATH, result.status
         return
     assert result.status is PlanStatus.SOLVED, result.validation
     assert result.extra["exact_length"] <= bound + 1e-6
