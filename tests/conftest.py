@@ -36,8 +36,11 @@ EXTRAS = {"ompl": "peers", "matplotlib": "plot"}
 
 
 def installed(module: str) -> bool:
-    """``module`` can be imported (without importing it)."""
-    return importlib.util.find_spec(module) is not None
+    """``module`` can be imported (found without importing it)."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):  # a parent package missing, or a None in sys.modules
+        return False
 
 
 def pytest_runtest_setup(item: pytest.Item) -> None:

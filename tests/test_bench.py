@@ -267,8 +267,8 @@ def test_peers_are_registered():
 
 @pytest.mark.parametrize("name", PEERS)
 @pytest.mark.parametrize("world_name", ["circles-1", "combination"])
+@pytest.mark.ompl
 def test_peer_paths_pass_the_fcl_check(name, world_name):
-    pytest.importorskip("ompl")
     world = load_world(WORLDS[world_name])
     result = get_planner(name)(world, seed=3, max_iterations=2000, time_limit=2.0)
     assert result.status in ENDED
@@ -285,12 +285,12 @@ def shortest_path_length(world):
     return shortest_path(world)[1]
 
 
+@pytest.mark.ompl
 def test_rrtconnect_on_a_thousand_obstacles():
     """The peers' point and segment checks scale: RRTConnect + simplify on a 1000 x 1000
     world of 1000 random circles and rotated rectangles finds a valid path. A generous
     budget, so the test does not time anything (benchmarks/bench_checks.py does: 0.1-0.4 s
     within the default 1 s; the loop over every obstacle solved nothing in 10 s)."""
-    pytest.importorskip("ompl")
     from pgpp_geo import Circle, Rectangle, World
     from pgpp_geo.collision import checker_for
 
@@ -313,10 +313,10 @@ def test_rrtconnect_on_a_thousand_obstacles():
 
 
 @pytest.mark.parametrize("name", PEERS)
+@pytest.mark.ompl
 def test_peers_same_seed_same_path(name):
     # OMPL reseeds its global generator per plan: reproducible in one process. BIT* only
     # under an iteration budget (a time budget stops after however many iterations fit).
-    pytest.importorskip("ompl")
     world = load_world(WORLDS["rectangles-1"])
     plan = get_planner(name)
     a, b = (plan(world, seed=7, max_iterations=1500, time_limit=5.0) for _ in range(2))
@@ -328,8 +328,8 @@ def test_peers_same_seed_same_path(name):
     assert not np.array_equal(a.path, c.path)
 
 
+@pytest.mark.ompl
 def test_peer_budget_and_endpoints():
-    pytest.importorskip("ompl")
     world = load_world(WORLDS["combination"])
     tiny = get_planner("ompl-bitstar")(world, seed=1, max_iterations=1)
     assert tiny.status is PlanStatus.ITERATION_LIMIT and len(tiny.path) == 0

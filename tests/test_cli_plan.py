@@ -34,6 +34,7 @@ def test_same_seed_same_json_path(capsys: pytest.CaptureFixture[str]) -> None:
     assert json.loads(capsys.readouterr().out)["path"] == first
 
 
+@pytest.mark.matplotlib  # plan.png
 def test_out_writes_path_result_picture_and_recording(tmp_path: Path) -> None:
     out = tmp_path / "run"
     code = main(["plan", CIRCLES, "--seed", "1", "--out", str(out), "--rerun", str(out / "p.rrd")])
@@ -57,19 +58,26 @@ def test_unwritable_recording_is_an_error_but_the_result_is_saved(
     assert json.loads((out / "result.json").read_text())["status"] == "solved"
 
 
-@pytest.mark.parametrize("planner", ["astar", "astar8", "optimal", "de", "abc"])
-def test_every_paper_planner_runs_from_the_command_line(
+# Budgets that solve circles-1 from seed 0 (the searches' own defaults, DE 100 generations,
+# ABC 200 cycles: at 30 ABC's best path still crosses an obstacle).
+BUDGETS = {"astar": [], "astar8": [], "optimal": [], "de": ["100"], "abc": ["200"]}
+
+
+@pytest.mark.parametrize("planner", sorted(BUDGETS))
+def test_every_paper_planner_solves_from_the_command_line(
     planner: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    code = main(["plan", CIRCLES, "--planner", planner, "--seed", "0", "--json",
-                 "--max-iterations", "30"])  # fmt: skip
+    budget = [f"--max-iterations={n}" for n in BUDGETS[planner]]
+    code = main(["plan", CIRCLES, "--planner", planner, "--seed", "0", "--json", *budget])
     result = json.loads(capsys.readouterr().out)
-    assert result["planner"] == planner
-    # `valid` is always the fcl verdict; solved only with a valid path.
-    assert result["valid"] == (result["validation"] is not None and result["validation"]["valid"])
-    assert (code == 0) == (result["status"] == "solved")
-    if result["status"] == "solved":
-        assert result["valid"]
+    assert (code, result["planner"], result["status"]) == (0, planner, "solved")
+    # `valid` is the fcl verdict, and it passed.
+    assert result["valid"] and result["validation"]["valid"]
+    assert result["validation"]["hits"] == []
+    # None shorter than the optimum (its exact length, 122.86), none absurdly long.
+    assert 122.86 - 1e-2 <= result["length"] <= 2 * 122.86
+    if budget:
+        assert result["iterations"] <= int(BUDGETS[planner][0])
 
 
 def test_start_inside_an_obstacle_is_a_status_not_a_traceback(

@@ -27,6 +27,7 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+@pytest.mark.matplotlib  # plan.png
 def test_serve_saves_everything_before_serving_and_stops_on_sigterm(tmp_path: Path) -> None:
     out = tmp_path / "out"
     grpc_port, web_port = free_port(), free_port()

@@ -40,14 +40,14 @@ OPEN = World((0, 0, 20, 20), (1, 1), (19, 19), ())
         (plan_ompl_bitstar, "max_iterations", 0),
     ],
 )
+@pytest.mark.ompl
 def test_bad_options(plan, option: str, value: object) -> None:
-    pytest.importorskip("ompl")
     with pytest.raises(ParameterError, match=f"{option}: must be"):
         plan(OPEN, seed=1, **{option: value})
 
 
+@pytest.mark.ompl
 def test_numeric_options_of_numpy_types() -> None:
-    pytest.importorskip("ompl")
     bit = plan_ompl_bitstar(OPEN, seed=1, samples_per_batch=np.int64(20), max_iterations=50)
     rrt = plan_ompl_rrtconnect(OPEN, seed=1, extension_range=np.float64(5.0), time_limit=1)
     assert bit.status is rrt.status is PlanStatus.SOLVED
@@ -153,8 +153,10 @@ def test_bucket_segment_test_is_the_exact_segment_test(name: str) -> None:
     assert 0 < sum(verdicts) < len(verdicts) or not world.obstacles
 
 
+@pytest.mark.ompl
 def test_bucket_checks_take_ompl_states() -> None:
-    ob = pytest.importorskip("ompl.base")
+    from ompl import base as ob
+
     world = _mixed_world()
     space = ob.RealVectorStateSpace(2)
     a, b = space.allocState(), space.allocState()
@@ -164,10 +166,10 @@ def test_bucket_checks_take_ompl_states() -> None:
     assert not checks.segment_free(a, b) and checks.segment_free(b, (b[0] + 1, b[1]))
 
 
+@pytest.mark.ompl
 def test_rrtconnect_path_is_exactly_free() -> None:
     """The planner's motions are the exact test, so its simplified path (tangent to
     obstacles) is valid as it stands, every segment and every vertex."""
-    pytest.importorskip("ompl")
     world = random_world((0, 0, 130, 90), 300, 11)
     checks = bucket_checks_for(world)
     for seed in (1, 2, 3):
@@ -182,7 +184,7 @@ def test_rrtconnect_path_is_exactly_free() -> None:
 
 
 def _peer_wiring():
-    pytest.importorskip("ompl")
+    """benchmarks/peer_wiring.py; a test calling it is marked ``ompl``."""
     path = Path(__file__).resolve().parent.parent / "benchmarks" / "peer_wiring.py"
     spec = importlib.util.spec_from_file_location("peer_wiring", path)
     assert spec is not None and spec.loader is not None
@@ -192,6 +194,7 @@ def _peer_wiring():
 
 
 @pytest.mark.parametrize("name", ["mixed", "random-300"])
+@pytest.mark.ompl
 def test_reference_resolution_is_below_the_smallest_obstacle(name: str) -> None:
     wiring = _peer_wiring()
     world = WORLDS[name]()
@@ -203,6 +206,7 @@ def test_reference_resolution_is_below_the_smallest_obstacle(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", sorted(WORLDS))
+@pytest.mark.ompl
 def test_reference_point_checker_is_world_point_free(name: str) -> None:
     """Away from rounding at the boundaries (random points), the reference's own arithmetic
     answers as World.point_free does."""
@@ -216,6 +220,7 @@ def test_reference_point_checker_is_world_point_free(name: str) -> None:
     assert [valid(p) for p in points] == [world.point_free(p) for p in points]
 
 
+@pytest.mark.ompl
 def test_reference_plan_is_checked_exactly() -> None:
     wiring = _peer_wiring()
     world = random_world((0, 0, 130, 90), 100, 3)

@@ -172,7 +172,8 @@ def test_free_start_next_to_an_obstacle(start, obstacle, path_output):
     world = World((0, 0, 40, 40), start, (30, 30), (obstacle,))
     assert world.points_free(np.array([start])).all()
     result = plan_pgpp(world, seed=0, path_output=path_output)
-    assert result.status is not PlanStatus.INVALID_PATH
+    # An open 40 x 40 world: solved, with a valid path that leaves the start's blocked cell.
+    assert result.status is PlanStatus.SOLVED and result.valid
     assert_sound(world, result, result.iterations)
 
 
@@ -182,7 +183,7 @@ def test_free_start_at_the_edge_of_non_integer_bounds():
     world = World((0, 0, 59.9, 40), (59.8, 5), (10, 10))
     assert world.points_free(np.array([world.start])).all()
     assert plan_pgpp(World((0, 0, 59.9, 40), (10, 10), (59.8, 5)), seed=0).solved
-    assert plan_pgpp(world, seed=0).status is not PlanStatus.INVALID_START
+    assert plan_pgpp(world, seed=0).status is PlanStatus.SOLVED
 
 
 # --- parameters ---------------------------------------------------------------------------

@@ -216,10 +216,25 @@ def test_dead_buds_are_logged_once(recorded) -> None:
 
 
 def test_bud_count_scalar_matches_the_plant(recorded) -> None:
+    """The live-bud series is the number of live buds drawn in each iteration, and every
+    bud is the seed or a branching, alive or logged dead: live + dead = 1 + branchings."""
     result, rows, _, _, _ = recorded
-    counts = [row["Scalars:scalars"][0] for _, row in sorted(rows["/scalars/buds"])]
-    assert counts[0] >= 1
-    assert max(counts) <= result.buds
+    counts = {it: row["Scalars:scalars"][0] for it, row in rows["/scalars/buds"]}
+    drawn = {it: len(row["Points2D:positions"] or []) for it, row in rows["/world/plant/buds"]}
+    assert sorted(counts) == list(range(1, result.iterations + 1))
+    assert counts == {it: float(drawn[it]) for it in counts}
+    dead = dict.fromkeys(counts, 0)
+    for it, row in rows["/world/plant/dead"]:
+        if it in dead:
+            dead[it] += len(row["Points2D:positions"] or [])
+    branched = dict.fromkeys(counts, 0)
+    for it, row in rows["/events"]:
+        branched[it] = branched.get(it, 0) + sum("branched" in t for t in row["TextLog:text"])
+    died = born = 0
+    for it in sorted(counts):
+        died, born = died + dead[it], born + branched[it]
+        assert counts[it] + died == 1 + born, it
+    assert 1 + born == result.buds
 
 
 def test_per_iteration_payload_follows_the_growth_not_the_plant() -> None:

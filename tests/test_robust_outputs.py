@@ -45,6 +45,7 @@ def consistent(out: Path) -> dict:
     return result
 
 
+@pytest.mark.matplotlib  # plan.png
 def test_a_failed_plan_removes_the_solved_runs_files(tmp_path: Path, capsys) -> None:
     out = tmp_path / "D"
     argv = ["plan", WORLD, "--seed", "1", "--out", str(out), "--rerun", str(out / "plan.rrd")]
@@ -184,6 +185,7 @@ def test_a_signal_at_any_time_of_the_start_ends_in_one_line(tmp_path: Path, plan
 
 
 @pytest.mark.slow
+@pytest.mark.matplotlib  # plan.png
 def test_two_runs_into_one_folder_leave_one_whole_run(tmp_path: Path) -> None:
     out = tmp_path / "D"
     for k in range(2):

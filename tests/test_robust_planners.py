@@ -203,12 +203,22 @@ def test_a_huge_threat_weight_ranks_penetrating_paths_last_without_a_warning(
         ("de", {"max_offset": 10**400}, "max_offset: must be a finite number > 0"),
         ("de", {"tol": 10**400}, "tol: must be a number in [0.0, 1.0]"),
         ("optimal", {"margin": 10**400}, "margin: must be a finite number > 0"),
-        ("ompl-rrtconnect", {"time_limit": 10**400}, "time_limit: must be a finite number"),
+        pytest.param(
+            "ompl-rrtconnect",
+            {"time_limit": 10**400},
+            "time_limit: must be a finite number",
+            marks=pytest.mark.ompl,
+        ),
         ("astar", {"cell_size": 10**400}, "cell_size: must be auto, unit or a finite number"),
         # Counts beyond arrays and OMPL's ints (numpy's ValueErrors, a TypeError).
         ("de", {"population": 2**63}, "population: must be an int <= 2147483647"),
         ("abc", {"n_waypoints": 10**400}, "n_waypoints: must be an int <= 2147483647, got 1000"),
-        ("ompl-bitstar", {"samples_per_batch": 2**63}, "samples_per_batch: must be an int <="),
+        pytest.param(
+            "ompl-bitstar",
+            {"samples_per_batch": 2**63},
+            "samples_per_batch: must be an int <=",
+            marks=pytest.mark.ompl,
+        ),
         ("de", {"population": 2000, "samples_per_segment": 100}, "threat samples a batch"),
         ("abc", {"colony": 10**6}, "threat samples a batch, more than 262,144"),
         # Floats at the edges: overflow warnings, scipy's own ValueError.
@@ -233,11 +243,14 @@ def test_planner_options_at_the_edges_are_refused(planner: str, options: dict, s
     assert len(str(info.value)) < 300  # a 400-digit value is shown cut
 
 
+@pytest.mark.ompl
 def test_ompl_takes_a_numpy_budget() -> None:
     """np.int64 reached OMPL's binding: RuntimeError std::bad_cast."""
     world = load_world("worlds/paper/circles-1.toml")
     result = get_planner("ompl-rrtconnect")(world, seed=1, max_iterations=np.int64(50))
-    assert result.status in (PlanStatus.SOLVED, PlanStatus.ITERATION_LIMIT)
+    # Seeded: solved within the budget, with a valid path.
+    assert result.status is PlanStatus.SOLVED and result.valid
+    assert 0 < result.iterations <= 50
 
 
 @pytest.mark.parametrize(
