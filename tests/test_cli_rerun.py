@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import psutil
 import pytest
+from net_helpers import TRIES, free_ports
 from rerun.chunk import RrdReader
 
 from pgpp_geo.cli import main
@@ -21,32 +20,37 @@ CIRCLES = str(ROOT / "worlds" / "paper" / "circles-1.toml")
 PGPP = "import sys; from pgpp_geo.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _serve(out: Path) -> tuple[subprocess.Popen, list[str], int, int]:
+    """``pgpp plan --rerun-serve`` on free ports, read up to the line that says it serves;
+    started again on other ports when one was taken before rerun bound it ("is in use")."""
+    for _ in range(TRIES):
+        grpc_port, web_port = free_ports(2)
+        command = [
+            sys.executable, "-c", PGPP, "plan", CIRCLES, "--seed", "1", "--out", str(out),
+            "--rerun", str(out / "plan.rrd"), "--rerun-serve", "--rerun-grpc-port",
+            str(grpc_port), "--rerun-web-port", str(web_port),
+        ]  # fmt: skip
+        process = subprocess.Popen(
+            command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+        )
+        lines: list[str] = []
+        while line := process.stderr.readline():  # '' once it ends without serving
+            lines.append(line)
+            if "rerun web viewer:" in line:
+                return process, lines, grpc_port, web_port
+            if "is in use" in line:
+                break
+        process.kill()
+        process.communicate()
+        assert any("is in use" in line for line in lines), lines
+    raise AssertionError(f"no free pair of ports in {TRIES} tries")
 
 
 @pytest.mark.matplotlib  # plan.png
 def test_serve_saves_everything_before_serving_and_stops_on_sigterm(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    grpc_port, web_port = free_port(), free_port()
-    command = [
-        sys.executable, "-c", PGPP, "plan", CIRCLES, "--seed", "1", "--out", str(out),
-        "--rerun", str(out / "plan.rrd"), "--rerun-serve", "--rerun-grpc-port", str(grpc_port),
-        "--rerun-web-port", str(web_port),
-    ]  # fmt: skip
-    process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
-    )
+    process, lines, grpc_port, web_port = _serve(out)
     try:
-        deadline = time.monotonic() + 120
-        lines = []
-        while not any("rerun web viewer:" in line for line in lines):
-            assert time.monotonic() < deadline, lines
-            line = process.stderr.readline()
-            assert line or process.poll() is None, lines
-            lines.append(line)
         # Serving now: the result and every --out file are already there, and said.
         for name in ("result.json", "path.csv", "path.json", "plan.png"):
             assert (out / name).is_file(), name

@@ -124,64 +124,109 @@ def _plan(out: Path, seed: int) -> subprocess.Popen:
     return _pgpp(argv)
 
 
+def _signal_when(process: subprocess.Popen, seen, sig: int) -> bool:
+    """Send ``sig`` to ``process`` as soon as ``seen()`` is true (polled); False when the
+    process ended first (nothing sent)."""
+    while process.poll() is None:
+        if seen():
+            process.send_signal(sig)
+            return True
+        time.sleep(0.001)
+    return False
+
+
+def _seed_of(out: Path) -> int | None:
+    try:
+        return json.loads((out / "result.json").read_text())["seed"]
+    except (OSError, ValueError, KeyError):  # not there yet, or caught mid-rename
+        return None
+
+
 @pytest.mark.slow
 def test_an_interrupted_plan_leaves_the_previous_run_or_the_new_one(tmp_path: Path) -> None:
-    """SIGINT and SIGTERM from the planning to the writing: exit 130 with one line and the
-    old run, or (after the commit) the new run; never a mix, never a torn recording."""
+    """SIGINT and SIGTERM at each stage from the planning to the writing, each sent when the
+    stage's file appears (not after a time): exit 130 with one line and the old run before
+    the commit; the new run once it is committed; never a mix, never a torn recording."""
     out = tmp_path / "D"
-    spans = []
-    for _ in range(2):  # the faster of two: a first run may pay a busy machine or cold caches
-        t0 = time.monotonic()
-        assert _plan(out, 1).wait() == 0
-        spans.append(time.monotonic() - t0)
-    span = min(spans)
+    assert _plan(out, 1).wait() == 0
     old = consistent(out)
+
+    def staging(name: str = ""):
+        return lambda: any(p.exists() for p in out.glob(f".pgpp-staging-*/{name}"))
+
+    stages = [
+        ("staging", staging(), True),  # the folder: the plan starts next
+        ("recording", lambda: any(out.glob(".plan.*.partial.rrd")), True),  # planning
+        ("writing", staging("path.csv"), False),  # the results being written
+        ("picture", staging("plan.png"), False),  # the last file before the commit
+        ("committed", lambda: _seed_of(out) == 2, False),  # the new run in place
+    ]
     seen = set()
-    # None: as soon as the run's staging folder appears (it plans next), whatever the
-    # machine's speed; then fractions of a whole run, from the imports to after the end.
-    for k, fraction in enumerate((None, 0.3, 0.5, 0.8, 0.95, 1.1)):
+    for k, (stage, reached, before_the_commit) in enumerate(stages):
         sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
         process = _plan(out, 2)
-        if fraction is None:
-            while process.poll() is None and not any(out.glob(".pgpp-staging-*")):
-                time.sleep(0.002)
-        else:
-            time.sleep(fraction * span)
-        process.send_signal(sig)
-        _, err = process.communicate(timeout=60)
+        sent = _signal_when(process, reached, sig)
+        _, err = process.communicate(timeout=120)
         now = consistent(out)
         if process.returncode == 130:
             assert len(err.strip().splitlines()) == 1, err
             assert err.startswith("pgpp: "), err
             assert "Traceback" not in err
         else:  # finished before the signal, or it came after the commit (then ignored)
-            assert process.returncode == 0, (process.returncode, err)
+            assert process.returncode == 0, (stage, process.returncode, err)
             assert "Traceback" not in err
         assert now["seed"] in (old["seed"], 2)
-        if fraction is None:
-            assert (process.returncode, now["seed"]) == (130, old["seed"]), err
+        if before_the_commit:
+            assert sent and (process.returncode, now["seed"]) == (130, old["seed"]), (stage, err)
+        if stage == "committed":
+            assert now["seed"] == 2, err
         seen.add(now["seed"])
+        if now["seed"] == 2:  # back to the old run for the next stage
+            assert _plan(out, 1).wait() == 0
+            assert consistent(out)["seed"] == old["seed"]
     assert seen == {old["seed"], 2}
 
 
+# The libraries a plan loads, in the order it loads them (numpy, shapely, fcl, matplotlib,
+# numpy's random and PGPP's kernel): a signal as each appears in the process's memory map
+# lands in that import, whatever the machine's speed.
+LOADS = [
+    "_multiarray_umath", "shapely/lib.", "fcl.cpython", "matplotlib/_c_internal_utils",
+    "ft2font", "_backend_agg", "numpy/random/_generator", "pgpp_grow",
+]  # fmt: skip
+
+
+def _loaded(process: subprocess.Popen, name: str):
+    def seen() -> bool:
+        try:
+            return name in Path(f"/proc/{process.pid}/maps").read_text()
+        except OSError:  # ended
+            return False
+
+    return seen
+
+
 @pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc/PID/maps")
 @pytest.mark.parametrize("planner", ["pgpp", "astar"])
 def test_a_signal_at_any_time_of_the_start_ends_in_one_line(tmp_path: Path, planner: str) -> None:
     """From pgpp's first line on (Python's own start, ~50 ms, is before it): the imports,
     numba's kernels loading and matplotlib's import used to print tracebacks, turn the
-    interrupt into an ImportError (exit 1), or swallow it (exit 0 after a traceback)."""
+    interrupt into an ImportError (exit 1), or swallow it (exit 0 after a traceback). Each
+    signal is sent as a library of the start appears in the process (not after a time)."""
     out = tmp_path / "D"
-    for k, delay in enumerate((0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.7, 2.2)):
+    sent = 0
+    for k, name in enumerate(LOADS):
         sig = (signal.SIGINT, signal.SIGTERM)[k % 2]
         process = _pgpp(["plan", WORLD, "--planner", planner, "--out", str(out)])
-        time.sleep(delay)
-        process.send_signal(sig)
-        _, err = process.communicate(timeout=60)
+        sent += _signal_when(process, _loaded(process, name), sig)
+        _, err = process.communicate(timeout=120)
         assert "Traceback" not in err and "Exception ignored" not in err, err
         if process.returncode == 130:
             assert len(err.strip().splitlines()) == 1 and err.startswith("pgpp: "), err
         else:
-            assert (process.returncode, err) == (0, ""), (delay, process.returncode, err)
+            assert (process.returncode, err) == (0, ""), (name, process.returncode, err)
+    assert sent >= 6  # astar loads no PGPP kernel; the rest are loaded by both
 
 
 @pytest.mark.slow

@@ -7,7 +7,6 @@ import csv
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -91,28 +90,32 @@ def test_local_cluster_gives_the_same_rows(sequential, tmp_path):
     assert json.loads((out / "sweep.json").read_text())["calls"][0]["workers"] == 2
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_a_scheduler_started_apart_gives_the_same_rows(sequential, tmp_path):
     from dask.distributed import Client
 
     import pgpp_geo
 
-    port = _free_port()
     bin_dir = Path(sys.executable).parent
     # The workers import the very pgpp_geo this test imports (not another install of it).
     env = {**os.environ, "PYTHONPATH": str(Path(pgpp_geo.__file__).resolve().parents[1])}
+    # Port 0: the scheduler binds a free port itself and writes its address to the file.
+    info = tmp_path / "scheduler.json"
     scheduler = subprocess.Popen(
-        [str(bin_dir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-         "--no-dashboard", "--dashboard-address", "127.0.0.1:0"],
+        [str(bin_dir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0",
+         "--scheduler-file", str(info), "--no-dashboard", "--dashboard-address",
+         "127.0.0.1:0"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
     )  # fmt: skip
+    address = None
+    while address is None:
+        assert scheduler.poll() is None, "the scheduler ended before writing its address"
+        try:
+            address = json.loads(info.read_text())["address"]
+        except (OSError, ValueError, KeyError):  # not written yet, or half written
+            time.sleep(0.01)
+    port = int(address.rsplit(":", 1)[1])
     workers = subprocess.Popen(
-        [str(bin_dir / "dask"), "worker", f"tcp://127.0.0.1:{port}", "--nworkers", "2",
+        [str(bin_dir / "dask"), "worker", "--scheduler-file", str(info), "--nworkers", "2",
          "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
     )  # fmt: skip
@@ -157,7 +160,14 @@ def test_killed_halfway_and_resumed_ends_with_every_run_once(sequential, tmp_pat
     finally:
         proc.wait(timeout=10)
     kept = len(read_runs(results))
-    assert 0 < kept < 100, f"the kill came at {kept} rows"
+    # What the kill left: whole rows, each run once and each the very row of the sequential
+    # sweep (a subset of it, whenever the kill came; the last may be torn, read_runs skips it).
+    complete = results.read_bytes().rsplit(b"\n", 1)[0] + b"\n"
+    whole = tmp_path / "whole.csv"
+    whole.write_bytes(complete)
+    left = _rows(whole)  # fails on a run done twice
+    reference = _rows(sequential)
+    assert len(left) == kept and all(left[key] == reference[key] for key in left)
     # A row torn by a kill mid-write is cut off on resume.
     with results.open("a", encoding="utf-8") as fh:
         fh.write("circles-1,pgpp,9,sol")
