@@ -8,7 +8,8 @@ arguments of ``plan`` and ``validate``, then runs ``world check``, ``world show`
 ``validate`` and ``plan`` (every paper planner, small budgets, sometimes ``--out``) on them
 in this process. Every case must end with exit code 0, 1 or 2 (argparse's usage errors are
 2), with no exception escaping ``main`` (a traceback), no file written outside ``--out``,
-no input file changed, and within a time bound.
+no input file changed, and within a work bound (collision checks counted, each plan's
+iterations within its budget).
 
 CI (``CI=true``, the derandomised "ci" profile of tests/conftest.py) runs 1,200
 generated cases here; ``FUZZ_SCALE=10`` runs ten times as many.
@@ -22,24 +23,28 @@ import io
 import json
 import math
 import os
-import time
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from tempfile import TemporaryDirectory
 from typing import Any
+from unittest import mock
 
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+import pgpp_geo.cli.plan as cli_plan
 from pgpp_geo.cli import main
+from pgpp_geo.collision import CollisionChecker
 
 ROOT = Path(__file__).resolve().parents[1]
 SCALE = int(os.environ.get("FUZZ_SCALE", "1"))
 LOG = os.environ.get("FUZZ_LOG")
-# Wall-clock bound of one command (a plan has budgets of a few iterations here); generous
-# for a loaded 2-core machine, far below a hang.
-COMMAND_SECONDS = 30.0
+# Work bound of one command, counted, not timed: the collision checks of every checker it
+# builds (CheckCounts: point checks, segment queries, broad-phase pairs, exact tests). A
+# plan here has budgets of a few iterations (checked too); the most seen in 2,500 commands
+# was 60 checks, a runaway search makes millions.
+COMMAND_CHECKS = 10_000
 SETTINGS = {
     "deadline": None,
     "suppress_health_check": [
@@ -329,17 +334,67 @@ def run(argv: list[str], allowed: tuple[int, ...] = (0, 1, 2)) -> tuple[int, str
                 if a.startswith(str(Path.cwd())) and Path(a).is_file():
                     log.write(Path(a).read_bytes()[:20000].decode("utf-8", "replace") + "\n")
     out, err = io.StringIO(), io.StringIO()
-    t0 = time.monotonic()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), counted() as work:
         try:
             code = main(argv)
         except SystemExit as exc:  # argparse: --help 0, a usage error 2
             code = exc.code if isinstance(exc.code, int) else 2
-    elapsed = time.monotonic() - t0
     assert code in allowed, (argv[:8], code, err.getvalue()[-2000:])
-    assert elapsed < COMMAND_SECONDS, (argv[:8], elapsed)
     assert "Traceback" not in err.getvalue(), (argv[:8], err.getvalue()[-2000:])
+    assert work.checks() <= COMMAND_CHECKS, (argv[:8], work.checks())
+    budget = _budget(argv)
+    for planner, result in work.plans:  # the optimum settles nodes; its graph is bounded
+        if budget is not None and planner != "optimal":
+            assert result.iterations <= budget, (argv[:8], result.iterations)
     return code, out.getvalue(), err.getvalue()
+
+
+@dataclass
+class Work:
+    """What one command did: the checkers it built and the plans it made."""
+
+    checkers: list[Any]
+    plans: list[tuple[str, Any]]
+
+    def checks(self) -> int:
+        return sum(c.counts.points + c.counts.segments + c.counts.pairs + c.counts.exact
+                   for c in self.checkers)  # fmt: skip
+
+
+@contextlib.contextmanager
+def counted():
+    """Count the command's work: every CollisionChecker it builds, every planner result."""
+    work = Work([], [])
+    build = CollisionChecker.__init__
+    lookup = cli_plan.get_planner
+
+    def init(self, *args, **kwargs) -> None:
+        build(self, *args, **kwargs)
+        work.checkers.append(self)
+
+    def get_planner(name: str):
+        planner = lookup(name)
+
+        def planned(*args, **kwargs):
+            result = planner(*args, **kwargs)
+            work.plans.append((name, result))
+            return result
+
+        return planned
+
+    with (
+        mock.patch.object(CollisionChecker, "__init__", init),
+        mock.patch.object(cli_plan, "get_planner", get_planner),
+    ):
+        yield work
+
+
+def _budget(argv: list[str]) -> int | None:
+    """The plan's --max-iterations when it is a valid budget (an int >= 1)."""
+    if "--max-iterations" not in argv:
+        return None
+    value = argv[argv.index("--max-iterations") + 1]
+    return int(value) if value.isdigit() and int(value) >= 1 else None
 
 
 class Sandbox:
