@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint guard
+.PHONY: demo test test-fast lint guard
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,11 @@ test: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
+
+# The fast tier, while developing: every test but those marked `slow` (fuzzing, signals,
+# sweeps, whole benchmarks), under 90 s on 2 cores. `make test` above runs them all.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
 
 # The benchmark guard (benchmarks/guard.py): work counters and time ratios of 23 checks
 # against benchmarks/guard_baseline.json; fails a change that makes a planner several times

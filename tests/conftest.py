@@ -10,6 +10,9 @@ variable ``CI`` exists, whatever its value, so a local run gets ``CI=""`` (which
 "ci" profile above unloaded) and ``FORCE_RERUN_ANALYTICS`` is removed.
 tests/test_docs_rerun.py checks that ``rerun`` says so.
 
+Two tiers: ``pytest -m "not slow"`` (``make test-fast``) leaves out the tests marked
+``slow``; ``make test`` runs everything.
+
 The extras: a test marked ``@pytest.mark.ompl`` (the OMPL peers, ``.[peers]``) or
 ``@pytest.mark.matplotlib`` (pictures, ``.[plot]``) is skipped, with the reason, where that
 package is not installed; each test needing one says so with the marker, not by failing.
@@ -41,6 +44,17 @@ def installed(module: str) -> bool:
         return importlib.util.find_spec(module) is not None
     except (ImportError, ValueError):  # a parent package missing, or a None in sys.modules
         return False
+
+
+# Whole modules of the slow tier, marked here (their files are another's to edit):
+# tests/test_sweep.py's 100-run sweep fixture and its Dask clusters.
+SLOW_MODULES = {"test_sweep.py"}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if item.path.name in SLOW_MODULES:
+            item.add_marker(pytest.mark.slow)
 
 
 def pytest_runtest_setup(item: pytest.Item) -> None:

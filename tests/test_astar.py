@@ -128,6 +128,7 @@ def walled_in_goal() -> World:
     return World((0, 0, 40, 40), (2, 2), (20, 20), walls)
 
 
+@pytest.mark.slow  # searches all the free space
 @pytest.mark.parametrize("plan", [plan_astar, plan_astar8])
 def test_walled_in_goal_is_no_path(plan) -> None:
     result = plan(walled_in_goal())

@@ -46,6 +46,7 @@ def _serve(out: Path) -> tuple[subprocess.Popen, list[str], int, int]:
     raise AssertionError(f"no free pair of ports in {TRIES} tries")
 
 
+@pytest.mark.slow  # a process and its servers
 @pytest.mark.matplotlib  # plan.png
 def test_serve_saves_everything_before_serving_and_stops_on_sigterm(tmp_path: Path) -> None:
     out = tmp_path / "out"

@@ -181,6 +181,7 @@ def check_bounds_exit(ref: Reference, a, b, p) -> None:
 # -- property tests ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # hypothesis, 200-250 worlds against shapely
 @settings(max_examples=250, deadline=None)
 @given(world=worlds, segs=segments)
 def test_validate_agrees_with_reference_per_segment(world, segs):
@@ -219,6 +220,7 @@ def test_validate_agrees_with_reference_per_segment(world, segs):
     assume(checked > 0)
 
 
+@pytest.mark.slow  # hypothesis, 200-250 worlds against shapely
 @settings(max_examples=200, deadline=None)
 @given(world=worlds, segs=segments)
 def test_segment_free_and_clearance_agree_with_reference(world, segs):

@@ -79,11 +79,13 @@ def snippets_ran(scratch: Path) -> Path:
     return scratch
 
 
+@pytest.mark.slow  # runs the page, renders the viewer
 def test_python_snippets_run(snippets_ran: Path) -> None:
     for name in ("run.rrd", "shot.rrd"):
         assert RrdReader(snippets_ran / name).recordings(), name
 
 
+@pytest.mark.slow  # runs the page, renders the viewer
 @pytest.mark.skipif(PROBLEM is not None, reason=f"cannot render headless here: {PROBLEM}")
 def test_screenshot_snippet_pictures_show_the_plan(snippets_ran: Path) -> None:
     mid, final = (picture(snippets_ran / name) for name in ("shot-20.png", "shot-final.png"))
@@ -109,6 +111,7 @@ def test_render_problem_names_what_is_missing(monkeypatch: pytest.MonkeyPatch) -
     assert "no rerun viewer executable" in view.render_problem()
 
 
+@pytest.mark.slow  # runs the page, renders the viewer
 def test_shell_lines_run(scratch: Path) -> None:
     lines = shell_lines()
     assert any(line.startswith(".venv/bin/pgpp plan") for line in lines)

@@ -30,12 +30,15 @@ from tempfile import TemporaryDirectory
 from typing import Any
 from unittest import mock
 
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import pgpp_geo.cli.plan as cli_plan
 from pgpp_geo.cli import main
 from pgpp_geo.collision import CollisionChecker
+
+pytestmark = pytest.mark.slow  # 1,200 commands: `make test` runs them, `make test-fast` not
 
 ROOT = Path(__file__).resolve().parents[1]
 SCALE = int(os.environ.get("FUZZ_SCALE", "1"))

@@ -21,6 +21,7 @@ def test_all_load(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["world", "check", *files]) == 0
 
 
+@pytest.mark.slow  # searches all the free space
 @pytest.mark.parametrize(
     ("planner", "statuses"),
     [

@@ -239,6 +239,7 @@ def test_random_worlds_against_sampled_bound(seed: int) -> None:
 PAPER = Path(__file__).resolve().parent.parent / "worlds" / "paper"
 
 
+@pytest.mark.slow  # every planner on every paper map
 @pytest.mark.parametrize(
     "name", ["circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination"]
 )

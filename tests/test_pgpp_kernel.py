@@ -48,6 +48,7 @@ def whole_grid_plant(raster: Raster, plant_cells: np.ndarray) -> Plant:
     return plant
 
 
+@pytest.mark.slow  # the reference light model
 @pytest.mark.parametrize("weighting", ["area", "count"])
 @pytest.mark.parametrize("seed", range(6))
 def test_compiled_light_equals_the_numpy_reference(seed: int, weighting: str) -> None:
@@ -74,6 +75,7 @@ def test_compiled_light_equals_the_numpy_reference(seed: int, weighting: str) ->
             assert field.best in top and len(top) > 1
 
 
+@pytest.mark.slow  # the reference light model
 @pytest.mark.parametrize("offset", [0.0, 1e5])
 def test_compiled_light_equals_the_reference_in_clutter_far_from_the_origin(offset: float) -> None:
     # Many small circles and rotated rectangles, also far from the origin: the kernel's

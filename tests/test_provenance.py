@@ -126,8 +126,11 @@ def test_bench_world_names_never_write_outside_out_nor_over_its_files(tmp_path):
     with (out / "runs.csv").open(newline="") as fh:
         assert [r["world"] for r in csv.DictReader(fh)] == names  # runs.csv kept whole
     assert (out / "report.md").read_text().startswith("# Benchmark")
-    assert {"x.md", "abs_y.md", "world-runs.md", "world-report.md", "sub_dir.md",
-            "world-table7.md"} <= {p.name for p in out.iterdir()}  # fmt: skip
+    tables = {p.name for p in out.iterdir()}
+    assert {"x.md", "world-runs.md", "world-report.md", "sub_dir.md",
+            "world-table7.md"} <= tables  # fmt: skip
+    # The absolute name (a folder of tmp_path, never a system path) in one flat name.
+    assert len([t for t in tables if t.endswith("_abs_y.md") and "/" not in t]) == 1
 
 
 def test_bench_unwritable_out_is_found_before_planning(tmp_path, capsys, monkeypatch):

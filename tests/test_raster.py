@@ -262,6 +262,7 @@ def _tile_by_tile(raster: Raster) -> np.ndarray:
     return np.block(rows)[:nx, :ny]
 
 
+@pytest.mark.slow  # large rasters twice
 @pytest.mark.parametrize("budget", [None, 3000])
 @pytest.mark.parametrize("mode", ["conservative", "center"])
 @pytest.mark.parametrize("seed", range(4))

@@ -82,6 +82,7 @@ def test_astar_on_a_huge_world_ends_fast(plan) -> None:
     assert result.iterations <= cells
 
 
+@pytest.mark.slow  # searches all the free space
 def test_no_path_says_what_was_searched() -> None:
     walled = World(
         (0, 0, 20, 20),

@@ -13,6 +13,7 @@ import math
 from fractions import Fraction
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -114,6 +115,7 @@ def cases(draw: st.DrawFn):
     return world, np.array([a, b]), size
 
 
+@pytest.mark.slow  # exact-Fraction reference
 @settings(max_examples=400, deadline=None)
 @given(case=cases())
 def test_validate_agrees_with_exact_geometry_down_to_1e9_of_the_world(case) -> None:

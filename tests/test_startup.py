@@ -69,6 +69,7 @@ def test_version_and_help_load_no_library_and_no_command() -> None:
         assert not [m for m in modules if m.startswith("pgpp_geo.cli.")], (argv, sorted(modules))
 
 
+@pytest.mark.slow  # a process per command
 @pytest.mark.parametrize(
     "argvs",
     [

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -48,6 +49,7 @@ worlds = st.lists(st.one_of(circles, rectangles), max_size=25).map(
 )
 
 
+@pytest.mark.slow  # hypothesis, 200 worlds
 @settings(max_examples=200, deadline=None)
 @given(world=worlds, extra=st.lists(st.tuples(coord, coord), max_size=40), seed=st.integers(0, 99))
 def test_indexed_points_agree_with_brute_force(world, extra, seed) -> None:

@@ -97,6 +97,7 @@ def test_proved_path_is_a_true_free_path() -> None:
     assert validate_path(world, path).valid
 
 
+@pytest.mark.slow  # searches all the free space
 def test_walled_in_goal_raises_a_clear_error() -> None:
     gx, gy = 125, 85
     wall = (
