@@ -73,13 +73,14 @@ def test_the_path_is_a_parent_chain_of_grown_cells(plan) -> None:
     np.testing.assert_array_equal(path[0], world.start)
     np.testing.assert_array_equal(path[-1], world.goal)
     origin = np.array(world.bounds[:2])
-    chain = path if np.allclose(path[-2], world.goal) else path[:-1]  # the goal if appended
+    grown = {tuple(p) for strip in result.explored for p in np.asarray(strip).reshape(-1, 2)}
+    # The goal closes the path; it is not a cell of the chain unless the plant grew it.
+    chain = path if tuple(path[-1]) in grown else path[:-1]
     cells = (chain - origin) / h
     np.testing.assert_array_equal(cells, np.round(cells))  # cell centres, exactly
     steps = np.abs(np.diff(cells, axis=0))
     assert (steps.max(axis=1) == 1).all(), "not a chain of neighbours"
     assert math.dist(chain[-1], world.goal) <= params.reach_tolerance(h)
-    grown = {tuple(p) for strip in result.explored for p in np.asarray(strip).reshape(-1, 2)}
     assert {tuple(p) for p in chain} <= grown, "a cell the plant never grew"
     assert result.extra["plant_cells"] >= len(chain)
 
