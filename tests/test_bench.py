@@ -45,6 +45,7 @@ def _read(path):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_tables_have_a_row_per_planner_and_runs_per_seed(bench):
     result, _ = bench
     assert result.worlds == ["circles-2", "rectangles-1"]
@@ -61,6 +62,7 @@ def test_tables_have_a_row_per_planner_and_runs_per_seed(bench):
     assert {r.seed for r in result.runs if r.planner != "pgpp"} == {None}
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_valid_column_is_each_runs_fcl_verdict(bench):
     result, _ = bench
     for name in ("circles-2", "rectangles-1"):
@@ -77,6 +79,7 @@ def test_valid_column_is_each_runs_fcl_verdict(bench):
             assert result.summary(name, planner).valid_runs == sum(verdicts)
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_optimum_is_below_every_valid_length(bench):
     result, _ = bench
     for r in result.runs:
@@ -88,6 +91,7 @@ def test_optimum_is_below_every_valid_length(bench):
     assert result.summary("circles-2", "optimal").gap == pytest.approx(0, abs=1e-5)
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_files_exist_and_csvs_parse_back(bench):
     result, out = bench
     for name in ("runs.csv", "report.md", "table7.md", "table7.csv", "table8.md", "table8.csv"):
@@ -136,6 +140,7 @@ def test_files_exist_and_csvs_parse_back(bench):
     assert ratios["pgpp"] == 1.0
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_summary_tables_count_valid_runs(bench):
     result, _ = bench
     table7 = result.table7()

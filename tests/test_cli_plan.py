@@ -92,6 +92,7 @@ def test_start_inside_an_obstacle_is_a_status_not_a_traceback(
     assert json.loads(capsys.readouterr().out)["status"] == "invalid_start"
 
 
+@pytest.mark.slow  # searches all the free space
 def test_walled_in_goal_ends_with_a_status(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
     walls = "".join(
         f'\n[[obstacles]]\ntype = "rectangle"\ncenter = [{x}, {y}]\nsize = [{w}, {h}]\n'

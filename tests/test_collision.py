@@ -239,6 +239,7 @@ def test_segment_free_and_clearance_agree_with_reference(world, segs):
             assert math.isinf(clear)
 
 
+@pytest.mark.slow  # hypothesis against shapely
 @settings(max_examples=300, deadline=None)
 @given(world=worlds, a=points, b=points)
 def test_single_segment_verdict(world, a, b):

@@ -131,6 +131,7 @@ def test_box_local_and_pair_local_agree_to_rounding() -> None:
 # -- segment entry ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # hypothesis against shapely
 @settings(max_examples=400, deadline=None)
 @given(c=circles(), seg=segments(), pad_=pad)
 def test_circle_entry_against_shapely(c: Circle, seg, pad_: float) -> None:
@@ -151,6 +152,7 @@ def test_circle_entry_against_shapely(c: Circle, seg, pad_: float) -> None:
             assert line(a, a + max(0.0, t - 1e-6) * d).distance(shapely.Point(c.center)) > r - FAR
 
 
+@pytest.mark.slow  # hypothesis against shapely
 @settings(max_examples=400, deadline=None)
 @given(rect=rectangles(), seg=segments(), pad_=pad)
 def test_rectangle_entry_against_shapely(rect: Rectangle, seg, pad_: float) -> None:
@@ -252,6 +254,7 @@ def gaps_of(shapes: list[Circle | Rectangle], starts: np.ndarray, ends: np.ndarr
     )
 
 
+@pytest.mark.slow  # hypothesis against shapely
 @settings(max_examples=150, deadline=None)
 @given(
     shapes=st.lists(st.one_of(circles(), rectangles()), min_size=1, max_size=5),
@@ -302,6 +305,7 @@ def test_box_slack_is_relative_and_never_zero() -> None:
     assert box_slack() > 0 and box_slack(0.0) > 0
 
 
+@pytest.mark.slow  # hypothesis against shapely
 @settings(max_examples=300, deadline=None)
 @given(
     shapes=st.lists(st.one_of(circles(), rectangles()), min_size=1, max_size=6), x=coord, y=coord

@@ -105,6 +105,7 @@ def test_compiled_light_equals_the_reference_in_clutter_far_from_the_origin(offs
         assert alpha[k] == field.alpha
 
 
+@pytest.mark.slow  # the reference light model
 def test_exact_shadows_differ_from_polygons_only_at_their_edges() -> None:
     # The exact disk and circle against shapely's 64-segment arc and 256-gon: over every
     # free cell of circles-1 as a bud, few shaded cells differ (46 of 1.38e6 measured).
@@ -140,6 +141,7 @@ def reference_division(occupied, plant_cells, start, end, vector, reach, slide, 
     return divide(start, end, vector, free, diagonal_ok, lambda i, j: (i, j) in reach, slide)
 
 
+@pytest.mark.slow  # the reference division, 64 cases
 @settings(max_examples=150, deadline=None)
 @given(
     seed=st.integers(0, 2**32 - 1),

@@ -133,6 +133,7 @@ def test_goal_outside_bounds():
     assert plan_pgpp(world, seed=0).status is PlanStatus.INVALID_GOAL
 
 
+@pytest.mark.slow  # searches all the free space
 def test_walled_in_goal_fails_in_bounded_time():
     ring = (
         Rectangle((40, 31), (14, 1)),

@@ -237,6 +237,7 @@ def test_bud_count_scalar_matches_the_plant(recorded) -> None:
     assert 1 + born == result.buds
 
 
+@pytest.mark.slow  # plans recorded in full
 def test_per_iteration_payload_follows_the_growth_not_the_plant() -> None:
     """What an iteration logs is bounded by what grew in it: the recording is linear in the
     plant's growth. 120 iterations on a 400 x 400 world, unit cells."""
@@ -294,6 +295,7 @@ def _recorded_plan(limit: int) -> tuple[object, MemoryRecorder]:
     return result, recorder
 
 
+@pytest.mark.slow  # plans recorded in full
 def test_overlays_are_drawn_for_the_buds_nearest_the_light() -> None:
     full_result, full = _recorded_plan(0)
     result, bounded = _recorded_plan(8)
@@ -327,6 +329,7 @@ def test_overlays_are_drawn_for_the_buds_nearest_the_light() -> None:
     ]
 
 
+@pytest.mark.slow  # plans recorded in full
 def test_latest_at_shows_every_live_bud_while_overlays_are_bounded(tmp_path: Path) -> None:
     """In the file: at every iteration the buds' latest row holds every live bud, each at a
     cell of the plant drawn up to then, and at most DEFAULT_OVERLAY_LIMIT sector outlines."""

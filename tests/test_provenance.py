@@ -106,6 +106,7 @@ def test_bench_rows_carry_the_provenance(tmp_path):
     assert {r["seed"] for r in pgpp} == {"0", "1"}
 
 
+@pytest.mark.slow  # a benchmark of six worlds
 def test_bench_world_names_never_write_outside_out_nor_over_its_files(tmp_path):
     worlds = tmp_path / "w"
     worlds.mkdir()
@@ -156,6 +157,7 @@ def test_packaged_worlds_version_and_module_entry(tmp_path):
     assert done.returncode == 0 and done.stdout.strip() == f"pgpp {pgpp_geo.__version__}"
 
 
+@pytest.mark.slow  # generates and proves worlds
 def test_world_random_writes_checked_solvable_worlds(tmp_path, capsys):
     folder = tmp_path / "fam"
     assert main(["world", "random", str(folder), "--size", "80x60", "--obstacles", "8",

@@ -123,6 +123,7 @@ def test_coverage_near_target(coverage: float) -> None:
     assert covered_fraction(world) == pytest.approx(coverage, abs=0.02)
 
 
+@pytest.mark.slow  # the largest world
 def test_largest_world_is_cheap_in_memory() -> None:
     tracemalloc.start()
     world = scale_world("random-10000-n2000", seed=0)
