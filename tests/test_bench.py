@@ -45,6 +45,7 @@ def _read(path):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_tables_have_a_row_per_planner_and_runs_per_seed(bench):
     result, _ = bench
     assert result.worlds == ["circles-2", "rectangles-1"]
@@ -61,6 +62,7 @@ def test_tables_have_a_row_per_planner_and_runs_per_seed(bench):
     assert {r.seed for r in result.runs if r.planner != "pgpp"} == {None}
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_valid_column_is_each_runs_fcl_verdict(bench):
     result, _ = bench
     for name in ("circles-2", "rectangles-1"):
@@ -77,6 +79,7 @@ def test_valid_column_is_each_runs_fcl_verdict(bench):
             assert result.summary(name, planner).valid_runs == sum(verdicts)
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_optimum_is_below_every_valid_length(bench):
     result, _ = bench
     for r in result.runs:
@@ -88,6 +91,7 @@ def test_optimum_is_below_every_valid_length(bench):
     assert result.summary("circles-2", "optimal").gap == pytest.approx(0, abs=1e-5)
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_files_exist_and_csvs_parse_back(bench):
     result, out = bench
     for name in ("runs.csv", "report.md", "table7.md", "table7.csv", "table8.md", "table8.csv"):
@@ -136,6 +140,7 @@ def test_files_exist_and_csvs_parse_back(bench):
     assert ratios["pgpp"] == 1.0
 
 
+@pytest.mark.slow  # the benchmark fixture (3 planners, 2 worlds, 2 seeds)
 def test_summary_tables_count_valid_runs(bench):
     result, _ = bench
     table7 = result.table7()
@@ -267,8 +272,8 @@ def test_peers_are_registered():
 
 @pytest.mark.parametrize("name", PEERS)
 @pytest.mark.parametrize("world_name", ["circles-1", "combination"])
+@pytest.mark.ompl
 def test_peer_paths_pass_the_fcl_check(name, world_name):
-    pytest.importorskip("ompl")
     world = load_world(WORLDS[world_name])
     result = get_planner(name)(world, seed=3, max_iterations=2000, time_limit=2.0)
     assert result.status in ENDED
@@ -285,12 +290,12 @@ def shortest_path_length(world):
     return shortest_path(world)[1]
 
 
+@pytest.mark.ompl
 def test_rrtconnect_on_a_thousand_obstacles():
     """The peers' point and segment checks scale: RRTConnect + simplify on a 1000 x 1000
     world of 1000 random circles and rotated rectangles finds a valid path. A generous
     budget, so the test does not time anything (benchmarks/bench_checks.py does: 0.1-0.4 s
     within the default 1 s; the loop over every obstacle solved nothing in 10 s)."""
-    pytest.importorskip("ompl")
     from pgpp_geo import Circle, Rectangle, World
     from pgpp_geo.collision import checker_for
 
@@ -313,10 +318,10 @@ def test_rrtconnect_on_a_thousand_obstacles():
 
 
 @pytest.mark.parametrize("name", PEERS)
+@pytest.mark.ompl
 def test_peers_same_seed_same_path(name):
     # OMPL reseeds its global generator per plan: reproducible in one process. BIT* only
     # under an iteration budget (a time budget stops after however many iterations fit).
-    pytest.importorskip("ompl")
     world = load_world(WORLDS["rectangles-1"])
     plan = get_planner(name)
     a, b = (plan(world, seed=7, max_iterations=1500, time_limit=5.0) for _ in range(2))
@@ -328,8 +333,8 @@ def test_peers_same_seed_same_path(name):
     assert not np.array_equal(a.path, c.path)
 
 
+@pytest.mark.ompl
 def test_peer_budget_and_endpoints():
-    pytest.importorskip("ompl")
     world = load_world(WORLDS["combination"])
     tiny = get_planner("ompl-bitstar")(world, seed=1, max_iterations=1)
     assert tiny.status is PlanStatus.ITERATION_LIMIT and len(tiny.path) == 0
@@ -365,4 +370,5 @@ def test_bench_preset_labels_pgpp_in_every_table(tmp_path) -> None:
     assert "| pgpp | extended |" in (out / "circles-2.md").read_text()
     assert "| pgpp [extended] |" in (out / "table7.md").read_text()
     assert "| pgpp [extended] |" in (out / "table8.md").read_text()
-    assert main(["bench", world, "--planners", "astar8", "--preset", "paper", "--quiet"]) == 2
+    refused = ["bench", world, "--planners", "astar8", "--preset", "paper", "--quiet"]
+    assert main([*refused, "--out", str(tmp_path / "refused")]) == 2

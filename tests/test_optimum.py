@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import heapq
 import math
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from geometry_oracle import circumscribed, connected, free_space, inscribed, margin_of
 
 from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
@@ -128,11 +128,11 @@ def walled_in_goal() -> World:
 
 
 def test_walled_in_goal_has_no_path() -> None:
-    t0 = time.perf_counter()
     result = plan_optimal(walled_in_goal())
     assert result.status is PlanStatus.NO_PATH
     assert len(result.path) == 0
-    assert time.perf_counter() - t0 < 5
+    # Dijkstra over the visibility graph settles each node once at most, then stops.
+    assert 0 < result.iterations <= result.extra["nodes"]
     assert shortest_path(walled_in_goal()) == (None, math.inf)
 
 
@@ -218,7 +218,16 @@ def test_random_worlds_against_sampled_bound(seed: int) -> None:
     world = random_world(rng)
     bound = sampled_bound(world, rng)
     result = plan_optimal(world)
-    if math.isinf(bound) and result.status is PlanStatus.NO_PATH:
+    # Whether a path exists, from the free space's components (shapely, tests/geometry_oracle):
+    # start and goal apart around inscribed polygons means none, together around
+    # circumscribed ones means one (the obstacles overlap or stand 2 apart: never between).
+    inside = free_space(world, [inscribed(o) for o in world.obstacles])
+    outside = free_space(world, [circumscribed(o, 2 * margin_of(world)) for o in world.obstacles])
+    solvable = connected(world, inside)
+    assert solvable == connected(world, outside)
+    if not solvable:
+        assert math.isinf(bound)  # no sampled path either
+        assert result.status is PlanStatus.NO_PATH, result.status
         return
     assert result.status is PlanStatus.SOLVED, result.validation
     assert result.extra["exact_length"] <= bound + 1e-6
@@ -230,6 +239,7 @@ def test_random_worlds_against_sampled_bound(seed: int) -> None:
 PAPER = Path(__file__).resolve().parent.parent / "worlds" / "paper"
 
 
+@pytest.mark.slow  # every planner on every paper map
 @pytest.mark.parametrize(
     "name", ["circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination"]
 )

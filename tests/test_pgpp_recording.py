@@ -219,12 +219,28 @@ def test_dead_buds_are_logged_once(recorded) -> None:
 
 
 def test_bud_count_scalar_matches_the_plant(recorded) -> None:
+    """The live-bud series is the number of live buds drawn in each iteration, and every
+    bud is the seed or a branching, alive or logged dead: live + dead = 1 + branchings."""
     result, rows, _, _, _ = recorded
-    counts = [row["Scalars:scalars"][0] for _, row in sorted(rows["/scalars/buds"])]
-    assert counts[0] >= 1
-    assert max(counts) <= result.buds
+    counts = {it: row["Scalars:scalars"][0] for it, row in rows["/scalars/buds"]}
+    drawn = {it: len(row["Points2D:positions"] or []) for it, row in rows["/world/plant/buds"]}
+    assert sorted(counts) == list(range(1, result.iterations + 1))
+    assert counts == {it: float(drawn[it]) for it in counts}
+    dead = dict.fromkeys(counts, 0)
+    for it, row in rows["/world/plant/dead"]:
+        if it in dead:
+            dead[it] += len(row["Points2D:positions"] or [])
+    branched = dict.fromkeys(counts, 0)
+    for it, row in rows["/events"]:
+        branched[it] = branched.get(it, 0) + sum("branched" in t for t in row["TextLog:text"])
+    died = born = 0
+    for it in sorted(counts):
+        died, born = died + dead[it], born + branched[it]
+        assert counts[it] + died == 1 + born, it
+    assert 1 + born == result.buds
 
 
+@pytest.mark.slow  # plans recorded in full
 def test_per_iteration_payload_follows_the_growth_not_the_plant() -> None:
     """What an iteration logs is bounded by what grew in it: the recording is linear in the
     plant's growth. 120 iterations on a 400 x 400 world, unit cells."""
@@ -282,6 +298,7 @@ def _recorded_plan(limit: int) -> tuple[object, MemoryRecorder]:
     return result, recorder
 
 
+@pytest.mark.slow  # plans recorded in full
 def test_overlays_are_drawn_for_the_clusters_nearest_the_light() -> None:
     """One overlay per cluster of nearby buds; the bound keeps the clusters nearest the light."""
     full_result, full = _recorded_plan(0)
@@ -329,6 +346,7 @@ def test_overlays_are_drawn_for_the_clusters_nearest_the_light() -> None:
     ]
 
 
+@pytest.mark.slow  # plans recorded in full
 def test_latest_at_shows_every_live_bud_while_overlays_are_bounded(tmp_path: Path) -> None:
     """In the file: at every iteration the buds' latest row holds every live bud, each at a
     cell of the plant drawn up to then, and at most DEFAULT_OVERLAY_LIMIT sector outlines."""

@@ -106,10 +106,11 @@ def test_bench_rows_carry_the_provenance(tmp_path):
     assert {r["seed"] for r in pgpp} == {"0", "1"}
 
 
+@pytest.mark.slow  # a benchmark of six worlds
 def test_bench_world_names_never_write_outside_out_nor_over_its_files(tmp_path):
     worlds = tmp_path / "w"
     worlds.mkdir()
-    names = ["../../x", "/abs/y", "runs", "report", "sub/dir", "table7"]
+    names = ["../../x", str(tmp_path / "abs" / "y"), "runs", "report", "sub/dir", "table7"]
     files = []
     for k, name in enumerate(names):
         f = worlds / f"w{k}.toml"
@@ -126,8 +127,11 @@ def test_bench_world_names_never_write_outside_out_nor_over_its_files(tmp_path):
     with (out / "runs.csv").open(newline="") as fh:
         assert [r["world"] for r in csv.DictReader(fh)] == names  # runs.csv kept whole
     assert (out / "report.md").read_text().startswith("# Benchmark")
-    assert {"x.md", "abs_y.md", "world-runs.md", "world-report.md", "sub_dir.md",
-            "world-table7.md"} <= {p.name for p in out.iterdir()}  # fmt: skip
+    tables = {p.name for p in out.iterdir()}
+    assert {"x.md", "world-runs.md", "world-report.md", "sub_dir.md",
+            "world-table7.md"} <= tables  # fmt: skip
+    # The absolute name (a folder of tmp_path, never a system path) in one flat name.
+    assert len([t for t in tables if t.endswith("_abs_y.md") and "/" not in t]) == 1
 
 
 def test_bench_unwritable_out_is_found_before_planning(tmp_path, capsys, monkeypatch):
@@ -153,6 +157,7 @@ def test_packaged_worlds_version_and_module_entry(tmp_path):
     assert done.returncode == 0 and done.stdout.strip() == f"pgpp {pgpp_geo.__version__}"
 
 
+@pytest.mark.slow  # generates and proves worlds
 def test_world_random_writes_checked_solvable_worlds(tmp_path, capsys):
     folder = tmp_path / "fam"
     assert main(["world", "random", str(folder), "--size", "80x60", "--obstacles", "8",

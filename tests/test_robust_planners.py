@@ -6,8 +6,6 @@ whose objective cost grew with every obstacle, ``max_iterations`` checks.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -73,13 +71,18 @@ def test_astar_on_a_tiny_world_finds_the_detour(plan) -> None:
 
 @pytest.mark.parametrize("plan", [plan_astar, plan_astar8])
 def test_astar_on_a_huge_world_ends_fast(plan) -> None:
-    """A 1e6-wide world on a unit grid (1e12 cells) ran without end."""
-    t0 = time.monotonic()
-    result = plan(scaled(load_world(PAPER), 1e6 / 130))
-    assert time.monotonic() - t0 < 20
+    """A 1e6-wide world on a unit grid (1e12 cells) ran without end: the grid follows the
+    world's scale, so the search is the size of the 130-wide map's (~1e4 cells)."""
+    world = scaled(load_world(PAPER), 1e6 / 130)
+    result = plan(world)
     assert result.solved
+    xmin, ymin, xmax, ymax = world.bounds
+    cells = (xmax - xmin) * (ymax - ymin) / result.extra["cell_size"] ** 2
+    assert cells <= 4 * 130 * 90
+    assert result.iterations <= cells
 
 
+@pytest.mark.slow  # searches all the free space
 def test_no_path_says_what_was_searched() -> None:
     walled = World(
         (0, 0, 20, 20),
@@ -117,7 +120,7 @@ def test_optimal_checks_max_iterations_like_the_others(bad) -> None:
             get_planner(name)(world, max_iterations=bad)
 
 
-def test_the_waypoint_objective_is_indexed_for_many_obstacles() -> None:
+def test_the_waypoint_objective_is_indexed_for_many_obstacles(monkeypatch) -> None:
     """DE at 2,000 obstacles: 640 ms a generation over every obstacle; now the same costs
     from each sample's candidates, in a fraction of the time."""
     world = random_world((0, 0, 1000, 1000), 2000, seed=1)
@@ -129,9 +132,13 @@ def test_the_waypoint_objective_is_indexed_for_many_obstacles() -> None:
     dense = problem.evaluate(y)
     for a, b in zip(indexed, dense, strict=True):
         np.testing.assert_allclose(a, b, rtol=1e-12)
-    t0 = time.monotonic()
+
+    # The planner's own problem takes the indexed costs: the dense ones are never asked for.
+    def dense(*args, **kwargs):
+        raise AssertionError("the dense depth at 2,000 obstacles")
+
+    monkeypatch.setattr(WaypointProblem, "_dense_depth", dense)
     result = get_planner("de")(world, seed=1, max_iterations=20)
-    assert time.monotonic() - t0 < 10
     assert result.iterations == 20
 
 
@@ -197,12 +204,22 @@ def test_a_huge_threat_weight_ranks_penetrating_paths_last_without_a_warning(
         ("de", {"max_offset": 10**400}, "max_offset: must be a finite number > 0"),
         ("de", {"tol": 10**400}, "tol: must be a number in [0.0, 1.0]"),
         ("optimal", {"margin": 10**400}, "margin: must be a finite number > 0"),
-        ("ompl-rrtconnect", {"time_limit": 10**400}, "time_limit: must be a finite number"),
+        pytest.param(
+            "ompl-rrtconnect",
+            {"time_limit": 10**400},
+            "time_limit: must be a finite number",
+            marks=pytest.mark.ompl,
+        ),
         ("astar", {"cell_size": 10**400}, "cell_size: must be auto, unit or a finite number"),
         # Counts beyond arrays and OMPL's ints (numpy's ValueErrors, a TypeError).
         ("de", {"population": 2**63}, "population: must be an int <= 2147483647"),
         ("abc", {"n_waypoints": 10**400}, "n_waypoints: must be an int <= 2147483647, got 1000"),
-        ("ompl-bitstar", {"samples_per_batch": 2**63}, "samples_per_batch: must be an int <="),
+        pytest.param(
+            "ompl-bitstar",
+            {"samples_per_batch": 2**63},
+            "samples_per_batch: must be an int <=",
+            marks=pytest.mark.ompl,
+        ),
         ("de", {"population": 2000, "samples_per_segment": 100}, "threat samples a batch"),
         ("abc", {"colony": 10**6}, "threat samples a batch, more than 262,144"),
         # Floats at the edges: overflow warnings, scipy's own ValueError.
@@ -227,11 +244,14 @@ def test_planner_options_at_the_edges_are_refused(planner: str, options: dict, s
     assert len(str(info.value)) < 300  # a 400-digit value is shown cut
 
 
+@pytest.mark.ompl
 def test_ompl_takes_a_numpy_budget() -> None:
     """np.int64 reached OMPL's binding: RuntimeError std::bad_cast."""
     world = load_world("worlds/paper/circles-1.toml")
     result = get_planner("ompl-rrtconnect")(world, seed=1, max_iterations=np.int64(50))
-    assert result.status in (PlanStatus.SOLVED, PlanStatus.ITERATION_LIMIT)
+    # Seeded: solved within the budget, with a valid path.
+    assert result.status is PlanStatus.SOLVED and result.valid
+    assert 0 < result.iterations <= 50
 
 
 @pytest.mark.parametrize(

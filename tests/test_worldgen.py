@@ -97,6 +97,7 @@ def test_proved_path_is_a_true_free_path() -> None:
     assert validate_path(world, path).valid
 
 
+@pytest.mark.slow  # searches all the free space
 def test_walled_in_goal_raises_a_clear_error() -> None:
     gx, gy = 125, 85
     wall = (
@@ -122,6 +123,7 @@ def test_coverage_near_target(coverage: float) -> None:
     assert covered_fraction(world) == pytest.approx(coverage, abs=0.02)
 
 
+@pytest.mark.slow  # the largest world
 def test_largest_world_is_cheap_in_memory() -> None:
     tracemalloc.start()
     world = scale_world("random-10000-n2000", seed=0)
