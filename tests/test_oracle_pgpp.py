@@ -2,7 +2,7 @@
 
 On the paper's maps and a few seeds, with the paper's cell chain as the output
 (``path_output="cells"``, no shortcut) and every bud recorded (``MemoryRecorder`` with no
-overlay limit):
+overlay limit, no clusters):
 
 - the path is a parent chain: the start, then cells each a neighbour (8-connected) of the
   one before, every one a cell the plant grew (in ``explored``), the last within the reach
@@ -26,7 +26,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.pgpp import plan_pgpp
+from pgpp_geo.pgpp import plan_pgpp, record
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.recording import MemoryRecorder
 from pgpp_geo.result import PlanStatus
@@ -62,7 +62,11 @@ def plan(request):
     world = load_world(f"worlds/paper/{name}.toml")
     params = PGPPParams.preset("paper", cell_size=1.0)
     recorder = MemoryRecorder(overlay_limit=0)
-    result = plan_pgpp(world, seed=seed, params=params, recorder=recorder)
+    # Every growing bud drawn: no cluster of nearby buds shares one overlay (the viewer's
+    # readability, docs/rerun.md), so each bud's vectors are in the recording.
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(record, "_CLUSTER", 0.0)
+        result = plan_pgpp(world, seed=seed, params=params, recorder=recorder)
     return world, params, result, recorder
 
 
