@@ -1207,7 +1207,7 @@ class LightKernel:
         if fparams is None:
             fparams = fparams_for(params, world, raster.cell_size, np.zeros(2), 0.0)
         self.fparams = fparams
-        self._box: tuple[int, ...] = ()
+        self._box: tuple[int, int, int, int] | None = None
         self._inputs: tuple = ()
 
     def light_inputs(self, plant: Plant) -> tuple:
@@ -1215,7 +1215,8 @@ class LightKernel:
 
         The obstacles are bucketed anew only when the window has grown.
         """
-        box = (*plant.window0.tolist(), *(plant.window0 + plant.occupied.shape).tolist())
+        (r0, c0), (r1, c1) = plant.window0.tolist(), (plant.window0 + plant.occupied.shape).tolist()
+        box = (int(r0), int(c0), int(r1), int(c1))
         if box != self._box:
             o = self.obstacles
             bucket_origin, shape, start, items = o.buckets(
