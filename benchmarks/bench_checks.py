@@ -39,7 +39,7 @@ from collections.abc import Callable
 import numpy as np
 
 from pgpp_geo import Circle, Rectangle, World
-from pgpp_geo.collision import CollisionChecker, PathValidation, checker_for
+from pgpp_geo.geometry.collision import CollisionChecker, PathValidation, checker_for
 
 
 def random_world(n: int, size: float = 1000.0, seed: int = 0) -> World:
@@ -168,7 +168,7 @@ def validate_section(counts: list[int], seed: int) -> None:
 
 
 def rrt_section(n: int, seeds: int, seed: int) -> None:
-    from pgpp_geo.peers import ompl_available, plan_ompl_rrtconnect
+    from pgpp_geo.baselines.ompl_peers import ompl_available, plan_ompl_rrtconnect
 
     if not ompl_available():
         print("\n## RRTConnect: ompl is not installed, skipped")
@@ -206,7 +206,7 @@ def _vmhwm_mb() -> float:
 def _optimum_child(kind: str, n: int, seed: int) -> tuple[str, int, int, float, float, float, str]:
     """One shortest_path in a fresh process: name, obstacles, candidates, seconds, VmHWM
     before and after (MB), outcome."""
-    from pgpp_geo.optimum import GraphTooLarge, candidate_segments, shortest_path
+    from pgpp_geo.baselines.optimum import GraphTooLarge, candidate_segments, shortest_path
 
     world = random_world(n, seed=seed) if kind == "random" else small_circles(n, seed=seed)
     count = candidate_segments(world)

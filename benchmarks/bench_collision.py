@@ -30,7 +30,7 @@ import shapely
 from shapely.geometry import LineString
 
 from pgpp_geo import Circle, Rectangle, World
-from pgpp_geo.collision import CollisionChecker
+from pgpp_geo.geometry.collision import CollisionChecker
 
 
 def random_world(rng: np.random.Generator, n: int) -> World:

@@ -1,6 +1,7 @@
 """The package's ``ompl-rrtconnect`` with the compiled bucket checks against the plain-Python ones.
 
-:class:`pgpp_geo.bucket_grid.BucketChecks` runs the kernels of :mod:`pgpp_geo.bucket_kernel`
+:class:`pgpp_geo.geometry.bucket_grid.BucketChecks` runs the kernels of
+:mod:`pgpp_geo.geometry.bucket_kernel`
 (prebuilt module, no numba at run time) when their module is loaded, else its plain-Python
 closures (what every version before it ran). Both in one process, interleaved (alternating
 which goes first), so the ratios hold on a shared, noisy machine; "plain" is the compiled
@@ -22,7 +23,7 @@ seed), median per family; "same" counts runs with the same path and motion-check
 ``point_free`` / ``segment_free``, best of 5, on each family's first world. ``--startup``:
 a fresh child's time to load the prebuilt module, and whether it imported numba.
 
-Run with an older checkout on ``PYTHONPATH`` (no :mod:`pgpp_geo.bucket_kernel`), it times
+Run with an older checkout on ``PYTHONPATH`` (no :mod:`pgpp_geo.geometry.bucket_kernel`), it times
 the plain column alone.
 
 Usage::
@@ -48,11 +49,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from families import FAMILIES, family_worlds
 
 from pgpp_geo import World, get_planner, load_world, save_world
-from pgpp_geo.bucket_grid import BucketChecks
+from pgpp_geo.geometry.bucket_grid import BucketChecks
 from pgpp_geo.pgpp.planner import load_kernels
 
 try:
-    from pgpp_geo import bucket_kernel
+    from pgpp_geo.geometry import bucket_kernel
 except ImportError:  # a checkout before the compiled checks
     bucket_kernel = None  # type: ignore[assignment]
 
@@ -198,7 +199,7 @@ def calls(families: list[str], n: int = 20000) -> list[str]:
 STARTUP = """
 import sys, time
 t0 = time.perf_counter()
-from pgpp_geo import bucket_kernel
+from pgpp_geo.geometry import bucket_kernel
 t1 = time.perf_counter()
 found = bucket_kernel.compiled_checks()
 t2 = time.perf_counter()

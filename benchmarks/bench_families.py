@@ -22,13 +22,13 @@ grid's construction, which it repeats on every call where a user would keep it. 
   pure-Python bucket-grid point checker, OMPL's discrete motion checks): the wiring a
   careful Python user builds, the yardstick of the package's own;
 - ``rrt``: the package's ``ompl-rrtconnect`` (exact motion checks on a bucket grid,
-  compiled ahead of time: :mod:`pgpp_geo.bucket_kernel`): the fastest valid wiring
+  compiled ahead of time: :mod:`pgpp_geo.geometry.bucket_kernel`): the fastest valid wiring
   measured (2-3x faster warm than the same checks in plain Python, 3-5x faster than
   ``peer``, and never invalid), so PGPP's ratios are against it.
 
 Ratios are per (world, seed) and their median is reported; success is status ``solved``
 and a path valid on the exact shapes; length / best known uses the exact optimum
-(``pgpp_geo.optimum.shortest_path`` in a child with ``--optimum-timeout`` s) or, failing
+(``pgpp_geo.baselines.optimum.shortest_path`` in a child with ``--optimum-timeout`` s) or, failing
 that, the shortest valid path of the runs. Peak memory: ``VmHWM`` of a fresh child that
 loads the family's first world and plans seed 1 (imports included), and its growth over
 the child's RSS just before the plan.
@@ -69,7 +69,8 @@ from families import FAMILIES, family_worlds
 from peer_wiring import plan_reference
 
 import pgpp_geo
-from pgpp_geo import PGPPParams, World, get_planner, load_world, raster, save_world
+from pgpp_geo import PGPPParams, World, get_planner, load_world, save_world
+from pgpp_geo.geometry import raster
 
 ROOT = Path(__file__).resolve().parent.parent
 COLUMNS = ("pgpp", "peer", "rrt")

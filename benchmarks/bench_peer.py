@@ -43,7 +43,7 @@ from families import FAMILIES, family_worlds
 from peer_wiring import plan_reference
 
 from pgpp_geo import World, get_planner
-from pgpp_geo.result import PlanStatus
+from pgpp_geo.planning.result import PlanStatus
 
 # --check's bounds: the package's warm median time at most this many times the reference's,
 MAX_RATIO = 1.5

@@ -1,8 +1,9 @@
 """PGPP presets on seeded random 130 x 90 worlds: success, length / exact optimum, time ratio.
 
-Each world (``pgpp_geo.worldgen.random_world``: 4-12 circles and rotated rectangles, a free
+Each world (``pgpp_geo.experiments.worldgen.random_world``: 4-12 circles and rotated rectangles, a
+free
 path proved) is planned by the preset and by OMPL's RRTConnect + simplify in the same
-process, interleaved; the exact optimum (``pgpp_geo.optimum.shortest_path``) is the
+process, interleaved; the exact optimum (``pgpp_geo.baselines.optimum.shortest_path``) is the
 length reference. Times are reported as the median ratio PGPP / RRTConnect (the machine is
 shared and noisy).
 
@@ -15,11 +16,11 @@ import argparse
 
 import numpy as np
 
-from pgpp_geo.optimum import shortest_path
+from pgpp_geo.baselines.optimum import shortest_path
+from pgpp_geo.experiments.worldgen import random_world
 from pgpp_geo.pgpp import PGPPParams, plan_pgpp
 from pgpp_geo.pgpp.params import PRESETS
-from pgpp_geo.planners import get_planner
-from pgpp_geo.worldgen import random_world
+from pgpp_geo.planning.registry import get_planner
 
 
 def main() -> None:

@@ -22,9 +22,9 @@ from collections.abc import Callable
 import numpy as np
 import shapely
 
-from pgpp_geo.raster import Raster
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.geometry.raster import Raster
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
 
 
 def median_seconds(fn: Callable[[], object], repeats: int) -> float:

@@ -33,9 +33,9 @@ import time
 import types
 from pathlib import Path
 
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import planner as planner_module
-from pgpp_geo.rerun_recorder import RerunRecorder
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.recording.rerun_recorder import RerunRecorder
 
 WORLDS = ("circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination")
 

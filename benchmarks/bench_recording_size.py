@@ -24,13 +24,13 @@ from pathlib import Path
 
 from rerun.chunk import RrdReader
 
-from pgpp_geo.geometry import Rectangle
+from pgpp_geo.experiments.worldgen import random_world
+from pgpp_geo.geometry.shapes import Rectangle
+from pgpp_geo.geometry.world import World
 from pgpp_geo.pgpp import plan_pgpp
 from pgpp_geo.pgpp.params import PGPPParams
-from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT
-from pgpp_geo.rerun_recorder import RerunRecorder
-from pgpp_geo.world import World
-from pgpp_geo.worldgen import random_world
+from pgpp_geo.planning.recorder import DEFAULT_OVERLAY_LIMIT
+from pgpp_geo.recording.rerun_recorder import RerunRecorder
 
 BOUNDS = (0.0, 0.0, 2000.0, 2000.0)
 ITERATIONS = (250, 500)
@@ -81,7 +81,7 @@ def viewer_memory_mib(path: Path) -> float:
     import psutil
     from rerun.experimental import ViewerClient
 
-    from pgpp_geo.rerun_view import _free_port, _wait_loaded, viewer_executable
+    from pgpp_geo.recording.viewer import _free_port, _wait_loaded, viewer_executable
 
     client = ViewerClient.spawn(
         headless=True, port=_free_port(), hide_welcome_screen=True,

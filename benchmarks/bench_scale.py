@@ -5,7 +5,7 @@ Suites (``--suite``, repeatable; default ``scale``):
 - ``paper``: the five maps of worlds/paper.
 - ``random-130x90``: ``--worlds`` random 130 x 90 worlds (world seed w, 4-12 obstacles).
 - ``random-130x90-n1000``, ``random-1000-n10``, ``random-1000-n100``, ``random-1000-n1000``,
-  ``random-10000-n100``, ``random-10000-n2000``: :data:`pgpp_geo.worldgen.SCALE_WORLDS`,
+  ``random-10000-n100``, ``random-10000-n2000``: :data:`pgpp_geo.experiments.worldgen.SCALE_WORLDS`,
   ``--worlds`` worlds each (world seeds 0, 1, ...; default one).
 - groups: ``1000`` and ``10000`` (those sizes), ``scale`` (all of the above).
 - ``exponents``: CPU time (``time.process_time`` around the call) against start-goal
@@ -25,7 +25,7 @@ wall seconds (status ``timeout``). Peak memory: each (world, planner) plans seed
 in a fresh child process (``sys.executable``) that reports its own ``VmHWM`` from
 /proc/self/status (imports, world load and any first-call compilation included), and its
 growth over the ``VmRSS`` it had just before planning. The best known length is
-``pgpp_geo.optimum.shortest_path`` run in a child limited to ``--optimum-timeout`` s and
+``pgpp_geo.baselines.optimum.shortest_path`` run in a child limited to ``--optimum-timeout`` s and
 4 GiB of address space; failing that, the shortest valid path of the run.
 
 Usage::
@@ -64,7 +64,7 @@ import numpy as np
 
 import pgpp_geo
 from pgpp_geo import World, get_planner, load_world, save_world
-from pgpp_geo.worldgen import SCALE_WORLDS, random_world, scale_world
+from pgpp_geo.experiments.worldgen import SCALE_WORLDS, random_world, scale_world
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_DIR = ROOT / "worlds" / "paper"
@@ -196,7 +196,7 @@ def child_memory(spec: dict[str, Any]) -> dict[str, Any]:
 
 
 def child_optimum(spec: dict[str, Any]) -> dict[str, Any]:
-    from pgpp_geo.optimum import shortest_path
+    from pgpp_geo.baselines.optimum import shortest_path
 
     world = load_world(spec["world"], require_free_endpoints=False)
     t0 = time.perf_counter()

@@ -18,13 +18,13 @@ import time
 
 import numpy as np
 
-from pgpp_geo.bench import DEFAULT_WORLDS
+from pgpp_geo.experiments.bench import DEFAULT_WORLDS
+from pgpp_geo.geometry.raster import Raster
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import PGPPParams
 from pgpp_geo.pgpp.kernel import LightKernel
 from pgpp_geo.pgpp.light import LightModel
 from pgpp_geo.pgpp.plant import Plant
-from pgpp_geo.raster import Raster
-from pgpp_geo.worldfile import load_world
 
 NO_PLANT = np.empty(0, dtype=np.int64)
 

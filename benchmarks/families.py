@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from pgpp_geo import World, load_world
-from pgpp_geo.worldgen import random_world
+from pgpp_geo.experiments.worldgen import random_world
 
 __all__ = ["FAMILIES", "FRESH_SEED_BASE", "family_worlds"]
 
@@ -52,7 +52,7 @@ def family_worlds(family: str, count: int = 5) -> list[World]:
     Returns
     -------
     list of World
-        Each with a proved free path (:func:`pgpp_geo.worldgen.random_world`).
+        Each with a proved free path (:func:`pgpp_geo.experiments.worldgen.random_world`).
     """
     if family not in FAMILIES:
         raise ValueError(f"family: unknown name {family!r}; known: {', '.join(FAMILIES)}")

@@ -6,7 +6,7 @@ one whole raster (``raster-dense-*``). It gives two kinds of numbers, each compa
 
 - **Work counters**, deterministic for the same code and libraries: the plan's iterations,
   cell divisions and plant cells, the collision checker's work during the call
-  (:class:`pgpp_geo.collision.CheckCounts`: point checks, segment queries, fcl broad-phase
+  (:class:`pgpp_geo.geometry.collision.CheckCounts`: point checks, segment queries, fcl broad-phase
   pairs, exact confirmations) and the plain-Python bucket checks' queries (counted by
   wrapping the world's instance for that one run), and how many of those the plain-Python
   closures answered instead of the compiled module (``bucket_plain``); a raster check's
@@ -56,10 +56,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from families import family_worlds
 
 from pgpp_geo import World, get_planner, load_world
-from pgpp_geo.bucket_grid import bucket_checks_for
-from pgpp_geo.collision import checker_for
+from pgpp_geo.geometry.bucket_grid import bucket_checks_for
+from pgpp_geo.geometry.collision import checker_for
+from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.pgpp.params import PGPPParams
-from pgpp_geo.raster import Raster
 
 BASELINE = Path(__file__).resolve().parent / "guard_baseline.json"
 ROOT = Path(__file__).resolve().parent.parent

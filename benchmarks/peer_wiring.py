@@ -1,7 +1,7 @@
 """The reference OMPL wiring: RRTConnect + simplify, wired the way a careful Python user wires it.
 
 This is the yardstick of issue 17 (item 4) for the package's own ``ompl-rrtconnect``
-(:mod:`pgpp_geo.peers`): standalone, it takes only the obstacle data of a
+(:mod:`pgpp_geo.baselines.ompl_peers`): standalone, it takes only the obstacle data of a
 :class:`~pgpp_geo.World` and, for the final verdict, :func:`pgpp_geo.validate_path`; none of
 the package's checkers or planners take part in the search.
 

@@ -9,11 +9,11 @@ import argparse
 
 import numpy as np
 
-from pgpp_geo.bench import PAPER
 from pgpp_geo.cli.plan import parse_params
+from pgpp_geo.experiments.bench import PAPER
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import PGPPParams, plan_pgpp
 from pgpp_geo.pgpp.params import PRESETS
-from pgpp_geo.worldfile import load_world
 
 
 def main() -> None:

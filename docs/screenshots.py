@@ -1,7 +1,7 @@
 """The screenshots of docs/rerun.md: plans recorded, rendered by a headless rerun viewer.
 
 Each shot plans a world with one planner, records it to a temporary .rrd and renders one
-iteration with :func:`pgpp_geo.rerun_view.screenshots` (needs a Vulkan driver; on Debian
+iteration with :func:`pgpp_geo.recording.viewer.screenshots` (needs a Vulkan driver; on Debian
 ``apt-get install mesa-vulkan-drivers`` gives a software one). The viewer is given
 ``STARTUP_S`` seconds from its start before the picture, so that its start-up notices
 have faded, and ``SETTLE_S`` after the time cursor moved. The PNGs (1920 x 1080, as the
@@ -23,13 +23,13 @@ from typing import Any
 
 from PIL import Image
 
+from pgpp_geo.experiments.worldgen import random_world
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp.params import PGPPParams
-from pgpp_geo.planners import get_planner
-from pgpp_geo.rerun_recorder import RerunRecorder
-from pgpp_geo.rerun_view import screenshots
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
-from pgpp_geo.worldgen import random_world
+from pgpp_geo.planning.registry import get_planner
+from pgpp_geo.recording.rerun_recorder import RerunRecorder
+from pgpp_geo.recording.viewer import screenshots
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "worlds" / "paper"

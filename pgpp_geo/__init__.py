@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING, Any
 from pgpp_geo._version import __version__
 
 if TYPE_CHECKING:
-    from pgpp_geo.collision import PathValidation, SegmentHit, validate_path
     from pgpp_geo.errors import (
         GeometryError,
         ParameterError,
@@ -22,36 +21,37 @@ if TYPE_CHECKING:
         RecordingError,
         WorldFileError,
     )
-    from pgpp_geo.geometry import Circle, Rectangle
+    from pgpp_geo.geometry.collision import PathValidation, SegmentHit, validate_path
+    from pgpp_geo.geometry.shapes import Circle, Rectangle
+    from pgpp_geo.geometry.world import World
+    from pgpp_geo.io.worldfile import load_world, save_world
     from pgpp_geo.pgpp import PGPPParams, plan_pgpp
-    from pgpp_geo.planners import PLANNERS, get_planner
-    from pgpp_geo.result import PlanResult, PlanStatus, path_length
-    from pgpp_geo.world import World
-    from pgpp_geo.worldfile import load_world, save_world
+    from pgpp_geo.planning.registry import PLANNERS, get_planner
+    from pgpp_geo.planning.result import PlanResult, PlanStatus, path_length
 
 # Public name -> the module that defines it.
 _SOURCES = {
-    "PathValidation": "collision",
-    "SegmentHit": "collision",
-    "validate_path": "collision",
+    "PathValidation": "geometry.collision",
+    "SegmentHit": "geometry.collision",
+    "validate_path": "geometry.collision",
     "GeometryError": "errors",
     "ParameterError": "errors",
     "PathFileError": "errors",
     "PGPPError": "errors",
     "RecordingError": "errors",
     "WorldFileError": "errors",
-    "Circle": "geometry",
-    "Rectangle": "geometry",
+    "Circle": "geometry.shapes",
+    "Rectangle": "geometry.shapes",
     "PGPPParams": "pgpp",
     "plan_pgpp": "pgpp",
-    "PLANNERS": "planners",
-    "get_planner": "planners",
-    "PlanResult": "result",
-    "PlanStatus": "result",
-    "path_length": "result",
-    "World": "world",
-    "load_world": "worldfile",
-    "save_world": "worldfile",
+    "PLANNERS": "planning.registry",
+    "get_planner": "planning.registry",
+    "PlanResult": "planning.result",
+    "PlanStatus": "planning.result",
+    "path_length": "planning.result",
+    "World": "geometry.world",
+    "load_world": "io.worldfile",
+    "save_world": "io.worldfile",
 }
 
 __all__ = [

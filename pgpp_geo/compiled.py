@@ -1,6 +1,6 @@
 """Loading numba kernels without importing numba: the machinery each module of kernels uses.
 
-A module of kernels (:mod:`pgpp_geo.pgpp.kernel`, :mod:`pgpp_geo.bucket_kernel`) makes one
+A module of kernels (:mod:`pgpp_geo.pgpp.kernel`, :mod:`pgpp_geo.geometry.bucket_kernel`) makes one
 :class:`Kernels` registry for itself and marks its kernels with :meth:`Kernels.kernel`.
 Importing it loads no numba: starting numba and reading its cache takes 0.5-1 s, several
 times a short plan's whole start. Its kernels are compiled (or read from numba's cache,
@@ -13,7 +13,7 @@ module: a process that finds it loads it in about a millisecond and never import
 :func:`building_ahead` builds a missing one (``pgpp_geo.pgpp.planner.load_kernels``, which
 the ``pgpp`` command calls first); anything it does not cover (other argument types, no C
 compiler, ``NUMBA_DISABLE_JIT``) runs under numba as before. A caller that must never start
-numba for its kernels (:mod:`pgpp_geo.bucket_kernel`'s checks, which have a plain-Python
+numba for its kernels (:mod:`pgpp_geo.geometry.bucket_kernel`'s checks, which have a plain-Python
 twin) asks :meth:`Kernels.load` for the module of several kernels at once and runs its own
 fallback when there is none. The module is machine code of the same source by the same
 numba, for the processor's x86-64 level; its name holds a digest of what it depends on

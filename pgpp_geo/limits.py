@@ -18,7 +18,8 @@ them) to stay far from overflow and underflow. The range below keeps the roundin
 - every obstacle extent (radius, both sides) at least :data:`MIN_FEATURE` ``* D``.
 
 The world file loader rejects a file outside this range with the key and the value
-(:mod:`pgpp_geo.worldfile`); :class:`~pgpp_geo.world.World` raises a GeometryError for one
+(:mod:`pgpp_geo.io.worldfile`); :class:`~pgpp_geo.geometry.world.World` raises a GeometryError for
+one
 built in Python.
 
 Examples

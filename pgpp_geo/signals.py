@@ -1,5 +1,5 @@
 """Holding SIGINT and SIGTERM over a step that must not be cut: one helper for the command's
-start (its imports) and for the writing of a run's files (:mod:`pgpp_geo.rundir`).
+start (its imports) and for the writing of a run's files (:mod:`pgpp_geo.io.run_folder`).
 
 Standard library only, so the command can take it up before anything heavy loads.
 """

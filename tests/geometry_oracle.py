@@ -1,6 +1,7 @@
 """Shapely oracles for the tests: free space as polygons, its shortest paths and components.
 
-Independent of the code under test (no kernel of pgpp_geo.optimum or pgpp_geo.collision):
+Independent of the code under test (no kernel of pgpp_geo.baselines.optimum or
+pgpp_geo.geometry.collision):
 shapely's overlay and predicates, a visibility graph over the free space's vertices (a
 segment between two vertices is an edge when the closed free space covers it) and a small
 Dijkstra. tests/test_oracle_optimum.py says how they bracket the optimum.
@@ -15,10 +16,10 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon, box
 
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.baselines.optimum import MARGIN_FRACTION
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import world_size
-from pgpp_geo.optimum import MARGIN_FRACTION
-from pgpp_geo.world import World
 
 SIDES = 48
 # Covering tests on the free space allow this much rounding (shapely's overlay output and
@@ -27,7 +28,7 @@ EPS_FRACTION = 1e-9
 
 
 def margin_of(world: World) -> float:
-    """The optimum's default margin in ``world`` (pgpp_geo.optimum.MARGIN_FRACTION)."""
+    """The optimum's default margin in ``world`` (pgpp_geo.baselines.optimum.MARGIN_FRACTION)."""
     return MARGIN_FRACTION * world_size(world.bounds)
 
 

@@ -12,13 +12,13 @@ from scipy.sparse.csgraph import dijkstra
 
 from pgpp_geo.baselines.astar import plan_astar, plan_astar8
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.planners import get_planner
-from pgpp_geo.raster import Raster
-from pgpp_geo.recording import MemoryRecorder
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.geometry.raster import Raster
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
+from pgpp_geo.planning.recorder import MemoryRecorder
+from pgpp_geo.planning.registry import get_planner
+from pgpp_geo.planning.result import PlanStatus
 
 PAPER = Path(__file__).resolve().parent.parent / "worlds" / "paper"
 # Grid optimum (8-connected, conservative unit raster) measured once and checked by hand

@@ -10,7 +10,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pgpp_geo.bench import (
+from pgpp_geo.cli import main
+from pgpp_geo.errors import ParameterError, PGPPError
+from pgpp_geo.experiments.bench import (
     PAPER,
     RUN_COLUMNS,
     SUMMARY_COLUMNS,
@@ -19,12 +21,10 @@ from pgpp_geo.bench import (
     paper_world_files,
     run_benchmark,
 )
-from pgpp_geo.cli import main
-from pgpp_geo.collision import validate_path
-from pgpp_geo.errors import ParameterError, PGPPError
-from pgpp_geo.planners import PLANNERS, get_planner
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.geometry.collision import validate_path
+from pgpp_geo.io.worldfile import load_world
+from pgpp_geo.planning.registry import PLANNERS, get_planner
+from pgpp_geo.planning.result import PlanStatus
 
 # The optimum is the shortest path around obstacles grown by 1e-4, so it exceeds the true
 # infimum by O(1e-4); a valid path may come that close to the obstacles.
@@ -205,7 +205,7 @@ def test_bad_arguments_raise_before_running():
 def test_bench_completes_on_a_world_whose_optimum_is_refused(tmp_path, capsys, monkeypatch):
     """The exact optimum's graph limit refuses the world: the report says so, the other
     planners' results stand, and nothing dies (here with the limit lowered to 10)."""
-    import pgpp_geo.optimum as optimum
+    import pgpp_geo.baselines.optimum as optimum
 
     monkeypatch.setattr(optimum, "MAX_CANDIDATE_SEGMENTS", 10)
     out = tmp_path / "b"
@@ -285,7 +285,7 @@ def test_peer_paths_pass_the_fcl_check(name, world_name):
 
 
 def shortest_path_length(world):
-    from pgpp_geo.optimum import shortest_path
+    from pgpp_geo.baselines.optimum import shortest_path
 
     return shortest_path(world)[1]
 
@@ -297,7 +297,7 @@ def test_rrtconnect_on_a_thousand_obstacles():
     budget, so the test does not time anything (benchmarks/bench_checks.py does: 0.1-0.4 s
     within the default 1 s; the loop over every obstacle solved nothing in 10 s)."""
     from pgpp_geo import Circle, Rectangle, World
-    from pgpp_geo.collision import checker_for
+    from pgpp_geo.geometry.collision import checker_for
 
     rng = np.random.default_rng(0)
     obstacles = []

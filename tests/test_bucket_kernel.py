@@ -1,5 +1,5 @@
-"""The compiled bucket checks (pgpp_geo.bucket_kernel) against the plain-Python ones of
-pgpp_geo.bucket_grid they stand in for: the same verdicts, the same OMPL plans, and the
+"""The compiled bucket checks (pgpp_geo.geometry.bucket_kernel) against the plain-Python ones of
+pgpp_geo.geometry.bucket_grid they stand in for: the same verdicts, the same OMPL plans, and the
 plain-Python checks alone when the prebuilt module is absent."""
 
 from __future__ import annotations
@@ -10,13 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pgpp_geo import Circle, Rectangle, bucket_kernel, compiled
-from pgpp_geo.bucket_grid import BucketChecks
-from pgpp_geo.bucket_kernel import BLOCKED, FREE, IN_DOUBT
+from pgpp_geo import Circle, Rectangle, compiled
+from pgpp_geo.experiments.worldgen import random_world
+from pgpp_geo.geometry import bucket_kernel
+from pgpp_geo.geometry.bucket_grid import BucketChecks
+from pgpp_geo.geometry.bucket_kernel import BLOCKED, FREE, IN_DOUBT
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp.planner import load_kernels
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
-from pgpp_geo.worldgen import random_world
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ("circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination")

@@ -8,7 +8,6 @@ from pathlib import Path
 
 import pytest
 
-from pgpp_geo.bench import DEFAULT_PLANNERS
 from pgpp_geo.cli import build_parser
 from pgpp_geo.cli.args import (
     add_names,
@@ -21,7 +20,8 @@ from pgpp_geo.cli.args import (
     typed_value,
 )
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.report import DEFAULT_GROUPS
+from pgpp_geo.experiments.bench import DEFAULT_PLANNERS
+from pgpp_geo.experiments.report import DEFAULT_GROUPS
 
 
 def _subparser(name: str) -> argparse.ArgumentParser:

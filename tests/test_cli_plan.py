@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pgpp_geo.cli import main
-from pgpp_geo.pathfile import load_path
+from pgpp_geo.io.pathfile import load_path
 
 PAPER = Path(__file__).resolve().parents[1] / "worlds" / "paper"
 CIRCLES = str(PAPER / "circles-1.toml")
@@ -148,8 +148,8 @@ def test_bad_seed_is_a_usage_error(seed: str, capsys: pytest.CaptureFixture[str]
 @pytest.mark.parametrize("planner", ["pgpp", "de", "abc"])
 def test_negative_seed_in_python_is_a_parameter_error(planner: str) -> None:
     from pgpp_geo.errors import ParameterError
-    from pgpp_geo.planners import get_planner
-    from pgpp_geo.worldfile import load_world
+    from pgpp_geo.io.worldfile import load_world
+    from pgpp_geo.planning.registry import get_planner
 
     with pytest.raises(ParameterError, match="seed: must be an int >= 0 or None, got -1"):
         get_planner(planner)(load_world(CIRCLES), seed=-1, max_iterations=2)

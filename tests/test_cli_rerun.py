@@ -82,7 +82,7 @@ def test_open_at_without_a_viewer_says_how(
     rrd = tmp_path / "p.rrd"
     assert main(["plan", CIRCLES, "--seed", "1", "--rerun", str(rrd), "--rerun-open-at", "7"]) == 0
     err = capsys.readouterr().err
-    assert f"-m pgpp_geo.rerun_view {rrd} --at 7" in err
+    assert f"-m pgpp_geo.recording.viewer {rrd} --at 7" in err
 
 
 @pytest.mark.parametrize("value", ["-1", "x"])
@@ -94,7 +94,14 @@ def test_open_at_must_be_an_iteration(value: str, capsys: pytest.CaptureFixture[
 
 def test_rerun_view_names_a_missing_file(tmp_path: Path) -> None:
     done = subprocess.run(
-        [sys.executable, "-m", "pgpp_geo.rerun_view", str(tmp_path / "none.rrd"), "--at", "3"],
+        [
+            sys.executable,
+            "-m",
+            "pgpp_geo.recording.viewer",
+            str(tmp_path / "none.rrd"),
+            "--at",
+            "3",
+        ],
         capture_output=True,
         text=True,
         env=dict(os.environ),

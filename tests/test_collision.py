@@ -14,15 +14,15 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Point, Polygon
 
 from pgpp_geo import Circle, Rectangle, World
-from pgpp_geo.collision import (
+from pgpp_geo.errors import GeometryError
+from pgpp_geo.geometry.collision import (
     CollisionChecker,
     PathValidation,
     SegmentHit,
     checker_for,
     validate_path,
 )
-from pgpp_geo.errors import GeometryError
-from pgpp_geo.result import PlanStatus, validated_result
+from pgpp_geo.planning.result import PlanStatus, validated_result
 
 # shapely warns on distances to segments of subnormal length, which hypothesis finds.
 pytestmark = pytest.mark.filterwarnings("ignore:divide by zero encountered in distance")
@@ -718,7 +718,7 @@ def test_indexed_validate_equals_every_obstacle_at_once(seed, n, steps, clearanc
         o = world.obstacles[0]  # through a corner or a circle's pole exactly
         walk[len(walk) // 2] = o.corners[0] if isinstance(o, Rectangle) else o.center
     checker = CollisionChecker(world)
-    import pgpp_geo.collision as collision
+    import pgpp_geo.geometry.collision as collision
 
     # The index even for these small worlds (by default they take every obstacle).
     saved = collision.GAP_BLOCK_PAIRS, collision.INDEX_MIN_SITES, collision.INDEX_MIN_PAIRS

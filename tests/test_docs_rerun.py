@@ -23,8 +23,8 @@ from PIL import Image
 from rerun.chunk import RrdReader
 
 from pgpp_geo.pgpp.record import BEST_COLOR, BRANCH_COLOR
-from pgpp_geo.rerun_recorder import PATH_OK_COLOR
-from pgpp_geo.rerun_view import render_problem
+from pgpp_geo.recording.rerun_recorder import PATH_OK_COLOR
+from pgpp_geo.recording.viewer import render_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "rerun.md"
@@ -102,7 +102,7 @@ def test_screenshot_snippet_pictures_show_the_plan(snippets_ran: Path) -> None:
 
 
 def test_render_problem_names_what_is_missing(monkeypatch: pytest.MonkeyPatch) -> None:
-    import pgpp_geo.rerun_view as view
+    import pgpp_geo.recording.viewer as view
 
     monkeypatch.setattr(view.sys, "platform", "linux")
     monkeypatch.setattr(view.ctypes.util, "find_library", lambda name: None)

@@ -1,4 +1,4 @@
-"""The exact kernels (pgpp_geo/exact.py) against shapely, and their edge cases.
+"""The exact kernels (pgpp_geo/geometry/exact.py) against shapely, and their edge cases.
 
 Shapely's distances are exact for polygons (a rectangle is one) and for a point, so a circle
 is measured from its centre. Away from touching (a true gap or depth above 1e-9 of the
@@ -15,7 +15,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pgpp_geo.exact import (
+from pgpp_geo.geometry.exact import (
     box_local,
     box_slack,
     circle_entries,
@@ -28,7 +28,7 @@ from pgpp_geo.exact import (
     rectangle_entry,
     segment_gaps,
 )
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Rectangle
 
 SCALE = 100.0
 FAR = 1e-9 * SCALE  # a gap or depth below this may round either way

@@ -36,7 +36,7 @@ from hypothesis import strategies as st
 
 import pgpp_geo.cli.plan as cli_plan
 from pgpp_geo.cli import main
-from pgpp_geo.collision import CollisionChecker
+from pgpp_geo.geometry.collision import CollisionChecker
 
 pytestmark = pytest.mark.slow  # 1,200 commands: `make test` runs them, `make test-fast` not
 

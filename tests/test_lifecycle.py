@@ -1,14 +1,14 @@
-"""The common frame of a plan (pgpp_geo.lifecycle.run_plan)."""
+"""The common frame of a plan (pgpp_geo.planning.lifecycle.run_plan)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from pgpp_geo.geometry import Circle
-from pgpp_geo.lifecycle import Outcome, run_plan
-from pgpp_geo.recording import MemoryRecorder, Recorder
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.world import World
+from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.lifecycle import Outcome, run_plan
+from pgpp_geo.planning.recorder import MemoryRecorder, Recorder
+from pgpp_geo.planning.result import PlanStatus
 
 FREE = World((0, 0, 20, 20), (1, 1), (19, 1), ())
 START_IN_OBSTACLE = World((0, 0, 20, 20), (5, 5), (18, 18), (Circle((5, 5), 2.0),))

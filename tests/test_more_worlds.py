@@ -7,10 +7,10 @@ from pathlib import Path
 import pytest
 
 from pgpp_geo.cli import main
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import plan_pgpp
-from pgpp_geo.planners import get_planner
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.planning.registry import get_planner
+from pgpp_geo.planning.result import PlanStatus
 
 MORE = Path(__file__).resolve().parents[1] / "worlds" / "more"
 

@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 from geometry_oracle import circumscribed, connected, free_space, inscribed, margin_of
 
-from pgpp_geo.collision import checker_for
+from pgpp_geo.baselines.optimum import plan_optimal, shortest_path
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.optimum import plan_optimal, shortest_path
-from pgpp_geo.planners import get_planner
-from pgpp_geo.result import PlanStatus, path_length
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.geometry.collision import checker_for
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
+from pgpp_geo.planning.registry import get_planner
+from pgpp_geo.planning.result import PlanStatus, path_length
 
 # The grown obstacles (margin 1e-4) lengthen the path by O(margin); the closed forms are for
 # the true shapes.
@@ -266,7 +266,7 @@ def test_optimum_is_never_longer_than_other_planners(name: str) -> None:
 
 def dense_points_blocked(g, p: np.ndarray) -> np.ndarray:
     """_Grown.points_blocked without the index: every point against every grown shape."""
-    from pgpp_geo.exact import in_box, in_disk, pair_local
+    from pgpp_geo.geometry.exact import in_box, in_disk, pair_local
 
     blocked = ~g.in_bounds(p)
     n = len(p)
@@ -286,7 +286,7 @@ def dense_points_blocked(g, p: np.ndarray) -> np.ndarray:
 
 def dense_segments_blocked(g, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """_Grown.segments_blocked without the index: every segment against every grown shape."""
-    from pgpp_geo.exact import circle_entries, rectangle_entries
+    from pgpp_geo.geometry.exact import circle_entries, rectangle_entries
 
     n = len(a)
     blocked = np.zeros(n, dtype=bool)
@@ -331,7 +331,7 @@ def cluttered_world(seed: int, n: int, size: float = 60.0) -> World:
 def test_indexed_blocking_tests_equal_the_dense_ones(seed: int) -> None:
     """Every candidate segment of the graph (tangents that graze grown shapes included) and
     random points and segments get the verdict of the all-at-once tests, bit for bit."""
-    from pgpp_geo.optimum import _candidate_groups, _free_points, _grow
+    from pgpp_geo.baselines.optimum import _candidate_groups, _free_points, _grow
 
     world = cluttered_world(seed, 10 + 8 * seed)
     g = _grow(world, 1e-4)
@@ -360,7 +360,7 @@ def test_indexed_blocking_tests_equal_the_dense_ones(seed: int) -> None:
 
 
 def test_blocks_of_any_size_build_the_same_graph(monkeypatch) -> None:
-    import pgpp_geo.optimum as optimum
+    import pgpp_geo.baselines.optimum as optimum
 
     worlds = [load_world(PAPER / "combination.toml"), cluttered_world(1, 30)]
     expected = [plan_optimal(w) for w in worlds]
@@ -373,7 +373,7 @@ def test_blocks_of_any_size_build_the_same_graph(monkeypatch) -> None:
 
 
 def test_candidate_segments_counts_the_graph() -> None:
-    from pgpp_geo.optimum import candidate_segments
+    from pgpp_geo.baselines.optimum import candidate_segments
 
     world = World(
         (0, 0, 100, 100),
@@ -389,9 +389,9 @@ def test_candidate_segments_counts_the_graph() -> None:
 
 def test_a_world_beyond_the_limit_is_refused_before_building(monkeypatch) -> None:
     """2,300 circles: 10.6 million candidate bitangents, over MAX_CANDIDATE_SEGMENTS."""
-    import pgpp_geo.optimum as optimum
-    from pgpp_geo.optimum import MAX_CANDIDATE_SEGMENTS, GraphTooLarge
-    from pgpp_geo.recording import MemoryRecorder
+    import pgpp_geo.baselines.optimum as optimum
+    from pgpp_geo.baselines.optimum import MAX_CANDIDATE_SEGMENTS, GraphTooLarge
+    from pgpp_geo.planning.recorder import MemoryRecorder
 
     def never(*args, **kwargs):
         raise AssertionError("the graph was built")

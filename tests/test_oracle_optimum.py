@@ -1,4 +1,4 @@
-"""The optimum (pgpp_geo.optimum) against an oracle of its own: shapely's geometry.
+"""The optimum (pgpp_geo.baselines.optimum) against an oracle of its own: shapely's geometry.
 
 The exact shortest path around closed obstacles has an infimum length ``L*``. The optimum
 returns the shortest path around the obstacles grown by a margin ``m``, so its length lies in
@@ -41,10 +41,10 @@ from geometry_oracle import (
 )
 from shapely.geometry import LineString, Point
 
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.optimum import plan_optimal, shortest_path
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.world import World
+from pgpp_geo.baselines.optimum import plan_optimal, shortest_path
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.result import PlanStatus
 
 SIZE = 40.0
 MARGIN = margin_of(World((0, 0, SIZE, SIZE), (1, 1), (2, 2)))

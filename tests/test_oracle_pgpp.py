@@ -25,13 +25,13 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon
 
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import plan_pgpp, record
 from pgpp_geo.pgpp.params import PGPPParams
-from pgpp_geo.recording import MemoryRecorder
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.planning.recorder import MemoryRecorder
+from pgpp_geo.planning.result import PlanStatus
 
 PAPER = ["circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination"]
 

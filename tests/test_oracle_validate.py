@@ -1,6 +1,6 @@
 """Indexed validation against shapely on worlds of 300-2,000 obstacles.
 
-From :data:`pgpp_geo.collision.INDEX_MIN_SITES` obstacles (and enough segment-obstacle
+From :data:`pgpp_geo.geometry.collision.INDEX_MIN_SITES` obstacles (and enough segment-obstacle
 pairs) the checker takes each segment's candidates from an index and fcl's broad phase; the
 tests of tests/test_collision.py compare that with a brute force of the checker's own
 functions, and with shapely on at most 10 obstacles. Here shapely alone decides, on random
@@ -22,9 +22,9 @@ import pytest
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
-from pgpp_geo.collision import INDEX_MIN_PAIRS, INDEX_MIN_SITES, CollisionChecker
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.world import World
+from pgpp_geo.geometry.collision import INDEX_MIN_PAIRS, INDEX_MIN_SITES, CollisionChecker
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
 
 SIZE = 1000.0
 EPS = 1e-9 * SIZE

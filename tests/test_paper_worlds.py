@@ -8,8 +8,8 @@ import pytest
 from shapely import LineString
 
 from pgpp_geo.cli import main
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.io.worldfile import load_world
 
 PAPER = Path(__file__).resolve().parent.parent / "worlds" / "paper"
 NAMES = ("circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination")

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from pgpp_geo.errors import PathFileError
-from pgpp_geo.pathfile import load_path, save_path_csv, save_path_json
+from pgpp_geo.io.pathfile import load_path, save_path_csv, save_path_json
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 paths = st.integers(1, 30).flatmap(lambda n: arrays(float, (n, 2), elements=finite))

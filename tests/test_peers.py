@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 from pgpp_geo import Circle, Rectangle, validate_path
-from pgpp_geo.bucket_grid import bucket_checks_for
-from pgpp_geo.collision import checker_for
+from pgpp_geo.baselines.ompl_peers import plan_ompl_bitstar, plan_ompl_rrtconnect
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.peers import plan_ompl_bitstar, plan_ompl_rrtconnect
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.world import World
-from pgpp_geo.worldgen import random_world
+from pgpp_geo.experiments.worldgen import random_world
+from pgpp_geo.geometry.bucket_grid import bucket_checks_for
+from pgpp_geo.geometry.collision import checker_for
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.result import PlanStatus
 
 OPEN = World((0, 0, 20, 20), (1, 1), (19, 19), ())
 
@@ -53,7 +53,7 @@ def test_numeric_options_of_numpy_types() -> None:
     assert bit.status is rrt.status is PlanStatus.SOLVED
 
 
-# -- the plain-Python exact tests OMPL calls (pgpp_geo.bucket_grid) ---------------------------
+# -- the plain-Python exact tests OMPL calls (pgpp_geo.geometry.bucket_grid) -----------------------
 
 
 def _mixed_world() -> World:

@@ -9,7 +9,7 @@ import pytest
 
 SCRIPT = """
 from pgpp_geo import get_planner, load_world
-from pgpp_geo.recording import MemoryRecorder
+from pgpp_geo.planning.recorder import MemoryRecorder
 world = load_world("worlds/paper/circles-1.toml")
 for name in ("ompl-rrtconnect", "ompl-bitstar"):
     plan = get_planner(name)

@@ -9,7 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.geometry.raster import Raster
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import PGPPParams, kernel, plan_pgpp
 from pgpp_geo.pgpp.growth import (
     DIVISION_DEAD,
@@ -22,9 +25,6 @@ from pgpp_geo.pgpp.growth import (
 )
 from pgpp_geo.pgpp.light import LightModel, sector_mid_angles
 from pgpp_geo.pgpp.plant import Plant
-from pgpp_geo.raster import Raster
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
 
 PAPER = ("circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination")
 

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 import shapely
 
-from pgpp_geo.geometry import Rectangle
+from pgpp_geo.geometry.raster import Raster
+from pgpp_geo.geometry.shapes import Rectangle
+from pgpp_geo.geometry.world import World
 from pgpp_geo.pgpp.light import (
     SECTORS,
     LightField,
@@ -24,8 +26,6 @@ from pgpp_geo.pgpp.light import (
 )
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.pgpp.planner import resolve_cell_size
-from pgpp_geo.raster import Raster
-from pgpp_geo.world import World
 
 NO_PLANT = np.empty(0, dtype=np.int64)
 

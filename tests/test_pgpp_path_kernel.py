@@ -7,14 +7,14 @@ import itertools
 import numpy as np
 import pytest
 
-from pgpp_geo.bucket_grid import bucket_checks_for
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.experiments.worldgen import random_world
+from pgpp_geo.geometry.bucket_grid import bucket_checks_for
+from pgpp_geo.geometry.raster import Raster
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import PGPPParams, kernel, plan_pgpp
 from pgpp_geo.pgpp.plant import Plant
-from pgpp_geo.raster import Raster
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
-from pgpp_geo.worldgen import random_world
 
 PAPER = ("circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination")
 

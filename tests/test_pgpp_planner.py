@@ -11,13 +11,13 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from pgpp_geo.bench import PAPER as PAPER_TABLES
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.experiments.bench import PAPER as PAPER_TABLES
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import PGPPParams, plan_pgpp
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.planning.result import PlanStatus
 
 PAPER = Path(__file__).resolve().parent.parent / "worlds" / "paper"
 # Route lengths PGPP printed in Tables 2-6.
@@ -352,7 +352,7 @@ def test_no_light_coefficient_gives_no_nan():
 
 
 def _random_worlds(count: int) -> list[World]:
-    from pgpp_geo.worldgen import random_world
+    from pgpp_geo.experiments.worldgen import random_world
 
     return [random_world((0, 0, 130, 90), 4 + k % 9, seed=500 + k) for k in range(count)]
 
@@ -361,7 +361,7 @@ def _random_worlds(count: int) -> list[World]:
 def test_extended_solves_every_world_the_optimum_solves():
     # Completeness on seeded random 130 x 90 worlds of 4-12 circles and rotated rectangles:
     # wherever the exact optimum finds a path, the extended preset does, near its length.
-    from pgpp_geo.optimum import shortest_path
+    from pgpp_geo.baselines.optimum import shortest_path
 
     extended = PGPPParams.preset("extended")
     ratios = []
@@ -379,7 +379,7 @@ def test_extended_solves_every_world_the_optimum_solves():
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", ["paper", "default", "extended"])
 def test_no_preset_reports_an_invalid_path_as_solved(preset):
-    from pgpp_geo.collision import validate_path
+    from pgpp_geo.geometry.collision import validate_path
 
     params = PGPPParams.preset(preset)
     for k, world in enumerate(_random_worlds(12)):
@@ -405,7 +405,7 @@ def test_a_world_that_has_planned_pickles_without_its_caches():
 
 def test_default_wakes_dormant_buds_where_the_papers_plant_gives_up():
     # A fresh world (issue 17) where every bud of the paper's plant dies on seed 1.
-    from pgpp_geo.worldgen import random_world
+    from pgpp_geo.experiments.worldgen import random_world
 
     world = random_world((130, 90), 11, 503)
     stop = plan_pgpp(world, seed=1, exhausted_rule="stop")

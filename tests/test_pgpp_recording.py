@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 from rrd_helpers import blueprint_rows, latest_at, static_rows, temporal_rows, unpack_rgba
 
+from pgpp_geo.experiments.worldgen import random_world
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import plan_pgpp
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.pgpp.record import LAYOUT
-from pgpp_geo.planners import get_planner
-from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT, MemoryRecorder
-from pgpp_geo.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
-from pgpp_geo.worldfile import load_world
-from pgpp_geo.worldgen import random_world
+from pgpp_geo.planning.recorder import DEFAULT_OVERLAY_LIMIT, MemoryRecorder
+from pgpp_geo.planning.registry import get_planner
+from pgpp_geo.recording.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
 
 PAPER = Path(__file__).resolve().parents[1] / "worlds" / "paper"
 

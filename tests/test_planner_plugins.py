@@ -10,7 +10,7 @@ import pytest
 from pgpp_geo import load_world
 from pgpp_geo.cli import main
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.planners import ENTRY_POINT_GROUP, get_planner, planner_names
+from pgpp_geo.planning.registry import ENTRY_POINT_GROUP, get_planner, planner_names
 
 WORLD = str(Path(__file__).parent.parent / "worlds" / "paper" / "circles-1.toml")
 
@@ -18,8 +18,8 @@ WORLD = str(Path(__file__).parent.parent / "worlds" / "paper" / "circles-1.toml"
 PLUGIN = '''
 """The straight line from start to goal: valid only when nothing is in the way."""
 import numpy as np
-from pgpp_geo.lifecycle import Outcome, run_plan
-from pgpp_geo.result import PlanStatus
+from pgpp_geo.planning.lifecycle import Outcome, run_plan
+from pgpp_geo.planning.result import PlanStatus
 
 
 def plan_straight(world, *, seed=None, max_iterations=None, recorder=None):

@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 import pgpp_geo
+from pgpp_geo.baselines.optimum import plan_optimal
 from pgpp_geo.cli import main
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.optimum import plan_optimal
-from pgpp_geo.provenance import planner_call, planner_settings
-from pgpp_geo.resources import world_file, world_files
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.experiments.provenance import planner_call, planner_settings
+from pgpp_geo.io.resources import world_file, world_files
+from pgpp_geo.io.worldfile import load_world
 
 CIRCLES = world_file("paper/circles-1")
 
@@ -77,7 +77,7 @@ def test_replay_refuses_a_changed_world_and_conflicting_flags(tmp_path, capsys):
 
 def test_settings_call_back_exactly():
     world = load_world(CIRCLES)
-    from pgpp_geo.planners import get_planner
+    from pgpp_geo.planning.registry import get_planner
 
     for name, options in (("pgpp", {"branch_probability": 0.4}), ("astar", {"step": 8})):
         settings = planner_settings(name, options)
@@ -135,7 +135,7 @@ def test_bench_world_names_never_write_outside_out_nor_over_its_files(tmp_path):
 
 
 def test_bench_unwritable_out_is_found_before_planning(tmp_path, capsys, monkeypatch):
-    import pgpp_geo.runner as runner
+    import pgpp_geo.experiments.runner as runner
 
     monkeypatch.setattr(runner, "execute", lambda *a, **k: pytest.fail("planned"))
     blocker = tmp_path / "file"

@@ -1,4 +1,4 @@
-"""Tests for pgpp_geo.raster: exact occupancy against shapely, grid convention, laziness."""
+"""Tests for geometry.raster: exact occupancy against shapely, grid convention, laziness."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import pytest
 import shapely
 
 from pgpp_geo import Circle, ParameterError, Rectangle, World
-from pgpp_geo import raster as raster_module
-from pgpp_geo.raster import Raster, connects
+from pgpp_geo.geometry import raster as raster_module
+from pgpp_geo.geometry.raster import Raster, connects
 
 
 def reference_grid(world: World, cell_size: float, mode: str) -> np.ndarray:
@@ -240,7 +240,7 @@ def test_invalid_arguments_name_the_value() -> None:
 def test_obstacles_outside_the_bounds_do_not_choose_the_grid() -> None:
     """100,000 small circles beyond the bounds set the median gap: a grid 20 times too
     fine, and 13 s to measure their gaps."""
-    from pgpp_geo.raster import auto_cell_size, obstacle_gaps
+    from pgpp_geo.geometry.raster import auto_cell_size, obstacle_gaps
 
     rng = np.random.default_rng(0)
     inside = tuple(Circle((float(x), float(y)), 3.0) for x, y in rng.uniform(10, 990, (40, 2)))

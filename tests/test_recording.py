@@ -14,11 +14,11 @@ from rerun.chunk import RrdReader
 from rrd_helpers import blueprint_rows, latest_at, static_rows, temporal_rows
 
 from pgpp_geo.errors import ParameterError, PGPPError, RecordingError
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.recording import Layout, MemoryRecorder, NullRecorder, Recorder, Series
-from pgpp_geo.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
-from pgpp_geo.result import PlanStatus, validated_result
-from pgpp_geo.world import World
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.recorder import Layout, MemoryRecorder, NullRecorder, Recorder, Series
+from pgpp_geo.planning.result import PlanStatus, validated_result
+from pgpp_geo.recording.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
 
 ITERATIONS = 7
 PER_ITERATION = (

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 from rrd_helpers import blueprint_rows, static_rows, temporal_rows, unpack_rgba
 
-from pgpp_geo.planners import get_planner
-from pgpp_geo.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.io.worldfile import load_world
+from pgpp_geo.planning.registry import get_planner
+from pgpp_geo.recording.rerun_recorder import PATH_HIT_COLOR, PATH_OK_COLOR, RerunRecorder
 
 WORLD = Path(__file__).resolve().parents[1] / "worlds" / "paper" / "combination.toml"
 HAVE_OMPL = importlib.util.find_spec("ompl") is not None
@@ -167,8 +167,8 @@ def test_the_file_grows_linearly_with_the_iterations(
 
 
 def test_obstacle_ids_are_their_own_entity_hidden_on_a_crowded_map(tmp_path: Path) -> None:
-    from pgpp_geo.recording import IDS_SHOWN_UP_TO
-    from pgpp_geo.worldgen import random_world
+    from pgpp_geo.experiments.worldgen import random_world
+    from pgpp_geo.planning.recorder import IDS_SHOWN_UP_TO
 
     world = random_world((0, 0, 400, 400), IDS_SHOWN_UP_TO + 10, seed=1)
     path = tmp_path / "many.rrd"

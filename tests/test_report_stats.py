@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 
 from pgpp_geo.cli import main
-from pgpp_geo.report import (
+from pgpp_geo.experiments.records import RUN_COLUMNS, RunRecord
+from pgpp_geo.experiments.report import (
     bench_tables,
     group_label,
     group_summary,
@@ -26,7 +27,6 @@ from pgpp_geo.report import (
     write_parquet,
     write_report,
 )
-from pgpp_geo.runs import RUN_COLUMNS, RunRecord
 
 DATA = Path(__file__).parent / "data"
 
@@ -185,7 +185,7 @@ def test_parquet_export_has_every_row_and_typed_columns(tmp_path, capsys):
 
 
 def test_cli_report_exports(tmp_path, capsys):
-    from pgpp_geo.runs import RunsWriter
+    from pgpp_geo.experiments.records import RunsWriter
 
     with RunsWriter(tmp_path / "runs.csv") as w:
         w.write_all(_rows())
@@ -198,7 +198,7 @@ def test_cli_report_exports(tmp_path, capsys):
 
 
 def test_rows_of_a_run_twice_are_reported(tmp_path, capsys):
-    from pgpp_geo.runs import RunsWriter
+    from pgpp_geo.experiments.records import RunsWriter
 
     rows = _rows()
     with RunsWriter(tmp_path / "runs.csv") as w:

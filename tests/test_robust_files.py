@@ -16,10 +16,10 @@ import pytest
 
 from pgpp_geo.cli import main
 from pgpp_geo.errors import GeometryError, PathFileError, WorldFileError
-from pgpp_geo.geometry import Circle
-from pgpp_geo.pathfile import load_path
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world, loads_world
+from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.pathfile import load_path
+from pgpp_geo.io.worldfile import load_world, loads_world
 
 HEAD = "bounds = [0, 0, 10, 10]\nstart = [1, 1]\ngoal = [9, 9]\n"
 

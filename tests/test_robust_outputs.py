@@ -18,7 +18,7 @@ import pytest
 
 from pgpp_geo.cli import main
 from pgpp_geo.errors import PlotError
-from pgpp_geo.rundir import MANIFEST_NAME
+from pgpp_geo.io.run_folder import MANIFEST_NAME
 
 sys.path.insert(0, str(Path(__file__).parent))
 from rrd_helpers import temporal_rows
@@ -77,12 +77,12 @@ def test_an_empty_or_unusable_out_is_refused_before_planning(tmp_path: Path, cap
 
 
 def test_a_failed_picture_is_a_warning_not_a_failed_plan(tmp_path: Path, capsys, monkeypatch):
-    import pgpp_geo.plot
+    import pgpp_geo.recording.plot
 
     def broken(*args, **kwargs):
         raise PlotError("plot: image size too large")
 
-    monkeypatch.setattr(pgpp_geo.plot, "plot_results", broken)
+    monkeypatch.setattr(pgpp_geo.recording.plot, "plot_results", broken)
     out = tmp_path / "D"
     assert main(["plan", WORLD, "--seed", "1", "--out", str(out)]) == 0
     assert "warning: plan.png not written: plot: image size too large" in capsys.readouterr().err

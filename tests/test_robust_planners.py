@@ -10,16 +10,16 @@ import numpy as np
 import pytest
 
 from pgpp_geo.baselines.astar import plan_astar, plan_astar8
+from pgpp_geo.baselines.optimum import plan_optimal
 from pgpp_geo.baselines.waypoints import WaypointProblem
-from pgpp_geo.collision import validate_path
 from pgpp_geo.errors import GeometryError, ParameterError
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.optimum import plan_optimal
-from pgpp_geo.planners import get_planner
-from pgpp_geo.result import PlanStatus
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
-from pgpp_geo.worldgen import random_world
+from pgpp_geo.experiments.worldgen import random_world
+from pgpp_geo.geometry.collision import validate_path
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
+from pgpp_geo.planning.registry import get_planner
+from pgpp_geo.planning.result import PlanStatus
 
 PAPER = "worlds/paper/combination.toml"
 

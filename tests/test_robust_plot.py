@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from pgpp_geo.errors import PlotError
-from pgpp_geo.geometry import Circle
-from pgpp_geo.plot import LABEL_CHARS, plot_results
-from pgpp_geo.result import PlanStatus, validated_result
-from pgpp_geo.world import World
+from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.result import PlanStatus, validated_result
+from pgpp_geo.recording.plot import LABEL_CHARS, plot_results
 
 pytestmark = pytest.mark.matplotlib
 

@@ -17,10 +17,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pgpp_geo.collision import CollisionChecker, validate_path
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.geometry.collision import CollisionChecker, validate_path
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import GAP_RESOLUTION
-from pgpp_geo.world import World
 
 F = Fraction
 

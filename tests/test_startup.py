@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.pgpp import PGPPParams, kernel, plan_pgpp
 from pgpp_geo.pgpp.planner import load_kernels
-from pgpp_geo.worldfile import load_world
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLD = str(ROOT / "worlds" / "paper" / "circles-1.toml")
@@ -99,7 +99,7 @@ def test_a_plan_runs_the_prebuilt_kernel_without_numba() -> None:
 
 
 def test_an_ompl_plan_runs_the_prebuilt_checks_without_numba() -> None:
-    """The compiled bucket checks (pgpp_geo.bucket_kernel) from their prebuilt module."""
+    """The compiled bucket checks (pgpp_geo.geometry.bucket_kernel) from their prebuilt module."""
     pytest.importorskip("ompl")
     for _ in range(2):
         (modules,) = _loads(["plan", WORLD, "--planner", "ompl-rrtconnect"])
@@ -107,7 +107,7 @@ def test_an_ompl_plan_runs_the_prebuilt_checks_without_numba() -> None:
             break
     else:
         pytest.fail(f"numba was loaded: {_failed_builds('bucket_checks_*.failed')}")
-    assert "pgpp_geo.bucket_kernel" in modules
+    assert "pgpp_geo.geometry.bucket_kernel" in modules
     assert not _packages(modules) & (HEAVY - {"ompl"}), sorted(_packages(modules))
 
 

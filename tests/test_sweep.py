@@ -16,12 +16,12 @@ import pytest
 
 from pgpp_geo.cli import main
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.experiments.provenance import WorldSource, planner_settings
+from pgpp_geo.experiments.records import MEASURED_COLUMNS, RUN_COLUMNS, read_runs
+from pgpp_geo.experiments.report import bench_tables, group_summary, load_runs, write_report
+from pgpp_geo.experiments.sweep import run_sweep, sweep_specs
+from pgpp_geo.io.resources import world_files
 from pgpp_geo.pgpp.params import PGPPParams
-from pgpp_geo.provenance import WorldSource, planner_settings
-from pgpp_geo.report import bench_tables, group_summary, load_runs, write_report
-from pgpp_geo.resources import world_files
-from pgpp_geo.runs import MEASURED_COLUMNS, RUN_COLUMNS, read_runs
-from pgpp_geo.sweep import run_sweep, sweep_specs
 
 PAPER = [WorldSource.read(f) for f in world_files("paper")]
 # The grid: 5 paper worlds x 2 presets x 10 seeds = 100 runs.
@@ -183,7 +183,7 @@ def test_killed_halfway_and_resumed_ends_with_every_run_once(sequential, tmp_pat
 
 
 def test_a_failing_run_is_a_row_and_the_sweep_goes_on(tmp_path, monkeypatch):
-    import pgpp_geo.runner as runner
+    import pgpp_geo.experiments.runner as runner
 
     specs = sweep_specs(PAPER[:1], {"astar8": [{}], "pgpp": [{}]}, [0])
     real = runner.execute

@@ -17,9 +17,8 @@ from pathlib import Path
 import pytest
 
 from pgpp_geo.cli import main
-from pgpp_geo.provenance import WorldSource
-from pgpp_geo.resources import world_files
-from pgpp_geo.runs import (
+from pgpp_geo.experiments.provenance import WorldSource
+from pgpp_geo.experiments.records import (
     LEGACY_COLUMNS,
     MACHINE_COLUMNS,
     RUN_COLUMNS,
@@ -27,7 +26,8 @@ from pgpp_geo.runs import (
     is_infrastructure_error,
     read_runs,
 )
-from pgpp_geo.sweep import diff_specs, grid_spec, run_sweep, sweep_specs
+from pgpp_geo.experiments.sweep import diff_specs, grid_spec, run_sweep, sweep_specs
+from pgpp_geo.io.resources import world_files
 
 PAPER = [WorldSource.read(f) for f in world_files("paper")]
 # A fast grid: astar8 once per world, pgpp with 3 seeds, on two paper worlds: 8 runs.
@@ -84,7 +84,7 @@ def test_a_second_sweep_on_the_folder_is_refused_at_once(tmp_path, capsys):
     ready = tmp_path / "ready"
     holder = subprocess.Popen(
         [sys.executable, "-c",
-         "import sys; from pgpp_geo.sweep import lock_out_dir\n"
+         "import sys; from pgpp_geo.experiments.sweep import lock_out_dir\n"
          f"with lock_out_dir({str(out)!r}):\n"
          f"    open({str(ready)!r}, 'w').close(); sys.stdin.read()"],
         stdin=subprocess.PIPE, env=ENV,

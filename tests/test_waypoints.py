@@ -12,13 +12,13 @@ from pgpp_geo.baselines.abc import plan_abc
 from pgpp_geo.baselines.de import plan_de
 from pgpp_geo.baselines.waypoints import WaypointProblem, decode, plan_waypoints
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.lifecycle import Outcome
-from pgpp_geo.planners import get_planner
-from pgpp_geo.recording import MemoryRecorder
-from pgpp_geo.result import PlanStatus, path_length
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
+from pgpp_geo.planning.lifecycle import Outcome
+from pgpp_geo.planning.recorder import MemoryRecorder
+from pgpp_geo.planning.registry import get_planner
+from pgpp_geo.planning.result import PlanStatus, path_length
 
 PAPER = Path(__file__).resolve().parent.parent / "worlds" / "paper"
 PAPER_NAMES = ["circles-1", "circles-2", "rectangles-1", "rectangles-2", "combination"]

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pgpp_geo import Circle, Rectangle, World
-from pgpp_geo.world import BoxGrid
+from pgpp_geo.geometry.world import BoxGrid
 
 BOUNDS = (0.0, 0.0, 20.0, 12.0)
 

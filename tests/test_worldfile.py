@@ -12,9 +12,9 @@ from hypothesis import strategies as st
 
 from pgpp_geo.cli import main
 from pgpp_geo.errors import WorldFileError
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.world import World, obstacle_range_problem
-from pgpp_geo.worldfile import dumps_world, load_world, loads_world, save_world
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World, obstacle_range_problem
+from pgpp_geo.io.worldfile import dumps_world, load_world, loads_world, save_world
 
 BROKEN = Path(__file__).parent / "broken_worlds"
 

@@ -1,4 +1,4 @@
-"""Tests for pgpp_geo.worldgen: seeded random worlds with a proved free path."""
+"""Tests for pgpp_geo.experiments.worldgen: seeded random worlds with a proved free path."""
 
 from __future__ import annotations
 
@@ -12,8 +12,7 @@ import pytest
 import shapely
 
 from pgpp_geo import Circle, ParameterError, Rectangle, World, load_world, validate_path
-from pgpp_geo.raster import Raster
-from pgpp_geo.worldgen import (
+from pgpp_geo.experiments.worldgen import (
     SCALE_WORLDS,
     WorldGenerationError,
     free_path_proved,
@@ -22,6 +21,7 @@ from pgpp_geo.worldgen import (
     scale_world,
     write_random_world,
 )
+from pgpp_geo.geometry.raster import Raster
 
 WORLDS = Path(__file__).resolve().parent.parent / "worlds"
 

@@ -26,7 +26,8 @@ batch of ``record_every`` expansions (default 50; a timeline step per expansion 
 thousands), logged at the time of the expansions so far (50, 100, ..., ``iterations``):
 the batch's expanded nodes go to ``<planner>/expanded`` (accumulating: a viewer shows all
 of them up to the cursor), the path to the last node expanded to ``<planner>/current``,
-and ``expanded``, ``open`` and ``f`` to the scalars (:func:`pgpp_geo.search_record.astar_layout`).
+and ``expanded``, ``open`` and ``f`` to the scalars
+(:func:`pgpp_geo.planning.search_record.astar_layout`).
 """
 
 from __future__ import annotations
@@ -37,16 +38,16 @@ from collections.abc import Callable
 
 import numpy as np
 
-from pgpp_geo.collision import checker_for
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.geometry.collision import checker_for
+from pgpp_geo.geometry.raster import auto_cell_size, check_grid_size, raster_for
+from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import check_int, to_float
-from pgpp_geo.raster import auto_cell_size, check_grid_size, raster_for
-from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
-from pgpp_geo.search_record import BEST_COLOR, SEARCH_COLOR, astar_layout
+from pgpp_geo.planning.lifecycle import Outcome, run_plan
+from pgpp_geo.planning.recorder import Recorder
+from pgpp_geo.planning.result import PlanResult, PlanStatus, endpoint_status
+from pgpp_geo.planning.search_record import BEST_COLOR, SEARCH_COLOR, astar_layout
 from pgpp_geo.text import shown
-from pgpp_geo.world import World
 
 __all__ = ["DEFAULT_MAX_EXPANSIONS", "plan_astar", "plan_astar8", "resolve_cell_size"]
 
@@ -83,7 +84,7 @@ def _check_common(max_iterations: int | None, record_every: int) -> int:
 
 def resolve_cell_size(world: World, cell_size: float | str) -> float:
     """``cell_size`` in world units: ``"auto"`` the grid PGPP picks for ``world``
-    (:func:`pgpp_geo.raster.auto_cell_size`; the paper's maps get 1), ``"unit"`` 1, or a
+    (:func:`pgpp_geo.geometry.raster.auto_cell_size`; the paper's maps get 1), ``"unit"`` 1, or a
     number > 0. A grid of more than :data:`MAX_GRID_CELLS` cells is a ParameterError."""
     if cell_size == "auto":
         return auto_cell_size(world)

@@ -9,11 +9,11 @@ from typing import TypeGuard
 import numpy as np
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.lifecycle import Outcome
+from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import to_float
-from pgpp_geo.result import PlanStatus
+from pgpp_geo.planning.lifecycle import Outcome
+from pgpp_geo.planning.result import PlanStatus
 from pgpp_geo.text import shown
-from pgpp_geo.world import World
 
 __all__ = [
     "check_nonnegative",
@@ -57,7 +57,7 @@ def check_nonnegative(name: str, value: object) -> float:
 def trivial_outcome(world: World) -> Outcome | None:
     """The outcome when there is nothing to search (start == goal), else None.
 
-    The two-point path from start to goal; :func:`pgpp_geo.lifecycle.run_plan` has already
+    The two-point path from start to goal; :func:`pgpp_geo.planning.lifecycle.run_plan` has already
     ended a plan whose start or goal is not free.
     """
     if world.start != world.goal:

@@ -39,12 +39,12 @@ from pgpp_geo.baselines.waypoints import (
     plan_waypoints,
 )
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.lifecycle import Outcome
+from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import check_int
-from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult
-from pgpp_geo.search_record import population_layout, record_generation
-from pgpp_geo.world import World
+from pgpp_geo.planning.lifecycle import Outcome
+from pgpp_geo.planning.recorder import Recorder
+from pgpp_geo.planning.result import PlanResult
+from pgpp_geo.planning.search_record import population_layout, record_generation
 
 __all__ = ["DEFAULT_DE_GENERATIONS", "plan_de"]
 

@@ -35,12 +35,12 @@ from pgpp_geo.baselines.common import (
     trivial_outcome,
 )
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry import Circle
-from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.world import BoxGrid, World, box_slack
 from pgpp_geo.limits import MAX_SPAN, MIN_FEATURE, check_int, world_size
-from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
-from pgpp_geo.world import BoxGrid, World, box_slack
+from pgpp_geo.planning.lifecycle import Outcome, run_plan
+from pgpp_geo.planning.recorder import Recorder
+from pgpp_geo.planning.result import PlanResult, PlanStatus, seeded_rng
 
 __all__ = [
     "DEFAULT_OFFSET_FRACTION",
@@ -362,7 +362,7 @@ def plan_waypoints(
     samples_per_segment: int,
     max_offset: float | None,
 ) -> PlanResult:
-    """Run a search over waypoint offsets inside :func:`pgpp_geo.lifecycle.run_plan`.
+    """Run a search over waypoint offsets inside :func:`pgpp_geo.planning.lifecycle.run_plan`.
 
     With the start on the goal the plan is the two-point path, without a search (there is
     no frame to encode); otherwise ``search(problem, rng, recorder)`` gets the world's

@@ -100,7 +100,7 @@ def _terminate(signum: int, frame: object) -> None:
     raise Interrupted
 
 
-# The planners that call the compiled bucket checks (pgpp_geo.bucket_kernel) but not PGPP's
+# The planners that call the compiled bucket checks (pgpp_geo.geometry.bucket_kernel) but not PGPP's
 # kernels (load_kernels' plan of a tiny world costs ~35 ms, the checks' module ~1 ms).
 _CHECKING_PLANNERS = ("ompl-rrtconnect", "ompl-bitstar")
 
@@ -114,7 +114,7 @@ def _preload(args: argparse.Namespace) -> None:
     if args.command not in ("plan", "bench", "sweep"):
         return
     if args.command != "plan" or getattr(args, "out", None) is not None:
-        from pgpp_geo.plot import load_matplotlib
+        from pgpp_geo.recording.plot import load_matplotlib
 
         try:
             load_matplotlib()
@@ -126,7 +126,7 @@ def _preload(args: argparse.Namespace) -> None:
 
         load_kernels()  # the bucket checks' too
     elif planner in _CHECKING_PLANNERS:
-        from pgpp_geo.bucket_kernel import load_checks
+        from pgpp_geo.geometry.bucket_kernel import load_checks
 
         load_checks()
 

@@ -6,7 +6,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from pgpp_geo.bench import DEFAULT_PLANNERS, PEER_PLANNERS, paper_world_files, run_benchmark
 from pgpp_geo.cli.args import (
     MAX_REPEATS,
     MAX_SEEDS,
@@ -19,6 +18,12 @@ from pgpp_geo.cli.args import (
     parse_options,
 )
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.experiments.bench import (
+    DEFAULT_PLANNERS,
+    PEER_PLANNERS,
+    paper_world_files,
+    run_benchmark,
+)
 from pgpp_geo.pgpp.params import PGPPParams
 
 __all__ = ["add_arguments"]
@@ -87,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     at_least("--timing-repeats", args.timing_repeats, 1, MAX_REPEATS)
     planners = names(args.planners)
     if args.peers:
-        from pgpp_geo.peers import PEERS_HINT, ompl_available
+        from pgpp_geo.baselines.ompl_peers import PEERS_HINT, ompl_available
 
         if ompl_available():
             planners += [n for n in PEER_PLANNERS if n not in planners]

@@ -27,19 +27,19 @@ from pgpp_geo.cli.replay import (
     with_provenance,
 )
 from pgpp_geo.errors import ParameterError, RecordingError
-from pgpp_geo.pathfile import save_path_csv, save_path_json
-from pgpp_geo.planners import PLANNERS, check_options, get_planner, planner_names
-from pgpp_geo.recording import DEFAULT_OVERLAY_LIMIT
-from pgpp_geo.result import PlanResult
-from pgpp_geo.rundir import RunOutputs, out_dir_value
+from pgpp_geo.io.pathfile import save_path_csv, save_path_json
+from pgpp_geo.io.run_folder import RunOutputs, out_dir_value
+from pgpp_geo.io.worldfile import load_world
+from pgpp_geo.planning.recorder import DEFAULT_OVERLAY_LIMIT
+from pgpp_geo.planning.registry import PLANNERS, check_options, get_planner, planner_names
+from pgpp_geo.planning.result import PlanResult
 from pgpp_geo.signals import signals_held
-from pgpp_geo.worldfile import load_world
 
 if TYPE_CHECKING:
     from collections.abc import Iterator
 
-    from pgpp_geo.rerun_recorder import RerunRecorder
-    from pgpp_geo.world import World
+    from pgpp_geo.geometry.world import World
+    from pgpp_geo.recording.rerun_recorder import RerunRecorder
 
 __all__ = ["add_arguments", "iteration_value", "seed_value"]
 
@@ -107,7 +107,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 class _PlannerNames:
-    """``--planner``'s choices, :func:`pgpp_geo.planners.planner_names`, read only when they
+    """``--planner``'s choices, :func:`pgpp_geo.planning.registry.planner_names`, read only when
+    they
     are listed (the help, an error) or a name is not built in: the installed packages' entry
     points take 25 ms to read, a tenth of the start of a plan."""
 
@@ -160,7 +161,7 @@ def _recorder(args: argparse.Namespace, partial: Path | None = None) -> RerunRec
     """The recorder of ``args``; it writes ``partial`` (renamed to ``--rerun`` at commit)."""
     if not (args.rerun or args.rerun_spawn or args.rerun_serve):
         return None
-    from pgpp_geo.rerun_recorder import RerunRecorder
+    from pgpp_geo.recording.rerun_recorder import RerunRecorder
 
     return RerunRecorder(
         partial or args.rerun,
@@ -175,7 +176,7 @@ def _recorder(args: argparse.Namespace, partial: Path | None = None) -> RerunRec
 def run(args: argparse.Namespace) -> int:
     """Plan; exit 0 when solved, 1 for any other status, 2 for bad input or a failed save.
 
-    ``--out`` and ``--rerun`` files are staged and committed whole (:mod:`pgpp_geo.rundir`):
+    ``--out`` and ``--rerun`` files are staged and committed whole (:mod:`pgpp_geo.io.run_folder`):
     an interrupt or an error before the commit leaves the previous run's files untouched
     (Ctrl-C and SIGTERM end with one line and exit 130, from :func:`pgpp_geo.cli.main`).
     """
@@ -279,7 +280,7 @@ def _open_at(recorder: RerunRecorder, args: argparse.Namespace) -> None:
         return
     if args.rerun is not None:
         print(
-            f"  iteration {n}: {sys.executable} -m pgpp_geo.rerun_view {args.rerun} --at {n}",
+            f"  iteration {n}: {sys.executable} -m pgpp_geo.recording.viewer {args.rerun} --at {n}",
             file=sys.stderr,
         )
     if args.rerun_serve:
@@ -324,7 +325,7 @@ def _save(outputs: RunOutputs, world: World, result: PlanResult) -> list[str]:
     """Stage the run's files; returns their names. A picture that fails is a warning only:
     the plan's status and exit code do not depend on it."""
     from pgpp_geo.errors import PlotError
-    from pgpp_geo.plot import plot_results
+    from pgpp_geo.recording.plot import plot_results
 
     written = []
     if len(result.path):

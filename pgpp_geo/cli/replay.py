@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.provenance import (
+from pgpp_geo.experiments.provenance import (
     Replay,
     WorldSource,
     load_replay,
@@ -19,8 +19,8 @@ from pgpp_geo.provenance import (
     planner_settings,
     provenance,
 )
-from pgpp_geo.result import PlanResult
-from pgpp_geo.world import World
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
     "add_replay_argument",
@@ -53,7 +53,7 @@ def prepare_replay(args: argparse.Namespace) -> Replay | None:
     ParameterError
         No WORLD and no ``--replay``; ``--replay`` with ``--planner``, ``--param``,
         ``--preset``, ``--seed`` or ``--max-iterations`` (the result fixes them all); or
-        an unreadable result (:func:`pgpp_geo.provenance.load_replay`).
+        an unreadable result (:func:`pgpp_geo.experiments.provenance.load_replay`).
     """
     if args.replay is None:
         if args.world is None:
@@ -94,7 +94,8 @@ def with_provenance(
     options: dict[str, Any],
     max_iterations: int | None,
 ) -> PlanResult:
-    """``result`` with its :func:`~pgpp_geo.provenance.provenance` (world file re-read for
+    """``result`` with its :func:`~pgpp_geo.experiments.provenance.provenance` (world file re-read
+    for
     its hash)."""
     settings = planner_settings(result.planner, options, max_iterations)
     prov = provenance(

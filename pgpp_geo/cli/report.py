@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from pgpp_geo.cli.args import add_names, add_out, names
-from pgpp_geo.report import (
+from pgpp_geo.experiments.report import (
     DEFAULT_GROUPS,
     duplicate_runs,
     load_runs,

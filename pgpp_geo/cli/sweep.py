@@ -22,10 +22,16 @@ from pgpp_geo.cli.args import (
     typed_value,
 )
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.experiments.provenance import WorldSource
+from pgpp_geo.experiments.sweep import (
+    SweepInterrupted,
+    SweepStopped,
+    lock_out_dir,
+    run_sweep,
+    sweep_specs,
+)
+from pgpp_geo.io.resources import FAMILIES, world_files
 from pgpp_geo.pgpp.params import PRESETS, PGPPParams
-from pgpp_geo.provenance import WorldSource
-from pgpp_geo.resources import FAMILIES, world_files
-from pgpp_geo.sweep import SweepInterrupted, SweepStopped, lock_out_dir, run_sweep, sweep_specs
 from pgpp_geo.text import shown
 
 __all__ = ["add_arguments", "expand_values", "parse_seeds"]

@@ -8,10 +8,10 @@ import math
 
 import numpy as np
 
-from pgpp_geo.collision import PathValidation, SegmentHit, validate_path
-from pgpp_geo.pathfile import load_path
+from pgpp_geo.geometry.collision import PathValidation, SegmentHit, validate_path
+from pgpp_geo.io.pathfile import load_path
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.text import printable, shown
-from pgpp_geo.worldfile import load_world
 
 __all__ = ["add_arguments", "report"]
 

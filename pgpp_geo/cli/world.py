@@ -10,10 +10,10 @@ import shapely
 
 from pgpp_geo.cli.world_random import register_random
 from pgpp_geo.errors import WorldFileError
-from pgpp_geo.geometry import Circle
+from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.text import printable, shown
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import load_world
 
 __all__ = ["add_arguments"]
 

@@ -1,5 +1,7 @@
-"""``pgpp world random``: seeded solvable random worlds (:func:`pgpp_geo.worldgen.random_world`),
-one file or a family of them for sweeps."""
+"""``pgpp world random``: seeded solvable random worlds, one file or a family for sweeps.
+
+The worlds are :func:`pgpp_geo.experiments.worldgen.random_world`'s.
+"""
 
 from __future__ import annotations
 
@@ -9,8 +11,8 @@ from pathlib import Path
 
 from pgpp_geo.cli.args import at_least, names
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.worldfile import save_world
-from pgpp_geo.worldgen import DEFAULT_COVERAGE, random_world
+from pgpp_geo.experiments.worldgen import DEFAULT_COVERAGE, random_world
+from pgpp_geo.io.worldfile import save_world
 
 __all__ = ["parse_family", "parse_size", "register_random", "write_family"]
 

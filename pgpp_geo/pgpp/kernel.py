@@ -40,14 +40,14 @@ import numpy as np
 
 from pgpp_geo import compiled
 from pgpp_geo.compiled import building_ahead
-from pgpp_geo.exact import box_slack
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.geometry.exact import box_slack
+from pgpp_geo.geometry.shapes import Circle, Rectangle
 
 if TYPE_CHECKING:
+    from pgpp_geo.geometry.raster import Raster
+    from pgpp_geo.geometry.world import World
     from pgpp_geo.pgpp.params import PGPPParams
     from pgpp_geo.pgpp.plant import Plant
-    from pgpp_geo.raster import Raster
-    from pgpp_geo.world import World
 
 __all__ = [
     "BUDGET",
@@ -555,7 +555,7 @@ def _slabs_hit(px, py, qx, qy, hx, hy) -> bool:
 def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
     """FREE, BLOCKED or IN_DOUBT for the closed segment a -> b against the exact shapes.
 
-    The plain-float filter of :mod:`pgpp_geo.bucket_grid`: an obstacle decides when the
+    The plain-float filter of :mod:`pgpp_geo.geometry.bucket_grid`: an obstacle decides when the
     segment is farther than ``fparams[F_MARGIN]`` from its boundary, on either side (both
     computations are within a few ulps of the truth), so FREE and BLOCKED are the exact
     test's verdicts; a segment within the margin of a boundary, a segment of one point or
@@ -639,7 +639,7 @@ def _finish_path(row, state, light, fparams, iparams, path):
     """Step 6 for the cell ``row`` that reached the light, as ``PGPPPlanner._path_to`` does
     it in Python: the cell centres from the seed through the parents, the chords between
     growth points where free (``iparams[I_CHORDS]``), the start and the goal at the ends,
-    then the galloping shortcuts of :func:`pgpp_geo.smoothing.shortcut_path`
+    then the galloping shortcuts of :func:`pgpp_geo.planning.smoothing.shortcut_path`
     (``iparams[I_SHORTCUT]``). Writes the points to ``path`` and returns their number, or
     PATH_IN_DOUBT / PATH_NO_ROOM, and the caller does it in Python.
     """

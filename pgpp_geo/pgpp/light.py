@@ -12,13 +12,13 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from pgpp_geo.geometry import Circle
+from pgpp_geo.geometry.shapes import Circle
 
 if TYPE_CHECKING:
-    from pgpp_geo.geometry import Obstacle
+    from pgpp_geo.geometry.raster import Raster
+    from pgpp_geo.geometry.shapes import Obstacle
+    from pgpp_geo.geometry.world import World
     from pgpp_geo.pgpp.params import PGPPParams
-    from pgpp_geo.raster import Raster
-    from pgpp_geo.world import World
 
 __all__ = [
     "SECTORS",

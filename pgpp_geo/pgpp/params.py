@@ -54,7 +54,7 @@ class PGPPParams:
 
     Table 1's lengths (R, and the growth vectors of Eqs. 12-16) count grid cells, as in
     the paper, so they follow the resolution: ``cell_size`` (world units per cell) is
-    ``"auto"`` (chosen from the world, :func:`pgpp_geo.raster.auto_cell_size`), ``"unit"``
+    ``"auto"`` (chosen from the world, :func:`pgpp_geo.geometry.raster.auto_cell_size`), ``"unit"``
     (one world unit, the paper's grid) or a number. ``goal_tolerance`` is in world units.
     See ``docs/algorithm.md`` for the reason behind each choice.
     """

@@ -10,10 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from pgpp_geo import bucket_kernel
-from pgpp_geo.bucket_grid import bucket_checks_for
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.geometry import bucket_kernel
+from pgpp_geo.geometry.bucket_grid import bucket_checks_for
+from pgpp_geo.geometry.raster import auto_cell_size, check_grid_size, raster_for
+from pgpp_geo.geometry.world import World
 from pgpp_geo.pgpp import kernel
 from pgpp_geo.pgpp.growth import gravity_vector
 from pgpp_geo.pgpp.kernel import LightKernel, fparams_for
@@ -25,11 +26,10 @@ from pgpp_geo.pgpp.light import (
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.pgpp.plant import Plant
 from pgpp_geo.pgpp.record import IterationRecorder, branch_lines
-from pgpp_geo.raster import auto_cell_size, check_grid_size, raster_for
-from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, seeded_rng
-from pgpp_geo.smoothing import shortcut_path, taut_path
-from pgpp_geo.world import World
+from pgpp_geo.planning.lifecycle import Outcome, run_plan
+from pgpp_geo.planning.recorder import Recorder
+from pgpp_geo.planning.result import PlanResult, PlanStatus, seeded_rng
+from pgpp_geo.planning.smoothing import shortcut_path, taut_path
 
 __all__ = [
     "MAX_GOAL_TOLERANCE_CELLS",
@@ -117,8 +117,8 @@ def load_kernels() -> None:
     :func:`pgpp_geo.pgpp.kernel.grow` built ahead of time (about a millisecond), built first
     if this machine has none (:func:`pgpp_geo.pgpp.kernel.building_ahead`, 5-20 s once);
     numba's compiled kernels where it cannot be built (read from numba's cache: 0.5-1 s).
-    And the module of the compiled bucket checks (:mod:`pgpp_geo.bucket_kernel`, which the
-    OMPL peers and PGPP's step 6 call through :class:`pgpp_geo.bucket_grid.BucketChecks`),
+    And the module of the compiled bucket checks (:mod:`pgpp_geo.geometry.bucket_kernel`, which the
+    OMPL peers and PGPP's step 6 call through :class:`pgpp_geo.geometry.bucket_grid.BucketChecks`),
     built first in the same way; without it they stay plain Python (numba is not started
     for them).
 

@@ -13,8 +13,8 @@ import itertools
 
 import numpy as np
 
+from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.pgpp import kernel
-from pgpp_geo.raster import Raster
 
 __all__ = ["Plant"]
 

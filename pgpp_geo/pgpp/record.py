@@ -19,6 +19,7 @@ from collections import defaultdict
 import numpy as np
 import shapely
 
+from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.pgpp import kernel
 from pgpp_geo.pgpp.light import (
     SECTOR_WIDTH,
@@ -29,8 +30,7 @@ from pgpp_geo.pgpp.light import (
 )
 from pgpp_geo.pgpp.params import PGPPParams
 from pgpp_geo.pgpp.plant import Plant
-from pgpp_geo.raster import Raster
-from pgpp_geo.recording import IDS_SHOWN_UP_TO, Layout, Recorder, Series
+from pgpp_geo.planning.recorder import IDS_SHOWN_UP_TO, Layout, Recorder, Series
 
 __all__ = ["LAYOUT", "IterationRecorder", "branch_lines"]
 

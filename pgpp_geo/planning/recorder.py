@@ -26,8 +26,8 @@ from typing import TYPE_CHECKING, Any, Protocol, TypedDict, Unpack, runtime_chec
 import numpy as np
 
 if TYPE_CHECKING:
-    from pgpp_geo.result import PlanResult
-    from pgpp_geo.world import World
+    from pgpp_geo.geometry.world import World
+    from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
     "DEFAULT_OVERLAY_LIMIT",

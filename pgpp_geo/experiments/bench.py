@@ -12,15 +12,15 @@ Table 8 (time, also as ratios to one reference planner measured in the same run)
 ``runs.csv`` with every run, from which all tables can be recomputed; and
 ``report.md`` with all tables.
 
-A world too large for the exact optimum (:class:`~pgpp_geo.optimum.GraphTooLarge`) still
+A world too large for the exact optimum (:class:`~pgpp_geo.baselines.optimum.GraphTooLarge`) still
 benchmarks: its optimum is nan and reported as refused, with the reason, and an ``optimal``
 planner there gets one run of status ``"refused"`` (no path, nan time) instead of stopping
 the benchmark.
 
 Examples
 --------
->>> from pgpp_geo.resources import world_file
->>> from pgpp_geo.worldfile import load_world
+>>> from pgpp_geo.io.resources import world_file
+>>> from pgpp_geo.io.worldfile import load_world
 >>> world = load_world(world_file("paper/circles-2"))
 >>> bench = run_benchmark([world], ["astar8", "optimal"], [0])
 >>> [(s.planner, s.runs, s.valid_runs) for s in bench.summaries]
@@ -35,12 +35,10 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.paper_tables import PAPER, PAPER_PLANNERS, PaperRow
-from pgpp_geo.planners import check_options
-from pgpp_geo.provenance import WorldSource, planner_settings
-from pgpp_geo.resources import PAPER_WORLDS
-from pgpp_geo.result import PlanResult
-from pgpp_geo.runner import (
+from pgpp_geo.experiments.paper_tables import PAPER, PAPER_PLANNERS, PaperRow
+from pgpp_geo.experiments.provenance import WorldSource, planner_settings
+from pgpp_geo.experiments.records import REFUSED, RUN_COLUMNS, RunRecord
+from pgpp_geo.experiments.runner import (
     DETERMINISTIC,
     RunSpec,
     check_planners,
@@ -48,9 +46,8 @@ from pgpp_geo.runner import (
     progress_bar,
     world_optimum,
 )
-from pgpp_geo.runner import repeat_timing as _repeat_timing
-from pgpp_geo.runs import REFUSED, RUN_COLUMNS, RunRecord
-from pgpp_geo.tables import (
+from pgpp_geo.experiments.runner import repeat_timing as _repeat_timing
+from pgpp_geo.experiments.tables import (
     SUMMARY_COLUMNS,
     BenchmarkResult,
     PlannerSummary,
@@ -58,7 +55,10 @@ from pgpp_geo.tables import (
     prepare_out_dir,
     summarise,
 )
-from pgpp_geo.world import World
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.resources import PAPER_WORLDS
+from pgpp_geo.planning.registry import check_options
+from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
     "DEFAULT_PLANNERS",
@@ -90,7 +90,7 @@ _KEPT = (_repeat_timing,)
 
 def paper_world_files() -> list[Path]:
     """The five paper world files, shipped inside the package (``pgpp_geo/worlds/paper``)."""
-    from pgpp_geo.resources import world_files
+    from pgpp_geo.io.resources import world_files
 
     return world_files("paper")
 
@@ -114,7 +114,7 @@ def run_benchmark(
     worlds : sequence of World or path
         World objects or world files (their ``name`` keys the paper's rows).
     planners : sequence of str
-        Registry names (:data:`pgpp_geo.planners.PLANNERS`), in table order.
+        Registry names (:data:`pgpp_geo.planning.registry.PLANNERS`), in table order.
     seeds : sequence of int
         Seeds of the stochastic planners; those in :data:`DETERMINISTIC` plan once (seed
         None), timed ``timing_repeats`` times.
@@ -122,7 +122,7 @@ def run_benchmark(
         Write the tables, ``runs.csv`` and one figure per world (``<world>.png``: every
         planner's path for the first seed) there. It is made and proved writable before
         any planning; a world's file stem is its name made safe
-        (:func:`pgpp_geo.tables.file_stems`: never outside ``out_dir``, never over
+        (:func:`pgpp_geo.experiments.tables.file_stems`: never outside ``out_dir``, never over
         ``runs.csv`` or the tables). A figure that fails is reported on stderr and in
         ``figure_errors``; the tables stand.
     progress : bool
@@ -234,7 +234,7 @@ def _write_figures(
     """One figure per world; a figure that fails is said, and the tables stand."""
     import sys
 
-    from pgpp_geo.plot import plot_results
+    from pgpp_geo.recording.plot import plot_results
 
     try:
         import matplotlib  # noqa: F401
@@ -268,7 +268,7 @@ def _plan_all(
 
     A world beyond the planner's limit (the exact optimum's graph) gives one refused run
     instead of stopping the whole benchmark."""
-    from pgpp_geo.optimum import GraphTooLarge
+    from pgpp_geo.baselines.optimum import GraphTooLarge
 
     first = specs[0]
     if warmup:

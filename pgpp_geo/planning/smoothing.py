@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from pgpp_geo.bucket_grid import bucket_checks_for
-from pgpp_geo.collision import checker_for
-from pgpp_geo.world import World
+from pgpp_geo.geometry.bucket_grid import bucket_checks_for
+from pgpp_geo.geometry.collision import checker_for
+from pgpp_geo.geometry.world import World
 
 __all__ = ["TAUT_CLEARANCE", "shortcut_path", "taut_path"]
 

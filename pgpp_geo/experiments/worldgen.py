@@ -30,13 +30,13 @@ from pathlib import Path
 import numpy as np
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.exact import point_gaps
-from pgpp_geo.geometry import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.exact import point_gaps
+from pgpp_geo.geometry.raster import Raster, connects
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.io.worldfile import save_world
 from pgpp_geo.limits import check_int, to_float
-from pgpp_geo.raster import Raster, connects
 from pgpp_geo.text import shown
-from pgpp_geo.world import World
-from pgpp_geo.worldfile import save_world
 
 __all__ = [
     "DEFAULT_COVERAGE",
@@ -160,7 +160,7 @@ def free_path_proved(
 ) -> bool:
     """Whether a collision-free path from start to goal is proved on a conservative raster.
 
-    A cell of :class:`~pgpp_geo.raster.Raster` in ``"conservative"`` mode is free only when
+    A cell of :class:`~pgpp_geo.geometry.raster.Raster` in ``"conservative"`` mode is free only when
     its closed square touches no obstacle. The straight move between the centres of two
     8-neighbours lies in the union of their closed squares, and the start (goal) lies in
     the closed square of its nearest cell, so an 8-connected chain of free cells from the
@@ -399,7 +399,7 @@ def write_random_world(
     Returns
     -------
     World
-        The world written; :func:`pgpp_geo.worldfile.load_world` reads back an equal one.
+        The world written; :func:`pgpp_geo.io.worldfile.load_world` reads back an equal one.
     """
     world = random_world(bounds, n_obstacles, seed, **options)  # type: ignore[arg-type]
     save_world(world, path)

@@ -36,11 +36,11 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.errors import GeometryError, WorldFileError
-from pgpp_geo.files import NotARegularFile, read_regular_file
-from pgpp_geo.geometry import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.world import World, obstacle_range_problem
+from pgpp_geo.io.files import NotARegularFile, read_regular_file
 from pgpp_geo.limits import bounds_problem, world_size
 from pgpp_geo.text import SHOWN_LIMIT, printable
-from pgpp_geo.world import World, obstacle_range_problem
 
 __all__ = ["dumps_world", "load_world", "loads_world", "no_duplicate_keys", "save_world"]
 

@@ -4,7 +4,8 @@ Every 2-D shape is modelled as a prism of the same z-extent: circles as ``fcl.Sp
 cross-section at z = 0 is the circle, and a prism meets a sphere first at z = 0), rectangles
 as ``fcl.Box`` rotated about z, and a path segment as a thin box lying along it. fcl finds
 the obstacles a segment may meet; the rest is exact closed form (the kernels of
-:mod:`pgpp_geo.exact`): each fcl hit confirmed or rejected, the first point of contact along
+:mod:`pgpp_geo.geometry.exact`): each fcl hit confirmed or rejected, the first point of contact
+along
 a segment, which fcl does not report (ray-circle, slabs for rectangles); leaving the bounds;
 and the clearance, because fcl's box-box distance is unreliable for a segment parallel to a
 rectangle's side (it can return a corner's distance instead of a face's: axis-parallel
@@ -43,10 +44,10 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
-from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry, segment_gaps
-from pgpp_geo.geometry import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.exact import box_slack, circle_entry, rectangle_entry, segment_gaps
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import MAX_SPAN, coordinate_problem, to_float, world_size
-from pgpp_geo.world import World
 
 __all__ = [
     "CheckCounts",
@@ -255,7 +256,7 @@ def _all_contacts(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: Any) 
 
 def _entry(a: np.ndarray, d: np.ndarray, o: Obstacle) -> float | None:
     """Smallest t in [0, 1] with ``a + t d`` in the closed obstacle ``o``, or None (the exact
-    kernels of :mod:`pgpp_geo.exact`)."""
+    kernels of :mod:`pgpp_geo.geometry.exact`)."""
     if isinstance(o, Circle):
         return circle_entry(a, d, o.center, o.radius)
     return rectangle_entry(a, d, o.center, o.axes, (o.size[0] / 2, o.size[1] / 2))
@@ -449,7 +450,7 @@ class CollisionChecker:
         self, starts: np.ndarray, steps: np.ndarray, obstacles: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Exact distance from each segment ``a + t d`` to each of ``obstacles``, and where
-        (:func:`pgpp_geo.exact.segment_gaps`, whose notes on rounding :meth:`_gap_blocks`
+        (:func:`pgpp_geo.geometry.exact.segment_gaps`, whose notes on rounding :meth:`_gap_blocks`
         follows).
 
         Parameters

@@ -2,7 +2,7 @@
 
 The state space is a ``RealVectorStateSpace(2)`` over the world's bounds. OMPL asks two
 questions, one state or one motion per call from C++, and both are answered exactly by the
-plain-Python tests of :mod:`pgpp_geo.bucket_grid` over a bucket grid of the obstacles:
+plain-Python tests of :mod:`pgpp_geo.geometry.bucket_grid` over a bucket grid of the obstacles:
 "is this point free?" (``point_free``, handed to OMPL as the validity checker itself, which
 reads the state's coordinates) and "is this segment free?" (a Python subclass of
 ``ompl.base.MotionValidator`` calling ``segment_free``), so OMPL never interpolates states
@@ -12,12 +12,12 @@ checker's ``segment_free`` until issue 17: the same verdicts, so the same paths 
 seed, checked on 97 plans of every family; six to eight times faster a query, since fcl's
 Python bindings cost a segment object and a Python callback per broad-phase pair). Both
 cost about the same at 10 obstacles as at 2000. When the compiled bucket checks are loaded
-(:mod:`pgpp_geo.bucket_kernel`: a prebuilt module, found or built by
+(:mod:`pgpp_geo.geometry.bucket_kernel`: a prebuilt module, found or built by
 :func:`pgpp_geo.pgpp.planner.load_kernels`, which the ``pgpp`` command calls first), both
 questions run their float filters compiled, with the same verdicts (a query within the
 margin of a boundary goes to the plain-Python test), so the same paths, in less time
 (benchmarks/bench_compiled_checks.py). The final path is still checked by
-:func:`~pgpp_geo.result.validated_result` like every planner's.
+:func:`~pgpp_geo.planning.result.validated_result` like every planner's.
 
 The wiring against the yardstick of issue 17 (benchmarks/peer_wiring.py: a bucket-grid
 point checker and OMPL's discrete motion checks at a quarter of the smallest obstacle, the
@@ -53,14 +53,14 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.baselines.common import check_positive
-from pgpp_geo.bucket_grid import bucket_checks_for
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.geometry.bucket_grid import bucket_checks_for
+from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import check_int
-from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus
-from pgpp_geo.search_record import MotionRecorder
-from pgpp_geo.world import World
+from pgpp_geo.planning.lifecycle import Outcome, run_plan
+from pgpp_geo.planning.recorder import Recorder
+from pgpp_geo.planning.result import PlanResult, PlanStatus
+from pgpp_geo.planning.search_record import MotionRecorder
 
 __all__ = ["PEERS_HINT", "ompl_available", "plan_ompl_bitstar", "plan_ompl_rrtconnect"]
 

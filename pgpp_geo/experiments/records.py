@@ -30,7 +30,7 @@ from pgpp_geo._version import __version__
 from pgpp_geo.errors import ParameterError
 
 if TYPE_CHECKING:
-    from pgpp_geo.result import PlanResult
+    from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
     "ERROR",
@@ -104,7 +104,7 @@ class RunRecord:
         Exact shortest length on the world (nan when refused or not computed).
     config : str
         Short hash of the planner, every setting and the budget
-        (:func:`pgpp_geo.provenance.settings_key`): two configurations differ here.
+        (:func:`pgpp_geo.experiments.provenance.settings_key`): two configurations differ here.
     params : str
         Every setting the planner planned with, as one line of JSON.
     max_iterations : int or None
@@ -243,7 +243,7 @@ def is_infrastructure_error(record: RunRecord) -> bool:
     return record.error.split(":", 1)[0].strip() in INFRASTRUCTURE_ERRORS
 
 
-# The tail pgpp_geo.runner gives a planner's exception: where it was raised.
+# The tail pgpp_geo.experiments.runner gives a planner's exception: where it was raised.
 _PLANNER_SITE = re.compile(r" at [^ :]+\.py:\d+$")
 
 

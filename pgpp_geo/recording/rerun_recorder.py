@@ -22,8 +22,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from pgpp_geo.errors import ParameterError, RecordingError
-from pgpp_geo.geometry import Circle
-from pgpp_geo.recording import (
+from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.planning.recorder import (
     DEFAULT_OVERLAY_LIMIT,
     IDS_SHOWN_UP_TO,
     ArrowStyle,
@@ -31,11 +31,11 @@ from pgpp_geo.recording import (
     LineStyle,
     PointStyle,
 )
-from pgpp_geo.rerun_view import ViewerProcess
+from pgpp_geo.recording.viewer import ViewerProcess
 
 if TYPE_CHECKING:
-    from pgpp_geo.result import PlanResult
-    from pgpp_geo.world import World
+    from pgpp_geo.geometry.world import World
+    from pgpp_geo.planning.result import PlanResult
 
 __all__ = ["RerunRecorder", "key_text"]
 

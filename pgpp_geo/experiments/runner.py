@@ -7,11 +7,12 @@ the provenance; :func:`run_task` is the worker's entry: it loads (and keeps, per
 the world, computes (and keeps) the world's exact optimum, pays one discarded warm-up plan
 per world and configuration in the process (imports, compiled kernels loaded from the
 cache, the world's collision model and raster), then plans, and turns an exception into a
-record of status :data:`~pgpp_geo.runs.ERROR` so a sweep goes on.
+record of status :data:`~pgpp_geo.experiments.records.ERROR` so a sweep goes on.
 
 :class:`IsolatedRunner` runs tasks in a child process of its own, so that a run can be
 stopped at a wall-clock limit (a thread cannot be): the child is killed, the run becomes a
-record of status :data:`~pgpp_geo.runs.TIMEOUT`, and the next task starts a new child.
+record of status :data:`~pgpp_geo.experiments.records.TIMEOUT`, and the next task starts a new
+child.
 """
 
 from __future__ import annotations
@@ -33,11 +34,17 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.errors import ParameterError, PGPPError
-from pgpp_geo.planners import get_planner, planner_names
-from pgpp_geo.provenance import WorldSource, machine, planner_call, settings_json, settings_key
-from pgpp_geo.result import PlanResult
-from pgpp_geo.runs import ERROR, REFUSED, TIMEOUT, RunRecord
-from pgpp_geo.world import World
+from pgpp_geo.experiments.provenance import (
+    WorldSource,
+    machine,
+    planner_call,
+    settings_json,
+    settings_key,
+)
+from pgpp_geo.experiments.records import ERROR, REFUSED, TIMEOUT, RunRecord
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.registry import get_planner, planner_names
+from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
     "DETERMINISTIC",
@@ -70,7 +77,7 @@ class RunSpec:
         The world's name (its ``name`` key, or the file's stem).
     planner : str
     settings : dict
-        Every setting (:func:`pgpp_geo.provenance.planner_settings`).
+        Every setting (:func:`pgpp_geo.experiments.provenance.planner_settings`).
     seed : int or None
     max_iterations : int or None
     """
@@ -152,7 +159,7 @@ def check_planners(planners: Sequence[str]) -> list[str]:
             f"planners: unknown name(s) {unknown}; known: {', '.join(planner_names())}"
         )
     if any(n.startswith("ompl-") for n in names):
-        from pgpp_geo.peers import PEERS_HINT, ompl_available
+        from pgpp_geo.baselines.ompl_peers import PEERS_HINT, ompl_available
 
         if not ompl_available():
             raise ParameterError(
@@ -164,7 +171,7 @@ def check_planners(planners: Sequence[str]) -> list[str]:
 
 def world_optimum(world: World) -> tuple[float, str]:
     """The exact shortest length on ``world`` and, when refused, why (else "")."""
-    from pgpp_geo.optimum import GraphTooLarge, shortest_path
+    from pgpp_geo.baselines.optimum import GraphTooLarge, shortest_path
 
     try:
         return float(shortest_path(world)[1]), ""
@@ -185,10 +192,10 @@ def execute(
 
     A deterministic planner plans ``timing_repeats`` times (each must give the same path)
     and its record keeps the median time. A world beyond the planner's limit (the exact
-    optimum's graph) gives one record of status :data:`~pgpp_geo.runs.REFUSED` and no
+    optimum's graph) gives one record of status :data:`~pgpp_geo.experiments.records.REFUSED` and no
     result.
     """
-    from pgpp_geo.optimum import GraphTooLarge
+    from pgpp_geo.baselines.optimum import GraphTooLarge
 
     fields = spec.provenance_fields(workers=workers, optimum=optimum, worker=worker)
     try:
@@ -252,7 +259,8 @@ def run_task(
     """Run ``spec`` in this process (a Dask worker's task, or the sequential loop).
 
     Never raises for a failing run: an exception becomes a record of status
-    :data:`~pgpp_geo.runs.ERROR` with the exception in ``error``. ``on_phase`` is told
+    :data:`~pgpp_geo.experiments.records.ERROR` with the exception in ``error``. ``on_phase`` is
+    told
     when each step begins: ``prepare`` (the world and its optimum), ``warmup``, ``plan``.
     """
 
@@ -312,12 +320,13 @@ _START_S = 60.0
 class IsolatedRunner:
     """Runs :func:`run_task` in a child process that is killed when a run exceeds a limit.
 
-    The child (``python -m pgpp_geo.runner``) stays up between runs, keeping its worlds
+    The child (``python -m pgpp_geo.experiments.runner``) stays up between runs, keeping its worlds
     and compiled kernels, and tells the parent when each step of a run begins; each step
     gets ``timeout`` seconds. A step that exceeds it: the child is killed (SIGKILL), the
-    run's record has status :data:`~pgpp_geo.runs.TIMEOUT`, and the next run starts a new
+    run's record has status :data:`~pgpp_geo.experiments.records.TIMEOUT`, and the next run starts
+    a new
     child. A child that dies under a run (a crash in compiled code) gives a record of
-    status :data:`~pgpp_geo.runs.ERROR` saying so. The child ends on its own when its
+    status :data:`~pgpp_geo.experiments.records.ERROR` saying so. The child ends on its own when its
     parent does.
     """
 
@@ -333,7 +342,13 @@ class IsolatedRunner:
         from_read, from_write = os.pipe()
         try:
             self._proc = subprocess.Popen(
-                [sys.executable, "-m", "pgpp_geo.runner", str(to_read), str(from_write)],
+                [
+                    sys.executable,
+                    "-m",
+                    "pgpp_geo.experiments.runner",
+                    str(to_read),
+                    str(from_write),
+                ],
                 pass_fds=(to_read, from_write),
                 stdin=subprocess.DEVNULL,
                 env={**os.environ, "PGPP_PARENT_PID": str(os.getpid())},

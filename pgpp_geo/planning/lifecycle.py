@@ -3,7 +3,7 @@
 A planner checks its options, then hands :func:`run_plan` its search: a function of the
 enabled recorder (or None) that returns an :class:`Outcome`. The frame begins the recording,
 ends a plan whose start or goal is not free before any search, times the search (its setup
-included), validates the path exactly (:func:`pgpp_geo.result.validated_result`) and ends
+included), validates the path exactly (:func:`pgpp_geo.planning.result.validated_result`) and ends
 the recording with the result, so a planner module holds only its search and its options.
 """
 
@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status, validated_result
-from pgpp_geo.world import World
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.recorder import Recorder
+from pgpp_geo.planning.result import PlanResult, PlanStatus, endpoint_status, validated_result
 
 __all__ = ["Outcome", "run_plan"]
 
@@ -37,7 +37,7 @@ class Outcome:
         The planner's own count (PGPP iterations, A* expansions, generations...).
     counts : dict
         ``cell_divisions``, ``buds``, ``branches``, ``extra`` and ``explored`` of
-        :class:`~pgpp_geo.result.PlanResult`, as the planner has them.
+        :class:`~pgpp_geo.planning.result.PlanResult`, as the planner has them.
     """
 
     path: np.ndarray | None

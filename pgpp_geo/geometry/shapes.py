@@ -11,7 +11,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from pgpp_geo.errors import GeometryError
-from pgpp_geo.exact import box_local, in_box, in_disk
+from pgpp_geo.geometry.exact import box_local, in_box, in_disk
 from pgpp_geo.limits import to_float
 from pgpp_geo.text import shown
 

@@ -2,7 +2,7 @@
 and the package version, so that two configurations can be told apart and a plan re-run.
 
 A world travels as a :class:`WorldSource` (its file's text and hash), never as a
-:class:`~pgpp_geo.world.World` with its caches. :func:`planner_settings` resolves a
+:class:`~pgpp_geo.geometry.world.World` with its caches. :func:`planner_settings` resolves a
 planner's options to every value it plans with (PGPP: every :class:`PGPPParams` field; the
 others: every keyword option of the planner's signature, defaults filled in), and
 :func:`planner_call` turns those back into the planner's keywords, so that
@@ -32,8 +32,8 @@ import numpy as np
 
 from pgpp_geo._version import __version__
 from pgpp_geo.errors import ParameterError, WorldFileError
-from pgpp_geo.planners import COMMON_KEYWORDS, check_options, get_planner
-from pgpp_geo.world import World
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.registry import COMMON_KEYWORDS, check_options, get_planner
 
 __all__ = [
     "WorldSource",
@@ -97,16 +97,16 @@ class WorldSource:
 
     @classmethod
     def of_world(cls, world: World, path: str = "") -> WorldSource:
-        """A world made in memory, as the TOML text :func:`~pgpp_geo.worldfile.save_world`
+        """A world made in memory, as the TOML text :func:`~pgpp_geo.io.worldfile.save_world`
         would write (``path``: where it is, or would be, saved)."""
-        from pgpp_geo.worldfile import dumps_world
+        from pgpp_geo.io.worldfile import dumps_world
 
         text = dumps_world(world, "toml")
         return cls(path or f"{world.name or 'world'}.toml", text, "toml", world_sha256(text))
 
     def load(self, *, require_free_endpoints: bool = False) -> World:
         """Parse the text (errors name :attr:`path`); the name defaults to its stem."""
-        from pgpp_geo.worldfile import loads_world
+        from pgpp_geo.io.worldfile import loads_world
 
         return loads_world(
             self.text,

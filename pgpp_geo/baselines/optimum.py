@@ -20,7 +20,7 @@ The polyline returned follows each arc by its circumscribed polygon (every piece
 the grown circle), so it never cuts into the grown circle; the pieces are chosen so that each
 arc's polyline is at most ``arc_tolerance`` longer than the arc.
 
-Scale: every obstacle is registered in a :class:`~pgpp_geo.world.BoxGrid` of its grown box.
+Scale: every obstacle is registered in a :class:`~pgpp_geo.geometry.world.BoxGrid` of its grown box.
 A candidate segment is tested against the obstacles whose boxes meet it, one grid cell's
 length of it at a time from its start, and is dropped at its first blocking obstacle: in a
 cluttered world most candidates are blocked within a few cells, so the cost follows the
@@ -31,7 +31,7 @@ candidate count exceeds :data:`MAX_CANDIDATE_SEGMENTS` is refused before anythin
 allocated (:class:`GraphTooLarge`).
 
 The planner ``plan_optimal`` runs the graph search inside the common frame of a plan
-(:func:`pgpp_geo.lifecycle.run_plan`), after growing the obstacles and checking the graph's
+(:func:`pgpp_geo.planning.lifecycle.run_plan`), after growing the obstacles and checking the graph's
 size. It records, when a recorder is enabled, one iteration: the graph nodes, the kept
 segment edges and the final path (the search itself is too small to animate).
 """
@@ -48,7 +48,7 @@ import numpy as np
 
 from pgpp_geo.baselines.common import check_positive
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.exact import (
+from pgpp_geo.geometry.exact import (
     TOUCH_FRACTION,
     box_slack,
     circle_entries,
@@ -58,12 +58,12 @@ from pgpp_geo.exact import (
     point_gaps,
     rectangle_entries,
 )
-from pgpp_geo.geometry import Circle, Rectangle
-from pgpp_geo.lifecycle import Outcome, run_plan
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import BoxGrid, World
 from pgpp_geo.limits import check_int, world_size
-from pgpp_geo.recording import Recorder
-from pgpp_geo.result import PlanResult, PlanStatus, endpoint_status
-from pgpp_geo.world import BoxGrid, World
+from pgpp_geo.planning.lifecycle import Outcome, run_plan
+from pgpp_geo.planning.recorder import Recorder
+from pgpp_geo.planning.result import PlanResult, PlanStatus, endpoint_status
 
 __all__ = ["MAX_CANDIDATE_SEGMENTS", "GraphTooLarge", "candidate_segments", "plan_optimal",
            "shortest_path"]  # fmt: skip
@@ -180,7 +180,8 @@ class _Grown:
         """(k,) bool: segment ``seg[j]`` enters grid item ``item[j]`` deeper than ``tol``.
 
         That is, it meets the grown shape shrunk by ``tol`` (closed): the pairwise entry
-        kernels of :mod:`pgpp_geo.exact`, whose answer for a pair is the same in any batch, so
+        kernels of :mod:`pgpp_geo.geometry.exact`, whose answer for a pair is the same in any
+        batch, so
         the index gives the verdicts of testing every segment against every shape.
         """
         out = np.zeros(len(seg), dtype=bool)
@@ -704,7 +705,7 @@ def shortest_path(
 
     Examples
     --------
-    >>> from pgpp_geo.geometry import Circle
+    >>> from pgpp_geo.geometry.shapes import Circle
     >>> w = World((-20, -20, 20, 20), (-10, 0), (10, 0), (Circle((0, 0), 5),))
     >>> path, length = shortest_path(w)
     >>> round(length, 2)  # 2 sqrt(10^2 - 5^2) + 5 (pi - 2 arccos(1/2)) = 22.5565

@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.errors import PathFileError
-from pgpp_geo.files import NotARegularFile, read_regular_file
+from pgpp_geo.io.files import NotARegularFile, read_regular_file
+from pgpp_geo.io.worldfile import no_duplicate_keys
 from pgpp_geo.text import shown
-from pgpp_geo.worldfile import no_duplicate_keys
 
 __all__ = ["load_path", "save_path_csv", "save_path_json"]
 

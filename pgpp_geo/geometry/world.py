@@ -17,8 +17,8 @@ from shapely import STRtree
 from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
-from pgpp_geo.exact import box_local, box_slack, in_box, in_disk
-from pgpp_geo.geometry import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.exact import box_local, box_slack, in_box, in_disk
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
 from pgpp_geo.limits import (
     bounds_problem,
     coordinate_problem,
@@ -229,7 +229,7 @@ class _Membership:
     """Exact point-in-obstacle tests through a :class:`BoxGrid` over the obstacles' boxes.
 
     The per-candidate tests are the kernels of :meth:`Circle.contains_points` and
-    :meth:`Rectangle.contains_points` (:mod:`pgpp_geo.exact`) on the same operands, so the
+    :meth:`Rectangle.contains_points` (:mod:`pgpp_geo.geometry.exact`) on the same operands, so the
     answers are those of testing every obstacle; only obstacles whose box cannot hold the
     point are skipped.
     """
@@ -319,10 +319,10 @@ class Derived:
     Each entry is built on first use by the module that knows how, through :meth:`get`,
     under a name and, where one world has several, a key:
 
-    - ``"raster"`` (:func:`pgpp_geo.raster.raster_for`), keyed by (cell size, mode), and
-      ``"auto_cell_size"`` (:func:`pgpp_geo.raster.auto_cell_size`);
-    - ``"collision_checker"`` (:func:`pgpp_geo.collision.checker_for`): the fcl model;
-    - ``"bucket_checks"`` (:func:`pgpp_geo.bucket_grid.bucket_checks_for`);
+    - ``"raster"`` (:func:`pgpp_geo.geometry.raster.raster_for`), keyed by (cell size, mode), and
+      ``"auto_cell_size"`` (:func:`pgpp_geo.geometry.raster.auto_cell_size`);
+    - ``"collision_checker"`` (:func:`pgpp_geo.geometry.collision.checker_for`): the fcl model;
+    - ``"bucket_checks"`` (:func:`pgpp_geo.geometry.bucket_grid.bucket_checks_for`);
     - ``"kernel_obstacles"`` (:func:`pgpp_geo.pgpp.kernel.kernel_obstacles`);
     - ``"pgpp_seed_cell"`` and ``"pgpp_reach_cells"`` (:mod:`pgpp_geo.pgpp.planner`),
       keyed by the grid.

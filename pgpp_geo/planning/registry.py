@@ -21,9 +21,9 @@ from typing import TYPE_CHECKING, Any, Protocol
 from pgpp_geo.errors import ParameterError
 
 if TYPE_CHECKING:
-    from pgpp_geo.recording import Recorder
-    from pgpp_geo.result import PlanResult
-    from pgpp_geo.world import World
+    from pgpp_geo.geometry.world import World
+    from pgpp_geo.planning.recorder import Recorder
+    from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -43,7 +43,7 @@ class Planner(Protocol):
 
     A planner validates its options (a bad one is a ParameterError), returns a failed plan
     as a status, never raises for it, and reports ``SOLVED`` only for a path that passed
-    the exact check (:func:`pgpp_geo.lifecycle.run_plan` gives it that frame).
+    the exact check (:func:`pgpp_geo.planning.lifecycle.run_plan` gives it that frame).
     """
 
     def __call__(
@@ -64,10 +64,10 @@ PLANNERS: dict[str, str] = {
     "astar8": "pgpp_geo.baselines.astar:plan_astar8",
     "de": "pgpp_geo.baselines.de:plan_de",
     "abc": "pgpp_geo.baselines.abc:plan_abc",
-    "optimal": "pgpp_geo.optimum:plan_optimal",
+    "optimal": "pgpp_geo.baselines.optimum:plan_optimal",
     # OMPL peers: registered always; without the `ompl` package they raise a ParameterError.
-    "ompl-rrtconnect": "pgpp_geo.peers:plan_ompl_rrtconnect",
-    "ompl-bitstar": "pgpp_geo.peers:plan_ompl_bitstar",
+    "ompl-rrtconnect": "pgpp_geo.baselines.ompl_peers:plan_ompl_rrtconnect",
+    "ompl-bitstar": "pgpp_geo.baselines.ompl_peers:plan_ompl_bitstar",
 }
 
 

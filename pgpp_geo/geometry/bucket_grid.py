@@ -1,23 +1,25 @@
 """Exact point and segment tests in plain Python, one query at a time, for callers such as OMPL.
 
-OMPL (:mod:`pgpp_geo.peers`) asks from C++ about one state or one motion per call, so the
+OMPL (:mod:`pgpp_geo.baselines.ompl_peers`) asks from C++ about one state or one motion per call,
+so the
 cost of a query is the cost of a Python call: numpy's per-call overhead (microseconds for a
 (1, 2) array) and fcl's (building a segment object, one Python callback per broad-phase
 pair) dominate it. The tests here are plain float arithmetic over a bucket grid of the
-obstacles: a :class:`~pgpp_geo.world.BoxGrid` over their bounding boxes, padded by
-:func:`~pgpp_geo.exact.box_slack`, whose cells hold each obstacle's parameters as tuples of
+obstacles: a :class:`~pgpp_geo.geometry.world.BoxGrid` over their bounding boxes, padded by
+:func:`~pgpp_geo.geometry.exact.box_slack`, whose cells hold each obstacle's parameters as tuples of
 floats, split into circles and rectangles so the inner loops do not branch on the kind.
 
 The verdicts are those of the package's exact tests, not approximations of them:
 
 - a point is free as :meth:`World.point_free` says (closed shapes, closed bounds);
 - a segment is free as :meth:`CollisionChecker.segment_free
-  <pgpp_geo.collision.CollisionChecker.segment_free>` and validation say: both ends in the
-  bounds, and no obstacle for which the exact kernels :func:`~pgpp_geo.exact.circle_entry` /
-  :func:`~pgpp_geo.exact.rectangle_entry` find an entry.
+  <pgpp_geo.geometry.collision.CollisionChecker.segment_free>` and validation say: both ends in the
+  bounds, and no obstacle for which the exact kernels :func:`~pgpp_geo.geometry.exact.circle_entry`
+  /
+  :func:`~pgpp_geo.geometry.exact.rectangle_entry` find an entry.
 
 The plain-float test of an obstacle is a filter around those: it decides alone when the
-query is farther than a margin (:func:`~pgpp_geo.exact.box_slack` of the world's
+query is farther than a margin (:func:`~pgpp_geo.geometry.exact.box_slack` of the world's
 coordinates, about 1e-9 of them) from the obstacle's boundary, on either side, since both
 computations are within a few ulps of the truth; a query within the margin goes to the
 package's own test. A segment visits the cells it crosses column by column (the rows of
@@ -44,11 +46,11 @@ from typing import Any
 
 import numpy as np
 
-from pgpp_geo import bucket_kernel
-from pgpp_geo.bucket_kernel import FREE, IN_DOUBT
-from pgpp_geo.exact import box_slack, circle_entry, rectangle_entry
-from pgpp_geo.geometry import Circle, Obstacle
-from pgpp_geo.world import BoxGrid, World
+from pgpp_geo.geometry import bucket_kernel
+from pgpp_geo.geometry.bucket_kernel import FREE, IN_DOUBT
+from pgpp_geo.geometry.exact import box_slack, circle_entry, rectangle_entry
+from pgpp_geo.geometry.shapes import Circle, Obstacle
+from pgpp_geo.geometry.world import BoxGrid, World
 
 __all__ = ["BucketChecks", "bucket_checks_for"]
 
@@ -71,13 +73,13 @@ class BucketChecks:
     segment_free : callable (a, b) -> bool
         Whether the closed segment ``a -> b`` (each as ``p`` above) stays in the bounds and
         meets no obstacle: :meth:`CollisionChecker.segment_free
-        <pgpp_geo.collision.CollisionChecker.segment_free>`'s answer.
+        <pgpp_geo.geometry.collision.CollisionChecker.segment_free>`'s answer.
     plain_point_free, plain_segment_free : callable
         The same tests in plain Python (what ``point_free`` and ``segment_free`` are when
         the compiled checks are not loaded).
     compiled : bool
         Whether ``point_free`` and ``segment_free`` run the compiled kernels of
-        :mod:`pgpp_geo.bucket_kernel` (their prebuilt module was loaded when these checks
+        :mod:`pgpp_geo.geometry.bucket_kernel` (their prebuilt module was loaded when these checks
         were made): the same verdicts, a query within the margin of a boundary handed to
         the plain-Python test.
     grid : BoxGrid
@@ -317,7 +319,7 @@ def _compiled(
     plain_checks: Callable[[], tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]],
 ) -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
     """``point_free`` and ``segment_free`` by the compiled kernels over the packed
-    ``buffer`` (:func:`pgpp_geo.bucket_kernel.pack`; the closures keep it alive), an
+    ``buffer`` (:func:`pgpp_geo.geometry.bucket_kernel.pack`; the closures keep it alive), an
     in-doubt query by the plain-Python closures (which ask the exact tests; ``plain_checks()``
     builds them the first time)."""
     address = buffer.ctypes.data

@@ -1,6 +1,6 @@
 """Looking at a recording in the real rerun viewer: open it at an iteration, or render it to PNG.
 
-``python -m pgpp_geo.rerun_view run.rrd --at 13`` opens the native viewer on ``run.rrd``
+``python -m pgpp_geo.recording.viewer run.rrd --at 13`` opens the native viewer on ``run.rrd``
 at iteration 13 (needs a display); ``--screenshot shot.png`` renders that frame with a
 headless viewer instead (needs a Vulkan driver, a software one such as Mesa's lavapipe
 will do; no display). The viewer executable is found beside this interpreter, so a
@@ -270,9 +270,9 @@ def open_at(rrd: str | os.PathLike, iteration: int | None = None) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m pgpp_geo.rerun_view FILE.rrd [--at N] [--screenshot PNG]``."""
+    """``python -m pgpp_geo.recording.viewer FILE.rrd [--at N] [--screenshot PNG]``."""
     parser = argparse.ArgumentParser(
-        prog="python -m pgpp_geo.rerun_view",
+        prog="python -m pgpp_geo.recording.viewer",
         description="open a pgpp recording in the rerun viewer at an iteration, or render it",
     )
     parser.add_argument("rrd", type=Path, metavar="FILE.rrd")

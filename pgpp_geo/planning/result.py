@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from pgpp_geo.collision import PathValidation
-    from pgpp_geo.world import World
+    from pgpp_geo.geometry.collision import PathValidation
+    from pgpp_geo.geometry.world import World
 
 __all__ = [
     "PlanResult",
@@ -94,7 +94,7 @@ class PlanResult:
         pictures; not part of :meth:`to_dict`.
     provenance : dict
         What produced the plan (world file hash, planner, every setting, seed, package
-        version: :func:`pgpp_geo.provenance.provenance`), set by whoever ran the planner
+        version: :func:`pgpp_geo.experiments.provenance.provenance`), set by whoever ran the planner
         (``pgpp plan``, the runner of bench and sweep); empty when planned directly.
     """
 
@@ -177,11 +177,11 @@ def validated_result(
     -------
     PlanResult
         ``SOLVED`` only if the path runs from exactly the start to exactly the goal and
-        passes :func:`pgpp_geo.collision.validate_path`; ``INVALID_PATH`` (path kept, for
+        passes :func:`pgpp_geo.geometry.collision.validate_path`; ``INVALID_PATH`` (path kept, for
         inspection) if it does not (``extra["invalid_reason"]`` says so when the ends are
         wrong).
     """
-    from pgpp_geo.collision import validate_path
+    from pgpp_geo.geometry.collision import validate_path
 
     if path is None or len(path) == 0:
         return PlanResult(

@@ -25,9 +25,9 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.paper_tables import PAPER, PaperRow, paper_success
-from pgpp_geo.runner import DETERMINISTIC
-from pgpp_geo.runs import REFUSED, RUN_COLUMNS, RunRecord, cell
+from pgpp_geo.experiments.paper_tables import PAPER, PaperRow, paper_success
+from pgpp_geo.experiments.records import REFUSED, RUN_COLUMNS, RunRecord, cell
+from pgpp_geo.experiments.runner import DETERMINISTIC
 
 __all__ = [
     "SUMMARY_COLUMNS",

@@ -1,6 +1,7 @@
-"""Compiled point and segment checks (numba, built ahead of time) for :mod:`pgpp_geo.bucket_grid`.
+"""Compiled point and segment checks (numba, built ahead of time) for :mod:`.bucket_grid`.
 
-OMPL asks :class:`~pgpp_geo.bucket_grid.BucketChecks` about one state or one motion per call,
+OMPL asks :class:`~pgpp_geo.geometry.bucket_grid.BucketChecks` about one state or one motion per
+call,
 hundreds of thousands of times a plan. The kernels here are its plain-Python closures'
 arithmetic written out over two packed arrays (:func:`pack`): the same bounds test, the same
 column-by-column cell walk, the same float filters with the same margin. They return
@@ -38,7 +39,7 @@ from pgpp_geo import compiled
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
 
-    from pgpp_geo.world import BoxGrid
+    from pgpp_geo.geometry.world import BoxGrid
 
 __all__ = ["BLOCKED", "FREE", "IN_DOUBT", "compiled_checks", "load_checks", "pack"]
 

@@ -15,7 +15,7 @@ de, abc                   a generation                            ``<name>/popul
 ========================  =====================================  ========================
 
 The search is drawn in orange (grey where rejected), the current best or the node
-being expanded in violet, so the final path (green, :mod:`pgpp_geo.rerun_recorder`) is
+being expanded in violet, so the final path (green, :mod:`pgpp_geo.recording.rerun_recorder`) is
 the only green line.
 """
 
@@ -25,7 +25,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pgpp_geo.recording import Layout, Recorder, Series
+from pgpp_geo.planning.recorder import Layout, Recorder, Series
 
 __all__ = [
     "BEST_COLOR",

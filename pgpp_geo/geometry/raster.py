@@ -29,9 +29,9 @@ import numpy as np
 import shapely
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry import Circle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import to_float
-from pgpp_geo.world import World
 
 __all__ = [
     "AUTO_CELLS_ACROSS",
@@ -743,7 +743,7 @@ def raster_for(
     """The raster of ``world`` at this resolution, built once and cached on the world.
 
     Tiles once rasterised serve every later plan on the same world (as
-    :func:`pgpp_geo.collision.checker_for` keeps one fcl tree per world).
+    :func:`pgpp_geo.geometry.collision.checker_for` keeps one fcl tree per world).
     """
     return world.derived.get(
         "raster", lambda: Raster(world, cell_size, mode), key=(float(cell_size), mode)

@@ -1,9 +1,10 @@
 """Sweeps: a grid of worlds x planners x configurations x seeds, run on Dask, resumable.
 
-:func:`sweep_specs` expands the grid into :class:`~pgpp_geo.runner.RunSpec` objects
+:func:`sweep_specs` expands the grid into :class:`~pgpp_geo.experiments.runner.RunSpec` objects
 (plain data: a world travels as its file's text, never as a World with caches).
 :func:`run_sweep` executes those not yet in the results file and appends each row as it
-finishes (:class:`~pgpp_geo.runs.RunsWriter`, flushed per row), so an interrupted sweep
+finishes (:class:`~pgpp_geo.experiments.records.RunsWriter`, flushed per row), so an interrupted
+sweep
 resumes where it stopped and never plans a finished run twice:
 
 - ``jobs=1`` without a scheduler: in this process, one run after another;
@@ -14,7 +15,8 @@ resumes where it stopped and never plans a finished run twice:
 Every row records ``workers``, the plans that ran at once while it was timed, so times
 measured in parallel (which share the machine's cores and memory bandwidth) say so, and
 the machine (host, CPU, versions, start time, worker). Rows are otherwise identical
-whichever way they were executed (:data:`~pgpp_geo.runs.MEASURED_COLUMNS` are the only
+whichever way they were executed (:data:`~pgpp_geo.experiments.records.MEASURED_COLUMNS` are the
+only
 columns that may differ).
 
 A sweep holds an exclusive lock on its folder (:func:`lock_out_dir`) and records the
@@ -28,8 +30,8 @@ plans each run in a child process that is killed at the limit (a row of status
 
 Examples
 --------
->>> from pgpp_geo.provenance import WorldSource
->>> from pgpp_geo.resources import world_file
+>>> from pgpp_geo.experiments.provenance import WorldSource
+>>> from pgpp_geo.io.resources import world_file
 >>> source = WorldSource.read(world_file("paper/circles-2"))
 >>> specs = sweep_specs([source], {"pgpp": [{}], "astar8": [{}]}, seeds=[0, 1])
 >>> [(s.planner, s.seed) for s in specs]
@@ -59,8 +61,15 @@ from typing import Any, TextIO
 
 from pgpp_geo._version import __version__
 from pgpp_geo.errors import ParameterError, PGPPError
-from pgpp_geo.provenance import WorldSource, planner_settings
-from pgpp_geo.runner import (
+from pgpp_geo.experiments.provenance import WorldSource, planner_settings
+from pgpp_geo.experiments.records import (
+    ERROR,
+    TIMEOUT,
+    RunRecord,
+    is_infrastructure_error,
+    open_runs,
+)
+from pgpp_geo.experiments.runner import (
     DETERMINISTIC,
     IsolatedRunner,
     NoBar,
@@ -70,8 +79,7 @@ from pgpp_geo.runner import (
     run_task,
     utc_now,
 )
-from pgpp_geo.runs import ERROR, TIMEOUT, RunRecord, is_infrastructure_error, open_runs
-from pgpp_geo.tables import prepare_out_dir
+from pgpp_geo.experiments.tables import prepare_out_dir
 from pgpp_geo.text import shown
 
 __all__ = [
@@ -197,7 +205,8 @@ def sweep_specs(
         ``params`` and/or field overrides); ``[{}]`` is its defaults.
     seeds : sequence of int
         Seeds of the stochastic planners; a planner of
-        :data:`~pgpp_geo.runner.DETERMINISTIC` runs once per world and configuration (seed
+        :data:`~pgpp_geo.experiments.runner.DETERMINISTIC` runs once per world and configuration
+        (seed
         None).
     max_iterations : int, optional
 
@@ -684,7 +693,7 @@ def _sweep_locked(
     reconnect_s: float,
     connect_timeout_s: float,
 ) -> SweepResult:
-    from pgpp_geo.runs import read_runs
+    from pgpp_geo.experiments.records import read_runs
 
     path = out / RESULTS_FILE
     spec = grid_spec(specs)
@@ -1011,7 +1020,8 @@ _LOCAL = threading.local()
 
 
 def _task(spec: RunSpec, workers: int, warmup: bool, run_timeout: float | None) -> RunRecord:
-    """A Dask task: :func:`~pgpp_geo.runner.run_task` in the worker's process, or, with a
+    """A Dask task: :func:`~pgpp_geo.experiments.runner.run_task` in the worker's process, or, with
+    a
     ``run_timeout``, in a child of it that is killed at the limit."""
     try:
         from dask.distributed import get_worker

@@ -2,7 +2,7 @@
 
 :func:`group_summary` summarises each group (success rate, length / exact optimum, time,
 the worker count the times were measured with); a column is any of
-:data:`~pgpp_geo.runs.RUN_COLUMNS` or any setting in the ``params`` JSON
+:data:`~pgpp_geo.experiments.records.RUN_COLUMNS` or any setting in the ``params`` JSON
 (``branch_probability``...). :func:`bench_tables` gives, when ``world`` is among the
 groups, the same tables as ``pgpp bench`` (Tables 2-6 per world, Table 7, Table 8), each
 group of the other columns standing as one planner. :func:`write_report` writes both, as
@@ -16,7 +16,7 @@ over the solved runs unless ``include_failures`` (a planner that fails fast is n
 
 Examples
 --------
->>> from pgpp_geo.runs import RunRecord
+>>> from pgpp_geo.experiments.records import RunRecord
 >>> rows = [RunRecord("w", "pgpp", s, "solved", True, 110.0 + s, 25, 0.01, "default",
 ...                   optimum=100.0) for s in range(3)]
 >>> [(g.key, g.runs, g.success_rate, g.ratio[0]) for g in group_summary(rows, ["planner"])]
@@ -36,10 +36,10 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.paper_tables import PAPER
-from pgpp_geo.runner import DETERMINISTIC
-from pgpp_geo.runs import ERROR, RUN_COLUMNS, RunRecord, cell, read_runs
-from pgpp_geo.tables import (
+from pgpp_geo.experiments.paper_tables import PAPER
+from pgpp_geo.experiments.records import ERROR, RUN_COLUMNS, RunRecord, cell, read_runs
+from pgpp_geo.experiments.runner import DETERMINISTIC
+from pgpp_geo.experiments.tables import (
     BenchmarkResult,
     Stats,
     file_stems,
@@ -247,7 +247,7 @@ def group_summary(
     ParameterError
         For a column that is neither a run column nor a setting of any run.
     """
-    from pgpp_geo.runs import TIMEOUT
+    from pgpp_geo.experiments.records import TIMEOUT
 
     _check_columns(records, by)
     out = []
@@ -752,8 +752,8 @@ def _ompl_text(value: Any) -> str:
 
 
 def _status_names() -> list[str]:
-    from pgpp_geo.result import PlanStatus
-    from pgpp_geo.runs import REFUSED, TIMEOUT
+    from pgpp_geo.experiments.records import REFUSED, TIMEOUT
+    from pgpp_geo.planning.result import PlanStatus
 
     return [s.value for s in PlanStatus] + [REFUSED, ERROR, TIMEOUT]
 

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from pgpp_geo.errors import PlotError
-from pgpp_geo.geometry import Circle
-from pgpp_geo.result import PlanResult
+from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.result import PlanResult
 from pgpp_geo.text import shown
-from pgpp_geo.world import World
 
 __all__ = ["load_matplotlib", "plot_results"]
 
