@@ -17,11 +17,11 @@ from pgpp_geo.cli.args import (
     names,
     parse_options,
     parse_params,
-    typed_value,
 )
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.experiments.bench import DEFAULT_PLANNERS
 from pgpp_geo.experiments.report import DEFAULT_GROUPS
+from pgpp_geo.planning.registry import typed_value
 
 
 def _subparser(name: str) -> argparse.ArgumentParser:

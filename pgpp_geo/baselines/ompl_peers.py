@@ -62,7 +62,7 @@ from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult, PlanStatus
 from pgpp_geo.planning.search_record import MotionRecorder
 
-__all__ = ["PEERS_HINT", "ompl_available", "plan_ompl_bitstar", "plan_ompl_rrtconnect"]
+__all__ = ["PEERS_HINT", "missing", "ompl_available", "plan_ompl_bitstar", "plan_ompl_rrtconnect"]
 
 PEERS_HINT = "install the peers extra: pip install -e '.[peers]'"
 
@@ -70,6 +70,11 @@ PEERS_HINT = "install the peers extra: pip install -e '.[peers]'"
 # bounds a failing search; BIT* keeps improving until the budget ends.
 DEFAULT_RRTCONNECT_TIME = 1.0
 DEFAULT_BITSTAR_TIME = 0.5
+
+
+def missing() -> str:
+    """Why the OMPL planners cannot run here: "" when the ``ompl`` bindings import."""
+    return "" if ompl_available() else f"the ompl package is not installed; {PEERS_HINT}"
 
 
 def ompl_available() -> bool:

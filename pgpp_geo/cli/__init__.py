@@ -100,11 +100,6 @@ def _terminate(signum: int, frame: object) -> None:
     raise Interrupted
 
 
-# The planners that call the compiled bucket checks (pgpp_geo.geometry.bucket_kernel) but not PGPP's
-# kernels (load_kernels' plan of a tiny world costs ~35 ms, the checks' module ~1 ms).
-_CHECKING_PLANNERS = ("ompl-rrtconnect", "ompl-bitstar")
-
-
 def _preload(args: argparse.Namespace) -> None:
     """Load now, with the signals held, what the command would otherwise load mid-run and
     where a Ctrl-C is lost: the compiled kernels of PGPP and of the bucket checks (their
@@ -120,15 +115,13 @@ def _preload(args: argparse.Namespace) -> None:
             load_matplotlib()
         except ImportError:
             pass  # the plot says it is missing, later and apart from the plan's status
-    planner = getattr(args, "planner", "pgpp")
-    if args.command != "plan" or planner == "pgpp":
-        from pgpp_geo.pgpp.planner import load_kernels
+    from pgpp_geo.planning.registry import SPECS, planner_spec
 
-        load_kernels()  # the bucket checks' too
-    elif planner in _CHECKING_PLANNERS:
-        from pgpp_geo.geometry.bucket_kernel import load_checks
-
-        load_checks()
+    # A plan loads its planner's compiled code only (PGPP's costs ~35 ms, the bucket checks'
+    # ~1 ms); bench and sweep every built-in planner's.
+    specs = [planner_spec(args.planner)] if args.command == "plan" else SPECS.values()
+    for spec in specs:
+        spec.load_compiled()
 
 
 def _say_interrupted(exc: KeyboardInterrupt) -> int:

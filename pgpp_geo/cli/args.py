@@ -11,7 +11,7 @@ from typing import Any
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.limits import MAX_COUNT
-from pgpp_geo.pgpp.params import PRESETS
+from pgpp_geo.planning.registry import SPECS, typed_value
 from pgpp_geo.text import shown
 
 __all__ = [
@@ -26,7 +26,6 @@ __all__ = [
     "names",
     "parse_options",
     "parse_params",
-    "typed_value",
 ]
 
 
@@ -52,8 +51,9 @@ def add_names(
 
 
 def add_preset(parser: argparse.ArgumentParser, help: str) -> None:
-    """Add ``--preset``: one of PGPP's presets, None when not given."""
-    parser.add_argument("--preset", default=None, choices=sorted(PRESETS), help=help)
+    """Add ``--preset``: a preset of a planner's parameter set, None when not given."""
+    presets = sorted({p for spec in SPECS.values() for p in spec.presets})
+    parser.add_argument("--preset", default=None, choices=presets, help=help)
 
 
 def add_repeated(
@@ -116,16 +116,6 @@ def parse_params(items: list[str]) -> dict[str, str]:
             raise ParameterError(f"--param {item!r}: expected NAME=VALUE")
         out[name.strip()] = value.strip()
     return out
-
-
-def typed_value(value: str) -> object:
-    """An option value for planners other than PGPP: int, float, true/false, or the string."""
-    for cast in (int, float):
-        try:
-            return cast(value)
-        except ValueError:
-            pass
-    return {"true": True, "false": False}.get(value.lower(), value)
 
 
 def parse_options(items: list[str]) -> dict[str, dict[str, Any]]:

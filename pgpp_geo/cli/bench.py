@@ -24,7 +24,7 @@ from pgpp_geo.experiments.bench import (
     paper_world_files,
     run_benchmark,
 )
-from pgpp_geo.pgpp.params import PGPPParams
+from pgpp_geo.planning.registry import SPECS, planner_spec
 
 __all__ = ["add_arguments"]
 
@@ -92,18 +92,25 @@ def run(args: argparse.Namespace) -> int:
     at_least("--timing-repeats", args.timing_repeats, 1, MAX_REPEATS)
     planners = names(args.planners)
     if args.peers:
-        from pgpp_geo.baselines.ompl_peers import PEERS_HINT, ompl_available
-
-        if ompl_available():
-            planners += [n for n in PEER_PLANNERS if n not in planners]
-        else:
-            print(f"pgpp bench: --peers: ompl is not installed ({PEERS_HINT})", file=sys.stderr)
+        for name in PEER_PLANNERS:
+            why = planner_spec(name).unavailable()
+            if why:
+                print(f"pgpp bench: --peers: {name}: {why}", file=sys.stderr)
+            elif name not in planners:
+                planners.append(name)
     worlds = args.worlds or paper_world_files()
     options = parse_options(args.option)
     if args.preset is not None:
-        if "pgpp" not in planners:
-            raise ParameterError("--preset: only for the pgpp planner, which does not run here")
-        options.setdefault("pgpp", {})["params"] = PGPPParams.preset(args.preset)
+        with_presets = [n for n in planners if planner_spec(n).presets]
+        if not with_presets:
+            having = [s.name for s in SPECS.values() if s.presets]
+            raise ParameterError(
+                f"--preset: only for planners with presets ({', '.join(having)}), none of "
+                "which runs here"
+            )
+        for name in with_presets:
+            params = planner_spec(name).params_type().preset(args.preset)
+            options.setdefault(name, {})["params"] = params
     bench = run_benchmark(
         worlds,
         planners,

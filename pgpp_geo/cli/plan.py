@@ -17,7 +17,6 @@ from pgpp_geo.cli.args import (
     add_preset,
     add_repeated,
     parse_params,
-    typed_value,
 )
 from pgpp_geo.cli.replay import (
     add_replay_argument,
@@ -26,12 +25,12 @@ from pgpp_geo.cli.replay import (
     replay_verdict,
     with_provenance,
 )
-from pgpp_geo.errors import ParameterError, RecordingError
+from pgpp_geo.errors import RecordingError
 from pgpp_geo.io.pathfile import save_path_csv, save_path_json
 from pgpp_geo.io.run_folder import RunOutputs, out_dir_value
 from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.planning.recorder import DEFAULT_OVERLAY_LIMIT
-from pgpp_geo.planning.registry import PLANNERS, check_options, get_planner, planner_names
+from pgpp_geo.planning.registry import DEFAULT_PLANNER, SPECS, planner_names, planner_spec
 from pgpp_geo.planning.result import PlanResult
 from pgpp_geo.signals import signals_held
 
@@ -49,7 +48,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "world", nargs="?", metavar="WORLD", help="TOML or JSON world file (--replay: optional)"
     )
-    planner = p.add_argument("--planner", default="pgpp", help="default: pgpp")
+    planner = p.add_argument(
+        "--planner", default=DEFAULT_PLANNER, help=f"default: {DEFAULT_PLANNER}"
+    )
     # Set after add_argument, which would list them at once.
     planner.choices = _PlannerNames()
     p.add_argument("--seed", type=seed_value, default=None, help="seed (an int >= 0)")
@@ -107,13 +108,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 class _PlannerNames:
-    """``--planner``'s choices, :func:`pgpp_geo.planning.registry.planner_names`, read only when
-    they
-    are listed (the help, an error) or a name is not built in: the installed packages' entry
-    points take 25 ms to read, a tenth of the start of a plan."""
+    """``--planner``'s choices, :func:`pgpp_geo.planning.registry.planner_names`, read only
+    when they are listed (the help, an error) or a name is not built in: the installed
+    packages' entry points take 25 ms to read, a tenth of the start of a plan."""
 
     def __contains__(self, name: object) -> bool:
-        return name in PLANNERS or name in planner_names()
+        return name in SPECS or name in planner_names()
 
     def __iter__(self) -> Iterator[str]:
         return iter(planner_names())
@@ -143,18 +143,6 @@ def count_value(text: str) -> int:
 def seed_value(text: str) -> int:
     """``--seed``: an int >= 0; anything else is an argparse usage error saying so."""
     return _nonnegative_int(text, "an int >= 0")
-
-
-def _options(planner: str, raw: dict[str, str], preset: str | None = None) -> dict[str, object]:
-    if planner == "pgpp":
-        from pgpp_geo.pgpp.params import PGPPParams
-
-        return {"params": PGPPParams.from_strings(raw, PGPPParams.preset(preset or "default"))}
-    if preset is not None:
-        raise ParameterError(f"--preset: only for the pgpp planner, got --planner {planner}")
-    options = {name: typed_value(value) for name, value in raw.items()}
-    check_options(planner, options)
-    return options
 
 
 def _recorder(args: argparse.Namespace, partial: Path | None = None) -> RerunRecorder | None:
@@ -206,13 +194,14 @@ def _abandon(outputs: RunOutputs, exc: BaseException, args: argparse.Namespace) 
 def _run(args: argparse.Namespace, staged: list[RunOutputs]) -> int:
     replay = prepare_replay(args)  # --replay: the recorded world, planner, settings and seed
     world = load_world(args.world, require_free_endpoints=False)
-    planner = get_planner(args.planner)
+    spec = planner_spec(args.planner)
+    planner = spec.load()
     # A drawn seed is still a seed: the result names it and a re-run reproduces it.
     seed = args.seed if args.seed is not None else secrets.randbits(32)
     if replay is not None:
         options = replay_options(replay)
     else:
-        options = _options(args.planner, parse_params(args.param), args.preset)
+        options = spec.options_from_strings(parse_params(args.param), args.preset)
     failures: list[str] = []
     if args.out is not None or args.rerun is not None:
         # Created now: an unwritable --out or --rerun folder fails before any planning.
@@ -358,11 +347,7 @@ def _summary(
             f"  path: {len(result.path)} points, length {result.length:.6g}, {verdict}, "
             f"min clearance {v.min_clearance:.4g}"
         )
-    if result.planner == "pgpp":
-        lines.append(
-            f"  plant: {result.cell_divisions} divisions, {result.buds} buds, "
-            f"{result.branches} branches"
-        )
+    lines += [f"  {line}" for line in planner_spec(result.planner).summary_lines(result)]
     if args.out is not None:
         lines.append(f"  wrote {args.out}/ ({', '.join(written)})")
     if args.rerun is not None:

@@ -20,6 +20,7 @@ from pgpp_geo.experiments.provenance import (
     provenance,
 )
 from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.registry import DEFAULT_PLANNER
 from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
@@ -66,7 +67,7 @@ def prepare_replay(args: argparse.Namespace) -> Replay | None:
             ("--preset", args.preset),
             ("--seed", args.seed),
             ("--max-iterations", args.max_iterations),
-            ("--planner", None if args.planner == "pgpp" else args.planner),
+            ("--planner", None if args.planner == DEFAULT_PLANNER else args.planner),
         )
         if value
     ]

@@ -19,7 +19,6 @@ from pgpp_geo.cli.args import (
     names,
     parse_options,
     parse_params,
-    typed_value,
 )
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.experiments.provenance import WorldSource
@@ -31,13 +30,19 @@ from pgpp_geo.experiments.sweep import (
     sweep_specs,
 )
 from pgpp_geo.io.resources import FAMILIES, world_files
-from pgpp_geo.pgpp.params import PRESETS, PGPPParams
+from pgpp_geo.planning.registry import DEFAULT_PLANNER, SPECS, planner_spec
 from pgpp_geo.text import shown
 
 __all__ = ["add_arguments", "expand_values", "parse_seeds"]
 
 # What a folder given as a world contributes: its world files (not recursive).
 _WORLD_SUFFIXES = (".toml", ".json")
+
+
+# The presets a sweep runs without --presets, and every name it takes, from the specs of the
+# planners with parameter sets (PGPP's).
+_DEFAULT_PRESETS = list(dict.fromkeys(s.default_preset for s in SPECS.values() if s.params))
+_PRESET_NAMES = ", ".join(dict.fromkeys(p for s in SPECS.values() for p in s.presets))
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -73,12 +78,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="a generated family: COUNT solvable random worlds (seeds 0..COUNT-1) of N "
         "obstacles in W x H, written to OUT/worlds/ (pgpp world random makes them too)",
     )
-    add_names(p, "--planners", ("pgpp",), metavar="NAME,...", what="registry names")
+    add_names(p, "--planners", (DEFAULT_PLANNER,), metavar="NAME,...", what="registry names")
     p.add_argument(
         "--presets",
-        default="default",
+        default=",".join(_DEFAULT_PRESETS),
         metavar="NAME,...",
-        help=f"PGPP presets ({', '.join(PRESETS)}; default: default)",
+        help=f"presets of the planners with parameter sets ({_PRESET_NAMES}; default: "
+        f"{','.join(_DEFAULT_PRESETS)})",
     )
     add_repeated(
         p,
@@ -263,24 +269,27 @@ def _configs(args: argparse.Namespace, planners: list[str]) -> dict[str, list[di
         parse_options([f"{key}=0"])  # the same PLANNER.NAME check as bench's --option
         option_values.setdefault(planner, {})[key.partition(".")[2].strip()] = expand_values(value)
     presets = names(args.presets)
-    if "pgpp" not in planners and (params or presets != ["default"]):
-        raise ParameterError("--param/--presets: for the pgpp planner, which does not run here")
+    specs = {planner: planner_spec(planner) for planner in planners}
+    if not any(s.params for s in specs.values()) and (params or presets != _DEFAULT_PRESETS):
+        having = [s.name for s in SPECS.values() if s.params]
+        raise ParameterError(
+            f"--param/--presets: for planners with parameter sets ({', '.join(having)}), none "
+            "of which runs here"
+        )
     stray = sorted(set(option_values) - set(planners))
     if stray:
         raise ParameterError(f"--option: for planner(s) {stray} that do not run here")
     configs: dict[str, list[dict[str, Any]]] = {}
-    for planner in planners:
-        if planner == "pgpp":
+    for planner, spec in specs.items():
+        if spec.params is not None:
             configs[planner] = [
-                {"params": PGPPParams.from_strings(combo, PGPPParams.preset(preset))}
+                spec.options_from_strings(combo, preset)
                 for preset in presets
                 for combo in _grid(params)
             ]
         else:
             mine = option_values.get(planner, {})
-            configs[planner] = [
-                {name: typed_value(v) for name, v in combo.items()} for combo in _grid(mine)
-            ]
+            configs[planner] = [spec.options_from_strings(combo) for combo in _grid(mine)]
     return configs
 
 

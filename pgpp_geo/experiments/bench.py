@@ -3,7 +3,7 @@
 :func:`run_benchmark` plans each (world, planner, seed), keeps one :class:`RunRecord` per run
 and summarises them per world and planner (:class:`PlannerSummary`: medians with min-max over
 the seeds, the valid rate, the gap to the exact optimum) beside the paper's printed row.
-Deterministic planners (:data:`DETERMINISTIC`) plan once per world, since a seed changes
+Deterministic planners (their spec says so) plan once per world, since a seed changes
 nothing for them; their time is the median of ``timing_repeats`` identical plans, as a single
 sample of a few milliseconds is at the mercy of the machine's load. With ``out_dir`` it
 writes, per world, a Markdown table and a CSV in the layout of Tables 2-6 and a figure of
@@ -39,7 +39,6 @@ from pgpp_geo.experiments.paper_tables import PAPER, PAPER_PLANNERS, PaperRow
 from pgpp_geo.experiments.provenance import WorldSource, planner_settings
 from pgpp_geo.experiments.records import REFUSED, RUN_COLUMNS, RunRecord
 from pgpp_geo.experiments.runner import (
-    DETERMINISTIC,
     RunSpec,
     check_planners,
     execute,
@@ -57,13 +56,17 @@ from pgpp_geo.experiments.tables import (
 )
 from pgpp_geo.geometry.world import World
 from pgpp_geo.io.resources import PAPER_WORLDS
-from pgpp_geo.planning.registry import check_options
+from pgpp_geo.planning.registry import (
+    DEFAULT_PLANNER,
+    SPECS,
+    check_options,
+    is_deterministic,
+)
 from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
     "DEFAULT_PLANNERS",
     "DEFAULT_WORLDS",
-    "DETERMINISTIC",
     "PAPER",
     "PAPER_PLANNERS",
     "PEER_PLANNERS",
@@ -80,9 +83,10 @@ __all__ = [
 
 # The paper's five maps, in the order of its Tables 2-6.
 DEFAULT_WORLDS = PAPER_WORLDS
-# The paper's four planners (its column order in Tables 7-8), then two references of ours.
-DEFAULT_PLANNERS = ("pgpp", "abc", "de", "astar", "astar8", "optimal")
-PEER_PLANNERS = ("ompl-rrtconnect", "ompl-bitstar")
+# The paper's four planners (its column order in Tables 7-8), then two references of ours;
+# and the OMPL peers of --peers: as their specs say.
+DEFAULT_PLANNERS = tuple(name for name, spec in SPECS.items() if spec.bench)
+PEER_PLANNERS = tuple(name for name, spec in SPECS.items() if spec.peer)
 
 # Kept importable from here (the tests' and scripts' names before the split).
 _KEPT = (_repeat_timing,)
@@ -116,7 +120,7 @@ def run_benchmark(
     planners : sequence of str
         Registry names (:data:`pgpp_geo.planning.registry.PLANNERS`), in table order.
     seeds : sequence of int
-        Seeds of the stochastic planners; those in :data:`DETERMINISTIC` plan once (seed
+        Seeds of the stochastic planners; the deterministic ones plan once (seed
         None), timed ``timing_repeats`` times.
     out_dir : str or Path, optional
         Write the tables, ``runs.csv`` and one figure per world (``<world>.png``: every
@@ -151,7 +155,7 @@ def run_benchmark(
         OMPL planners without the ``ompl`` package, or an ``out_dir`` that cannot be
         written (all checked before anything runs).
     PGPPError
-        A planner in :data:`DETERMINISTIC` returned different paths on its repeats.
+        A deterministic planner returned different paths on its repeats.
     """
     names = check_planners(planners)
     seeds = [int(s) for s in seeds]
@@ -162,7 +166,7 @@ def run_benchmark(
     if timing_repeats < 1:
         raise ParameterError(f"timing_repeats: must be >= 1, got {timing_repeats}")
     if reference is None:
-        reference = "pgpp" if "pgpp" in names else names[0]
+        reference = DEFAULT_PLANNER if DEFAULT_PLANNER in names else names[0]
     elif reference not in names:
         raise ParameterError(f"reference: {reference!r} is not among the planners {names}")
     options = dict(options or {})
@@ -188,7 +192,7 @@ def run_benchmark(
         prepare_out_dir(out_dir)  # a bad --out is found before any planning
 
     def seeds_of(name: str) -> list[int | None]:
-        return [None] if name in DETERMINISTIC else list(seeds)
+        return [None] if is_deterministic(name) else list(seeds)
 
     total = len(loaded) * sum(len(seeds_of(n)) for n in names)
     bar = progress_bar(total, progress)

@@ -2,10 +2,10 @@
 and the package version, so that two configurations can be told apart and a plan re-run.
 
 A world travels as a :class:`WorldSource` (its file's text and hash), never as a
-:class:`~pgpp_geo.geometry.world.World` with its caches. :func:`planner_settings` resolves a
-planner's options to every value it plans with (PGPP: every :class:`PGPPParams` field; the
-others: every keyword option of the planner's signature, defaults filled in), and
-:func:`planner_call` turns those back into the planner's keywords, so that
+:class:`~pgpp_geo.geometry.world.World` with its caches. :func:`planner_settings` resolves
+a planner's options to every value it plans with (the fields of its spec's parameter set,
+or the keyword options of its signature, defaults filled in), and :func:`planner_call`
+turns those back into the planner's keywords, so that
 ``planner_call(name, planner_settings(name, options))`` plans exactly as ``options`` does.
 
 Examples
@@ -19,9 +19,7 @@ True
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
-import inspect
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -33,7 +31,7 @@ import numpy as np
 from pgpp_geo._version import __version__
 from pgpp_geo.errors import ParameterError, WorldFileError
 from pgpp_geo.geometry.world import World
-from pgpp_geo.planning.registry import COMMON_KEYWORDS, check_options, get_planner
+from pgpp_geo.planning.registry import planner_spec
 
 __all__ = [
     "WorldSource",
@@ -116,76 +114,40 @@ class WorldSource:
         )
 
 
-def _json_value(value: Any) -> Any:
-    """A settings value as JSON can hold it (numpy scalars to Python, tuples to lists)."""
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, tuple | list):
-        return [_json_value(v) for v in value]
-    return value
-
-
 def planner_settings(
     name: str, options: Mapping[str, Any] | None = None, max_iterations: int | None = None
 ) -> dict[str, Any]:
-    """Every value ``name`` plans with, given ``options`` (its keyword options).
+    """Every value ``name`` plans with, given ``options`` (its keyword options):
+    :meth:`~pgpp_geo.planning.registry.PlannerSpec.settings` of its spec.
 
     Parameters
     ----------
     name : str
         Registry name.
     options : mapping, optional
-        PGPP: ``params`` (a :class:`PGPPParams`) and/or field overrides; the others: their
-        keyword options.
+        A planner with a parameter set (PGPP): ``params`` and/or field overrides; the
+        others: their keyword options.
     max_iterations : int, optional
-        The plan's budget; PGPP keeps it in its parameters, so it is folded in there.
+        The plan's budget, folded into a parameter set that holds it (PGPP's).
 
     Returns
     -------
     dict
-        PGPP: every :class:`PGPPParams` field (``preset_name`` included); the others: every
-        keyword option of the planner's signature but ``seed``, ``max_iterations`` and
-        ``recorder``, defaults filled in. JSON-ready.
+        Every field of the parameter set (``preset_name`` included), or every keyword option
+        of the planner's signature but ``seed``, ``max_iterations`` and ``recorder``,
+        defaults filled in. JSON-ready.
 
     Raises
     ------
     ParameterError
         For an unknown planner or option.
     """
-    options = dict(options or {})
-    if name == "pgpp":
-        from pgpp_geo.pgpp.params import PGPPParams
-
-        params = options.pop("params", None) or PGPPParams()
-        if not isinstance(params, PGPPParams):
-            raise ParameterError(f"pgpp: params must be a PGPPParams, got {params!r}")
-        fields = {f.name for f in dataclasses.fields(PGPPParams)}
-        unknown = sorted(set(options) - fields)
-        if unknown:
-            raise ParameterError(f"pgpp: unknown parameter(s) {unknown}; known: {sorted(fields)}")
-        if max_iterations is not None:
-            options["max_iterations"] = max_iterations
-        if options:
-            params = dataclasses.replace(params, **options)
-        return {k: _json_value(v) for k, v in dataclasses.asdict(params).items()}
-    check_options(name, options)
-    parameters = inspect.signature(get_planner(name)).parameters
-    settings = {
-        n: p.default
-        for n, p in parameters.items()
-        if p.kind is inspect.Parameter.KEYWORD_ONLY and n not in COMMON_KEYWORDS
-    }
-    settings.update(options)
-    return {k: _json_value(v) for k, v in sorted(settings.items())}
+    return planner_spec(name).settings(options, max_iterations)
 
 
 def planner_call(name: str, settings: Mapping[str, Any]) -> dict[str, Any]:
     """The planner's keyword options that plan with ``settings`` (:func:`planner_settings`)."""
-    if name == "pgpp":
-        from pgpp_geo.pgpp.params import PGPPParams
-
-        return {"params": PGPPParams(**settings)}
-    return dict(settings)
+    return planner_spec(name).call_options(settings)
 
 
 def settings_json(settings: Mapping[str, Any]) -> str:
@@ -219,7 +181,7 @@ def provenance(
     """
     return {
         "planner": planner,
-        "preset": str(settings.get("preset_name", "")) if planner == "pgpp" else "",
+        "preset": planner_spec(planner).preset_of(settings),
         "settings": dict(settings),
         "config": settings_key(planner, settings, max_iterations),
         "seed": seed,

@@ -38,7 +38,6 @@ from typing import Any
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.experiments.paper_tables import PAPER
 from pgpp_geo.experiments.records import ERROR, RUN_COLUMNS, RunRecord, cell, read_runs
-from pgpp_geo.experiments.runner import DETERMINISTIC
 from pgpp_geo.experiments.tables import (
     BenchmarkResult,
     Stats,
@@ -48,6 +47,7 @@ from pgpp_geo.experiments.tables import (
     stats_text,
     summarise,
 )
+from pgpp_geo.planning.registry import DEFAULT_PLANNER, is_deterministic
 
 __all__ = [
     "DEFAULT_GROUPS",
@@ -365,12 +365,12 @@ def bench_tables(
                     s,
                     time_s=stats_of(_times(runs, include_failures)),
                     preset="",
-                    deterministic=planner in DETERMINISTIC,
+                    deterministic=is_deterministic(planner),
                     paper=PAPER.get(w, {}).get(planner),
                 )
             )
     if reference is None:
-        reference = next((x for x in labels if x.split(" ")[0] == "pgpp"), labels[0])
+        reference = next((x for x in labels if x.split(" ")[0] == DEFAULT_PLANNER), labels[0])
     elif reference not in labels:
         raise ParameterError(f"--reference: {reference!r} is not among {labels}")
     seeds = sorted({r.seed for r in records if r.seed is not None})

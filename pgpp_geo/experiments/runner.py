@@ -43,11 +43,15 @@ from pgpp_geo.experiments.provenance import (
 )
 from pgpp_geo.experiments.records import ERROR, REFUSED, TIMEOUT, RunRecord
 from pgpp_geo.geometry.world import World
-from pgpp_geo.planning.registry import get_planner, planner_names
+from pgpp_geo.planning.registry import (
+    get_planner,
+    is_deterministic,
+    planner_names,
+    planner_spec,
+)
 from pgpp_geo.planning.result import PlanResult
 
 __all__ = [
-    "DETERMINISTIC",
     "IsolatedRunner",
     "RunSpec",
     "check_planners",
@@ -57,9 +61,6 @@ __all__ = [
     "run_task",
     "world_optimum",
 ]
-
-# Planners whose result does not depend on the seed: run once per world (seed None).
-DETERMINISTIC = frozenset({"astar", "astar8", "optimal"})
 
 # Worlds a worker process keeps loaded (their caches: collision model, raster).
 _WORLD_CACHE_SIZE = 16
@@ -133,8 +134,8 @@ def utc_now() -> str:
 
 
 def preset_of(spec: RunSpec) -> str:
-    """PGPP's preset name of ``spec``; empty for the other planners."""
-    return str(spec.settings.get("preset_name", "")) if spec.planner == "pgpp" else ""
+    """The preset ``spec``'s settings started from; empty for a planner without presets."""
+    return planner_spec(spec.planner).preset_of(spec.settings)
 
 
 def failed_record(
@@ -158,14 +159,12 @@ def check_planners(planners: Sequence[str]) -> list[str]:
         raise ParameterError(
             f"planners: unknown name(s) {unknown}; known: {', '.join(planner_names())}"
         )
-    if any(n.startswith("ompl-") for n in names):
-        from pgpp_geo.baselines.ompl_peers import PEERS_HINT, ompl_available
-
-        if not ompl_available():
-            raise ParameterError(
-                f"planners: {[n for n in names if n.startswith('ompl-')]} need the ompl "
-                f"package; {PEERS_HINT}"
-            )
+    missing = {n: planner_spec(n).unavailable() for n in names}
+    missing = {n: why for n, why in missing.items() if why}
+    if missing:
+        raise ParameterError(
+            "planners: " + "; ".join(f"{n} cannot run here: {why}" for n, why in missing.items())
+        )
     return names
 
 
@@ -205,7 +204,7 @@ def execute(
                             math.nan, preset_of(spec))  # fmt: skip
         return replace(refused, **fields), None
     record = RunRecord.from_result(spec.world, result, **fields)
-    if spec.planner in DETERMINISTIC and timing_repeats > 1:
+    if is_deterministic(spec.planner) and timing_repeats > 1:
         record = repeat_timing(record, result, timing_repeats, lambda: spec.plan(world))
     return record, result
 

@@ -70,7 +70,6 @@ from pgpp_geo.experiments.records import (
     open_runs,
 )
 from pgpp_geo.experiments.runner import (
-    DETERMINISTIC,
     IsolatedRunner,
     NoBar,
     RunSpec,
@@ -80,6 +79,7 @@ from pgpp_geo.experiments.runner import (
     utc_now,
 )
 from pgpp_geo.experiments.tables import prepare_out_dir
+from pgpp_geo.planning.registry import is_deterministic, planner_spec
 from pgpp_geo.text import shown
 
 __all__ = [
@@ -204,10 +204,8 @@ def sweep_specs(
         Planner name -> its configurations, each the planner's keyword options (PGPP:
         ``params`` and/or field overrides); ``[{}]`` is its defaults.
     seeds : sequence of int
-        Seeds of the stochastic planners; a planner of
-        :data:`~pgpp_geo.experiments.runner.DETERMINISTIC` runs once per world and configuration
-        (seed
-        None).
+        Seeds of the stochastic planners; a deterministic planner (its spec says so) runs
+        once per world and configuration (seed None).
     max_iterations : int, optional
 
     Returns
@@ -241,7 +239,7 @@ def sweep_specs(
             )
         for planner in names:
             for s in settings[planner]:
-                for seed in [None] if planner in DETERMINISTIC else seeds:
+                for seed in [None] if is_deterministic(planner) else seeds:
                     spec = RunSpec(source, name, planner, s, seed, max_iterations)
                     specs.setdefault(spec.key, spec)
     return list(specs.values())
@@ -275,7 +273,8 @@ def grid_spec(specs: Sequence[RunSpec]) -> dict[str, Any]:
         if s.seed is not None:
             seeds.add(s.seed)
     presets = sorted(
-        {str(c.get("preset_name", "")) for c in planners.get("pgpp", {}).values()} - {""}
+        {planner_spec(p).preset_of(c) for p, configs in planners.items() for c in configs.values()}
+        - {""}
     )
     keys = sorted("\x1f".join(s.key) for s in specs)
     return {

@@ -27,7 +27,7 @@ from typing import Any
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.experiments.paper_tables import PAPER, PaperRow, paper_success
 from pgpp_geo.experiments.records import REFUSED, RUN_COLUMNS, RunRecord, cell
-from pgpp_geo.experiments.runner import DETERMINISTIC
+from pgpp_geo.planning.registry import is_deterministic
 
 __all__ = [
     "SUMMARY_COLUMNS",
@@ -272,11 +272,12 @@ class BenchmarkResult:
 
     def to_markdown(self) -> str:
         """All tables: one per world (Tables 2-6), then Table 7 and Table 8."""
+        deterministic = sorted(p for p in self.planners if is_deterministic(p))
         parts = [
             "# Benchmark",
             "",
             f"Planners: {', '.join(self.planners)}. Seeds: {_seed_text(self.seeds)} for the "
-            f"stochastic planners; {', '.join(sorted(DETERMINISTIC & set(self.planners)))}: "
+            f"stochastic planners; {', '.join(deterministic)}: "
             f"{self._deterministic_note()}, per world. Times: planning only, validation excluded"
             + (", after one discarded warm-up run per planner and world." if self.warmup else "."),
         ]
@@ -480,7 +481,7 @@ def summarise(world: str, planner: str, runs: list[RunRecord], optimum: float) -
         time_s=stats_of([r.time_s for r in runs]),
         length=stats_of(lengths),
         optimum=optimum,
-        deterministic=planner in DETERMINISTIC,
+        deterministic=is_deterministic(planner),
         paper=PAPER.get(world, {}).get(planner),
         refused=all(r.status == REFUSED for r in runs),
         preset=runs[0].preset if runs else "",

@@ -38,6 +38,7 @@ __all__ = [
     "load_kernels",
     "plan_pgpp",
     "resolve_cell_size",
+    "summary_lines",
 ]
 
 # Most cells a PGPP grid may have: the raster and the plant's window are arrays over it,
@@ -110,6 +111,13 @@ def plan_pgpp(
 # Table 1's parameters, checked once (a frozen PGPPParams; checking its fields on every
 # plan cost 0.15 ms, a tenth of a small world's plan).
 _default_params = functools.cache(PGPPParams)
+
+
+def summary_lines(result: PlanResult) -> list[str]:
+    """What ``pgpp plan`` prints of a PGPP result beyond every planner's lines: the plant."""
+    return [
+        f"plant: {result.cell_divisions} divisions, {result.buds} buds, {result.branches} branches"
+    ]
 
 
 def load_kernels() -> None:

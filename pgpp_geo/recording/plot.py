@@ -10,6 +10,7 @@ import numpy as np
 from pgpp_geo.errors import PlotError
 from pgpp_geo.geometry.shapes import Circle
 from pgpp_geo.geometry.world import World
+from pgpp_geo.planning.registry import style
 from pgpp_geo.planning.result import PlanResult
 from pgpp_geo.text import shown
 
@@ -23,18 +24,6 @@ TITLE_CHARS = 120
 # Bounds on each side of the figure, inches (the aspect of the bounds within them).
 MIN_INCHES = 3.0
 MAX_INCHES = 14.0
-
-# Line colour and style per planner, as in the paper's figures where it has one.
-STYLES = {
-    "pgpp": ("tab:red", "-"),
-    "abc": ("black", "--"),
-    "de": ("tab:blue", ":"),
-    "astar": ("tab:green", "-."),
-    "astar8": ("tab:olive", "-."),
-    "optimal": ("tab:purple", "-"),
-    "ompl-rrtconnect": ("tab:orange", "--"),
-    "ompl-bitstar": ("tab:brown", "-"),
-}
 
 
 def _figure_size(world: World) -> tuple[float, float]:
@@ -161,9 +150,9 @@ def _draw(
     for r in results:
         if not len(r.path):
             continue
-        colour, style = STYLES.get(r.planner, ("tab:orange", "-"))
+        colour, line = style(r.planner)  # the spec's, as in the paper's figures
         label = f"{r.planner}: {r.length:.4g} ({'valid' if r.valid else 'INVALID'})"
-        ax.plot(*r.path.T, style, color=colour, lw=2, label=label)
+        ax.plot(*r.path.T, line, color=colour, lw=2, label=label)
         if r.validation is not None and r.validation.hits:
             hits = r.validation.hits
             bad = sorted({h.segment for h in hits})
