@@ -161,4 +161,7 @@ def test_preset_flag_sets_the_pgpp_preset(capsys: pytest.CaptureFixture[str]) ->
     assert out["extra"]["preset"] == "extended"
     assert out["extra"]["params"]["path_output"] == "taut"
     assert main(["plan", CIRCLES, "--planner", "astar", "--preset", "paper"]) == 2
-    assert "--preset: only for planners with presets (pgpp), got --planner astar" in capsys.readouterr().err
+    assert (
+        "--preset: only for planners with presets (pgpp), got --planner astar"
+        in capsys.readouterr().err
+    )

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pgpp_geo.baselines.search_record import population_layout, record_generation
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
     DEFAULT_THREAT_WEIGHT,
@@ -42,7 +43,6 @@ from pgpp_geo.limits import check_int
 from pgpp_geo.planning.lifecycle import Outcome
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult
-from pgpp_geo.planning.search_record import population_layout, record_generation
 
 __all__ = ["DEFAULT_ABC_GENERATIONS", "plan_abc"]
 

@@ -27,7 +27,7 @@ thousands), logged at the time of the expansions so far (50, 100, ..., ``iterati
 the batch's expanded nodes go to ``<planner>/expanded`` (accumulating: a viewer shows all
 of them up to the cursor), the path to the last node expanded to ``<planner>/current``,
 and ``expanded``, ``open`` and ``f`` to the scalars
-(:func:`pgpp_geo.planning.search_record.astar_layout`).
+(:func:`pgpp_geo.baselines.search_record.astar_layout`).
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from pgpp_geo.baselines.search_record import BEST_COLOR, SEARCH_COLOR, astar_layout
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry.collision import checker_for
 from pgpp_geo.geometry.raster import auto_cell_size, check_grid_size, raster_for
@@ -46,7 +47,6 @@ from pgpp_geo.limits import check_int, to_float
 from pgpp_geo.planning.lifecycle import Outcome, run_plan
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult, PlanStatus, endpoint_status
-from pgpp_geo.planning.search_record import BEST_COLOR, SEARCH_COLOR, astar_layout
 from pgpp_geo.text import shown
 
 __all__ = ["DEFAULT_MAX_EXPANSIONS", "plan_astar", "plan_astar8", "resolve_cell_size"]

@@ -30,6 +30,7 @@ import numpy as np
 from scipy.optimize import OptimizeResult, differential_evolution
 
 from pgpp_geo.baselines.common import check_number
+from pgpp_geo.baselines.search_record import population_layout, record_generation
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
     DEFAULT_THREAT_WEIGHT,
@@ -44,7 +45,6 @@ from pgpp_geo.limits import check_int
 from pgpp_geo.planning.lifecycle import Outcome
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult
-from pgpp_geo.planning.search_record import population_layout, record_generation
 
 __all__ = ["DEFAULT_DE_GENERATIONS", "plan_de"]
 

@@ -53,6 +53,7 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.baselines.common import check_positive
+from pgpp_geo.baselines.search_record import MotionRecorder
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry.bucket_grid import bucket_checks_for
 from pgpp_geo.geometry.world import World
@@ -60,7 +61,6 @@ from pgpp_geo.limits import check_int
 from pgpp_geo.planning.lifecycle import Outcome, run_plan
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult, PlanStatus
-from pgpp_geo.planning.search_record import MotionRecorder
 
 __all__ = ["PEERS_HINT", "missing", "ompl_available", "plan_ompl_bitstar", "plan_ompl_rrtconnect"]
 

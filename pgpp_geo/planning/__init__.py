@@ -1,5 +1,4 @@
-"""What every planner shares: the registry, the plan's frame, its result, smoothing.
+"""What every planner shares: the registry of specs, the plan's frame, its result, smoothing.
 
-And the recorder protocol the planners talk to (:mod:`.recorder`), with the layouts the
-comparators record (:mod:`.search_record`).
+And the recorder protocol the planners talk to (:mod:`.recorder`).
 """
