@@ -33,7 +33,8 @@ Examples
 from __future__ import annotations
 
 import math
-from numbers import Integral
+from numbers import Integral, Real
+from typing import TypeGuard
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.text import shown
@@ -46,10 +47,16 @@ __all__ = [
     "MIN_ASPECT",
     "MIN_FEATURE",
     "MIN_WORLD_SIZE",
+    "at_least",
     "bounds_problem",
+    "check_above",
     "check_int",
+    "check_nonnegative",
+    "check_number",
+    "check_positive",
     "coordinate_problem",
     "extent_problem",
+    "is_finite_number",
     "to_float",
     "world_size",
 ]
@@ -99,6 +106,70 @@ def to_float(value: object) -> float:
         return float(value)  # type: ignore[arg-type]
     except OverflowError:
         return math.inf if value > 0 else -math.inf  # type: ignore[operator]
+
+
+def is_finite_number(value: object) -> TypeGuard[float]:
+    """True for a finite real number (numpy's too) that is not a bool; False for an int
+    beyond the float range (``math.isfinite(10**400)`` raises OverflowError)."""
+    # numpy's bool is no Real; Python's bool is an int, so it is refused by name.
+    if isinstance(value, bool) or not isinstance(value, Real):
+        return False
+    return math.isfinite(to_float(value))
+
+
+def check_number(name: str, value: object, low: float, high: float) -> float:
+    """``value`` as a finite float in [low, high]; anything else is a ParameterError."""
+    if not (is_finite_number(value) and low <= value <= high):
+        raise ParameterError(
+            f"{name}: must be a number in [{low}, {high}], got {shown(repr(value))}"
+        )
+    return float(value)
+
+
+def check_positive(name: str, value: object) -> float:
+    """``value`` as a finite float > 0; a bool or anything else is a ParameterError."""
+    if not (is_finite_number(value) and value > 0):
+        raise ParameterError(f"{name}: must be a finite number > 0, got {shown(repr(value))}")
+    return float(value)
+
+
+def check_nonnegative(name: str, value: object) -> float:
+    """``value`` as a finite float >= 0; a bool or anything else is a ParameterError."""
+    if not (is_finite_number(value) and value >= 0):
+        raise ParameterError(f"{name}: must be a finite number >= 0, got {shown(repr(value))}")
+    return float(value)
+
+
+def check_above(
+    name: str, value: object, low: float = 0.0, strict: bool = True, high: float = math.inf
+) -> float:
+    """``value`` as a finite float above ``low`` (``>`` with ``strict``, else ``>=``) and at
+    most ``high``; a bool or anything else is a ParameterError saying the range."""
+    if not (
+        is_finite_number(value) and (value > low if strict else value >= low) and value <= high
+    ):
+        relation = ">" if strict else ">="
+        top = f" and <= {high:g}" if math.isfinite(high) else ""
+        raise ParameterError(
+            f"{name}: must be a finite number {relation} {low}{top}, got {shown(repr(value))}"
+        )
+    return to_float(value)
+
+
+def at_least(option: str, value: int | None, minimum: int, maximum: int = MAX_COUNT) -> None:
+    """Refuse a command's int option outside [``minimum``, ``maximum``] (argparse takes any
+    int, 10**400 too); None, not given, passes.
+
+    Raises
+    ------
+    ParameterError
+        ``--count: must be >= 1, got 0`` when ``value`` < ``minimum``; ``--seeds: must be <=
+        1000000, got ...`` above ``maximum``.
+    """
+    if value is not None and value < minimum:
+        raise ParameterError(f"{option}: must be >= {minimum}, got {value}")
+    if value is not None and value > maximum:
+        raise ParameterError(f"{option}: must be <= {maximum}, got {shown(repr(value))}")
 
 
 def _g(x: float) -> str:

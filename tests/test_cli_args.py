@@ -13,7 +13,6 @@ from pgpp_geo.cli.args import (
     add_names,
     add_out,
     add_repeated,
-    at_least,
     names,
     parse_options,
     parse_params,
@@ -21,6 +20,7 @@ from pgpp_geo.cli.args import (
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.experiments.bench import DEFAULT_PLANNERS
 from pgpp_geo.experiments.report import DEFAULT_GROUPS
+from pgpp_geo.limits import at_least
 from pgpp_geo.planning.registry import typed_value
 
 

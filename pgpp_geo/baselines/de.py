@@ -29,7 +29,6 @@ import math
 import numpy as np
 from scipy.optimize import OptimizeResult, differential_evolution
 
-from pgpp_geo.baselines.common import check_number
 from pgpp_geo.baselines.search_record import population_layout, record_generation
 from pgpp_geo.baselines.waypoints import (
     DEFAULT_SAMPLES_PER_SEGMENT,
@@ -41,7 +40,7 @@ from pgpp_geo.baselines.waypoints import (
 )
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry.world import World
-from pgpp_geo.limits import check_int
+from pgpp_geo.limits import check_int, check_number
 from pgpp_geo.planning.lifecycle import Outcome
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult

@@ -52,12 +52,11 @@ from typing import Any
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_positive
 from pgpp_geo.baselines.search_record import MotionRecorder
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry.bucket_grid import bucket_checks_for
 from pgpp_geo.geometry.world import World
-from pgpp_geo.limits import check_int
+from pgpp_geo.limits import check_int, check_positive
 from pgpp_geo.planning.lifecycle import Outcome, run_plan
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult, PlanStatus

@@ -46,7 +46,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pgpp_geo.baselines.common import check_positive
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry.exact import (
     TOUCH_FRACTION,
@@ -60,7 +59,7 @@ from pgpp_geo.geometry.exact import (
 )
 from pgpp_geo.geometry.shapes import Circle, Rectangle
 from pgpp_geo.geometry.world import BoxGrid, World
-from pgpp_geo.limits import check_int, world_size
+from pgpp_geo.limits import check_int, check_positive, world_size
 from pgpp_geo.planning.lifecycle import Outcome, run_plan
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult, PlanStatus, endpoint_status

@@ -29,15 +29,18 @@ from collections.abc import Callable
 
 import numpy as np
 
-from pgpp_geo.baselines.common import (
-    check_nonnegative,
-    check_positive,
-    trivial_outcome,
-)
+from pgpp_geo.baselines.common import trivial_outcome
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry.shapes import Circle
 from pgpp_geo.geometry.world import BoxGrid, World, box_slack
-from pgpp_geo.limits import MAX_SPAN, MIN_FEATURE, check_int, world_size
+from pgpp_geo.limits import (
+    MAX_SPAN,
+    MIN_FEATURE,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    world_size,
+)
 from pgpp_geo.planning.lifecycle import Outcome, run_plan
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult, PlanStatus, seeded_rng

@@ -10,9 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.limits import MAX_COUNT
 from pgpp_geo.planning.registry import SPECS, typed_value
-from pgpp_geo.text import shown
 
 __all__ = [
     "MAX_REPEATS",
@@ -22,7 +20,6 @@ __all__ = [
     "add_out",
     "add_preset",
     "add_repeated",
-    "at_least",
     "names",
     "parse_options",
     "parse_params",
@@ -89,22 +86,6 @@ def add_max_iterations(parser: argparse.ArgumentParser) -> None:
 def names(text: str) -> list[str]:
     """``"a, b,,c"`` -> ``["a", "b", "c"]``: a comma-separated list, blanks dropped."""
     return [n.strip() for n in text.split(",") if n.strip()]
-
-
-def at_least(option: str, value: int | None, minimum: int, maximum: int = MAX_COUNT) -> None:
-    """Refuse an int option outside [``minimum``, ``maximum``] (argparse takes any int, 10**400
-    too); None, not given, passes.
-
-    Raises
-    ------
-    ParameterError
-        ``--count: must be >= 1, got 0`` when ``value`` < ``minimum``; ``--seeds: must be <=
-        1000000, got ...`` above ``maximum``.
-    """
-    if value is not None and value < minimum:
-        raise ParameterError(f"{option}: must be >= {minimum}, got {value}")
-    if value is not None and value > maximum:
-        raise ParameterError(f"{option}: must be <= {maximum}, got {shown(repr(value))}")
 
 
 def parse_params(items: list[str]) -> dict[str, str]:

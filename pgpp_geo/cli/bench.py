@@ -13,7 +13,6 @@ from pgpp_geo.cli.args import (
     add_out,
     add_preset,
     add_repeated,
-    at_least,
     names,
     parse_options,
 )
@@ -24,6 +23,7 @@ from pgpp_geo.experiments.bench import (
     paper_world_files,
     run_benchmark,
 )
+from pgpp_geo.limits import at_least
 from pgpp_geo.planning.registry import SPECS, planner_spec
 
 __all__ = ["add_arguments"]

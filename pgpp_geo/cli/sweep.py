@@ -15,7 +15,6 @@ from pgpp_geo.cli.args import (
     add_names,
     add_out,
     add_repeated,
-    at_least,
     names,
     parse_options,
     parse_params,
@@ -30,6 +29,7 @@ from pgpp_geo.experiments.sweep import (
     sweep_specs,
 )
 from pgpp_geo.io.resources import FAMILIES, world_files
+from pgpp_geo.limits import at_least
 from pgpp_geo.planning.registry import DEFAULT_PLANNER, SPECS, planner_spec
 from pgpp_geo.text import shown
 

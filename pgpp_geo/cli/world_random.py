@@ -9,10 +9,11 @@ import argparse
 from collections.abc import Iterable
 from pathlib import Path
 
-from pgpp_geo.cli.args import at_least, names
+from pgpp_geo.cli.args import names
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.experiments.worldgen import DEFAULT_COVERAGE, random_world
 from pgpp_geo.io.worldfile import save_world
+from pgpp_geo.limits import at_least
 
 __all__ = ["parse_family", "parse_size", "register_random", "write_family"]
 

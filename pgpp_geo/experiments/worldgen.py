@@ -35,7 +35,7 @@ from pgpp_geo.geometry.raster import Raster, connects
 from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
 from pgpp_geo.geometry.world import World
 from pgpp_geo.io.worldfile import save_world
-from pgpp_geo.limits import check_int, to_float
+from pgpp_geo.limits import check_above, check_int, to_float
 from pgpp_geo.text import shown
 
 __all__ = [
@@ -113,22 +113,6 @@ def _bounds4(bounds: Sequence[float]) -> tuple[float, float, float, float]:
             f"xmin < xmax and ymin < ymax, got {shown(repr(bounds))}"
         )
     return b[0], b[1], b[2], b[3]
-
-
-def _positive(
-    name: str, value: object, low: float = 0.0, strict: bool = True, high: float = math.inf
-) -> float:
-    ok = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-    if ok:
-        v = to_float(value)
-        ok = math.isfinite(v) and (v > low if strict else v >= low) and v <= high
-    if not ok:
-        relation = ">" if strict else ">="
-        top = f" and <= {high:g}" if math.isfinite(high) else ""
-        raise ParameterError(
-            f"{name}: must be a finite number {relation} {low}{top}, got {shown(repr(value))}"
-        )
-    return v
 
 
 def proof_cell_size(bounds: Sequence[float], max_cells: int = PROOF_CELL_LIMIT) -> float:
@@ -310,25 +294,25 @@ def random_world(
     b = _bounds4(bounds)
     n = check_int("n_obstacles", n_obstacles, 0, MAX_OBSTACLES)
     seed = check_int("seed", seed, 0, 2**64 - 1)
-    coverage = _positive("coverage", coverage, 0.0, strict=False)
+    coverage = check_above("coverage", coverage, 0.0, strict=False)
     if coverage >= 1:
         raise ParameterError(f"coverage: must be in [0, 1), got {coverage!r}")
     kinds = tuple(kinds)
     if not kinds or any(k not in _KINDS for k in kinds):
         raise ParameterError(f"kinds: must be a non-empty subset of {_KINDS}, got {kinds!r}")
-    size_spread = _positive("size_spread", size_spread, 1.0, strict=False, high=MAX_RATIO)
-    max_aspect = _positive("max_aspect", max_aspect, 1.0, strict=False, high=MAX_RATIO)
+    size_spread = check_above("size_spread", size_spread, 1.0, strict=False, high=MAX_RATIO)
+    max_aspect = check_above("max_aspect", max_aspect, 1.0, strict=False, high=MAX_RATIO)
     width, height = b[2] - b[0], b[3] - b[1]
     if margin is None:
         margin = DEFAULT_MARGIN_FRACTION * min(width, height)
         margin = float(math.floor(margin + 0.5)) if margin >= 1 else margin
-    margin = _positive("margin", margin, 0.0, strict=False)
+    margin = check_above("margin", margin, 0.0, strict=False)
     if 2 * margin >= min(width, height):
         raise ParameterError(
             f"margin: must be < half the shorter side {min(width, height) / 2:g}, got {margin!r}"
         )
     clearance = margin * DEFAULT_CLEARANCE_FRACTION if clearance is None else clearance
-    clearance = _positive("clearance", clearance, 0.0, strict=False)
+    clearance = check_above("clearance", clearance, 0.0, strict=False)
     proof_cells = check_int("proof_cells", proof_cells, 4)
     max_attempts = check_int("max_attempts", max_attempts, 1)
     fixed = tuple(fixed_obstacles)
