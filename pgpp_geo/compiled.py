@@ -52,10 +52,16 @@ class Kernels:
         global names there, which :meth:`jit` binds to numba's dispatchers.
     prefix : str
         The first word of its prebuilt modules' file names (``<prefix>_<label>_<digest>``).
+    depends : tuple of str
+        Modules whose functions its kernels compile in (:mod:`pgpp_geo.geometry.exact`'s
+        segment tests): their files enter the prebuilt modules' digest too. numba's own
+        cache does not see them (it keys a kernel on its own file), so an edit of one of
+        them alone reaches the numba fallback only once the cache is cleared.
     """
 
-    def __init__(self, module: str, prefix: str) -> None:
+    def __init__(self, module: str, prefix: str, depends: tuple[str, ...] = ()) -> None:
         self.module = module
+        self.depends = depends
         self.prefix = prefix
         # Kernel name -> its Python function and numba.njit options, for jit().
         self.sources: dict[str, tuple[Callable[..., Any], dict[str, Any]]] = {}
@@ -132,7 +138,9 @@ class Kernels:
         spec = importlib.util.find_spec("numba")
         numba = os.stat(spec.origin) if spec is not None and spec.origin else None
         installed = f"{numba.st_size} {numba.st_mtime_ns}" if numba else ""
-        h = hashlib.sha256(Path(sys.modules[self.module].__file__ or "").read_bytes())
+        h = hashlib.sha256()
+        for name in (self.module, *self.depends):
+            h.update(Path(sys.modules[name].__file__ or "").read_bytes())
         for part in (str(key), sys.version, np.__version__, installed, target_cpu()):
             h.update(part.encode() + b"\0")
         return h.hexdigest()[:20]

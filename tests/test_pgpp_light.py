@@ -12,7 +12,6 @@ from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.geometry.shapes import Rectangle
 from pgpp_geo.geometry.world import World
 from pgpp_geo.pgpp.light import (
-    SECTORS,
     LightField,
     LightModel,
     grid_shadow_cells,
@@ -24,7 +23,7 @@ from pgpp_geo.pgpp.light import (
     shadow_polygon,
     to_polar,
 )
-from pgpp_geo.pgpp.params import PGPPParams
+from pgpp_geo.pgpp.params import SECTORS, PGPPParams
 from pgpp_geo.pgpp.planner import resolve_cell_size
 
 NO_PLANT = np.empty(0, dtype=np.int64)

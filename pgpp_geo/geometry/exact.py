@@ -19,12 +19,11 @@ its pieces, an index and every obstacle at once, before and after a change):
   a ``(1, 2) @ (2, 2)`` product differently from a taller one, so a caller keeps its batch
   shape) or pair by pair from written-out two-term sums (:func:`pair_local`, the same for
   any batch).
-- Segment entry has a scalar form (:func:`circle_entry`, :func:`rectangle_entry`: Python
-  floats, for one segment at a time, about ten times faster there than numpy) and a pairwise
-  numpy form (:func:`circle_entries`, :func:`rectangle_entries`) of the same formulas; they
-  differ only in the last bit, where numpy's ``hypot`` and Python's round differently (about
-  0.6 % of calls) or a rotated rectangle's frame is taken by a matrix product or by
-  :func:`pair_local`.
+- Segment entry has a scalar form (:func:`circle_entry_at`, :func:`rectangle_entry_at`:
+  floats, for one segment at a time, about ten times faster there than numpy, and compiled
+  by numba into the light kernel) and a pairwise numpy form (:func:`circle_entries`,
+  :func:`rectangle_entries`) of the same formulas; they differ only in the last bit, where
+  numpy's ``hypot`` and Python's round differently (about 0.6 % of calls).
 - :func:`segment_gaps` computes every segment against every shape in one go; its products
   take numpy's matrix kernels, whose rounding depends on the shapes of the operands (see
   there).
@@ -47,12 +46,14 @@ __all__ = [
     "box_slack",
     "circle_entries",
     "circle_entry",
+    "circle_entry_at",
     "in_box",
     "in_disk",
     "pair_local",
     "point_gaps",
     "rectangle_entries",
     "rectangle_entry",
+    "rectangle_entry_at",
     "segment_gaps",
 ]
 
@@ -122,6 +123,76 @@ def pair_local(rel: np.ndarray, axes: np.ndarray) -> np.ndarray:
 
 
 # -- where a segment enters a shape ----------------------------------------------------------
+#
+# The one segment-against-shape kernel, in two forms of the same formulas: scalar (the
+# ``*_entry_at`` functions: plain floats and ``math`` only, so that Python calls them and
+# numba compiles them into the light kernel, :mod:`pgpp_geo.pgpp.kernel`) and pairwise numpy
+# (``*_entries``: validation's batches, the optimum, the light's numpy reference). Local
+# coordinates of a rotated rectangle are written-out two-term sums in both (the same as
+# :func:`pair_local`), never a matrix product, whose rounding differs in a quarter of calls.
+
+
+def circle_entry_at(fx: float, fy: float, dx: float, dy: float, r: float) -> float:
+    """Smallest t in [0, 1] with ``(fx, fy) + t (dx, dy)`` in the closed disk of radius ``r``
+    about the origin, or -1.0 when the segment misses it.
+
+    ``(fx, fy)``: the segment's start less the circle's centre; ``r``: the radius grown by
+    any pad. Decided by the distance from the centre to the segment's closest point, which
+    rounds to about 1e-16 of the segment's distance from the centre whatever the radius (the
+    roots of the quadratic would lose ``|a - centre|^2 / r`` to cancellation, far too much
+    for a small circle, and overflow at coordinates near 1e77); only squares of lengths are
+    formed.
+    """
+    if math.hypot(fx, fy) <= r:
+        return 0.0
+    dd = dx * dx + dy * dy
+    if dd == 0.0:
+        return -1.0
+    line_t = -(fx * dx + fy * dy) / dd  # the line's point nearest the centre
+    t = min(1.0, max(0.0, line_t))
+    if math.hypot(fx + t * dx, fy + t * dy) > r:
+        return -1.0
+    # The line enters sqrt(r^2 - p^2) / |d| before its nearest point, p its distance.
+    p = math.hypot(fx + line_t * dx, fy + line_t * dy)
+    back = math.sqrt(max(0.0, (r - p) * (r + p)) / dd)
+    return min(1.0, max(0.0, line_t - back))
+
+
+def rectangle_entry_at(
+    rx: float,
+    ry: float,
+    dx: float,
+    dy: float,
+    ux: float,
+    uy: float,
+    vx: float,
+    vy: float,
+    hx: float,
+    hy: float,
+) -> float:
+    """Smallest t in [0, 1] with ``(rx, ry) + t (dx, dy)`` in the closed rectangle centred
+    at the origin, or -1.0 when the segment misses it (slabs in its frame).
+
+    ``(rx, ry)``: the segment's start less the rectangle's centre; ``(ux, uy)``, ``(vx, vy)``:
+    the rectangle's own unit x and y axes; ``hx``, ``hy``: its half extents grown by any pad.
+    A subnormal direction gives t = +-inf in a slab, as it should (floats divide without a
+    warning).
+    """
+    t0, t1 = 0.0, 1.0
+    for k in range(2):
+        if k == 0:
+            p, q, h = ux * rx + uy * ry, ux * dx + uy * dy, hx
+        else:
+            p, q, h = vx * rx + vy * ry, vx * dx + vy * dy, hy
+        if q == 0.0:
+            if abs(p) > h:
+                return -1.0
+            continue
+        ta = (-h - p) / q
+        tb = (h - p) / q
+        t0 = max(t0, min(ta, tb))
+        t1 = min(t1, max(ta, tb))
+    return t0 if t0 <= t1 else -1.0
 
 
 def circle_entry(
@@ -129,28 +200,12 @@ def circle_entry(
 ) -> float | None:
     """Smallest t in [0, 1] with ``a + t d`` in the closed disk grown by ``pad``, or None.
 
-    ``a``, ``d`` (2,) float. Decided by the distance from the centre to the segment's closest
-    point, which rounds to about 1e-16 of the segment's distance from the centre whatever the
-    radius (the roots of the quadratic would lose ``|a - centre|^2 / r`` to cancellation, far
-    too much for a small circle, and overflow at coordinates near 1e77); only squares of
-    lengths are formed.
+    ``a``, ``d`` (2,) float: :func:`circle_entry_at` for one segment.
     """
-    fx, fy = float(a[0]) - center[0], float(a[1]) - center[1]
-    r = radius + pad
-    if math.hypot(fx, fy) <= r:
-        return 0.0
-    dx, dy = float(d[0]), float(d[1])
-    dd = dx * dx + dy * dy
-    if dd == 0.0:
-        return None
-    line_t = -(fx * dx + fy * dy) / dd  # the line's point nearest the centre
-    t = min(1.0, max(0.0, line_t))
-    if math.hypot(fx + t * dx, fy + t * dy) > r:
-        return None
-    # The line enters sqrt(r^2 - p^2) / |d| before its nearest point, p its distance.
-    p = math.hypot(fx + line_t * dx, fy + line_t * dy)
-    back = math.sqrt(max(0.0, (r - p) * (r + p)) / dd)
-    return min(1.0, max(0.0, line_t - back))
+    t = circle_entry_at(
+        float(a[0]) - center[0], float(a[1]) - center[1], float(d[0]), float(d[1]), radius + pad
+    )
+    return None if t < 0.0 else t
 
 
 def rectangle_entry(
@@ -162,26 +217,17 @@ def rectangle_entry(
     pad: float = 0.0,
 ) -> float | None:
     """Smallest t in [0, 1] with ``a + t d`` in the closed rectangle grown by ``pad`` on each
-    side (slabs in its frame), or None.
+    side, or None.
 
     ``a``, ``d`` (2,) float; ``axes`` (2, 2) rows: the rectangle's own x and y; ``half`` its
-    half extents.
+    half extents: :func:`rectangle_entry_at` for one segment.
     """
-    # Python floats: a subnormal direction gives t = +-inf, as it should, without a warning.
-    p = (axes @ (a - np.asarray(center))).tolist()
-    q = (axes @ d).tolist()
-    grown = (half[0] + pad, half[1] + pad)
-    t0, t1 = 0.0, 1.0
-    for k in range(2):
-        if q[k] == 0.0:
-            if abs(p[k]) > grown[k]:
-                return None
-            continue
-        ta = (-grown[k] - p[k]) / q[k]
-        tb = (grown[k] - p[k]) / q[k]
-        t0 = max(t0, min(ta, tb))
-        t1 = min(t1, max(ta, tb))
-    return t0 if t0 <= t1 else None
+    (ux, uy), (vx, vy) = axes.tolist()
+    t = rectangle_entry_at(
+        float(a[0]) - float(center[0]), float(a[1]) - float(center[1]), float(d[0]),
+        float(d[1]), ux, uy, vx, vy, half[0] + pad, half[1] + pad,
+    )  # fmt: skip
+    return None if t < 0.0 else t
 
 
 def circle_entries(

@@ -40,8 +40,10 @@ import numpy as np
 
 from pgpp_geo import compiled
 from pgpp_geo.compiled import building_ahead
+from pgpp_geo.geometry import exact
 from pgpp_geo.geometry.exact import box_slack
 from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.pgpp.params import BOUNDARY_EPS, SECTOR_WIDTH, SECTORS, TIE_EPS
 
 if TYPE_CHECKING:
     from pgpp_geo.geometry.raster import Raster
@@ -66,10 +68,6 @@ __all__ = [
     "light_fields",
 ]
 
-SECTORS = 12
-SECTOR_WIDTH = math.pi / SECTORS
-BOUNDARY_EPS = 1e-9  # as light.BOUNDARY_EPS: a cell this close to a sector edge counts half
-TIE_EPS = 1e-12  # as light.best_sector: sums this close count as a tie
 
 # Outcomes of one bud's division (growth.DIVISION_*).
 DONE = 0
@@ -114,7 +112,7 @@ _MOVES = np.array([(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b], dt
 # -- loading (module notes; the machinery is pgpp_geo.compiled's) -----------------------------
 
 # This module's kernels: its registry, numba cache folder and prebuilt modules (pgpp_*).
-_KERNELS = compiled.Kernels(__name__, "pgpp")
+_KERNELS = compiled.Kernels(__name__, "pgpp", depends=("pgpp_geo.geometry.exact",))
 _kernel = _KERNELS.kernel
 _jit = _KERNELS.jit
 _SOURCES = _KERNELS.sources
@@ -136,35 +134,10 @@ def _sector(theta: float) -> tuple[int, int, float]:
     return min(max(math.floor(u), 0), SECTORS - 1), -1, 1.0
 
 
-@_kernel(inline="always")
-def _segment_hits_circle(px, py, dx, dy, cx, cy, r) -> bool:
-    """The closed segment p + t d, t in [0, 1], meets the closed disk (c, r)."""
-    dd = dx * dx + dy * dy
-    t = ((cx - px) * dx + (cy - py) * dy) / dd if dd > 0 else 0.0
-    t = min(max(t, 0.0), 1.0)
-    ex = px + t * dx - cx
-    ey = py + t * dy - cy
-    return ex * ex + ey * ey <= r * r
-
-
-@_kernel(inline="always")
-def _segment_hits_rectangle(px, py, dx, dy, center, axes, half) -> bool:
-    """The closed segment p + t d meets the closed rotated rectangle (slabs, Liang-Barsky)."""
-    t0, t1 = 0.0, 1.0
-    for k in range(2):
-        p = axes[k, 0] * (px - center[0]) + axes[k, 1] * (py - center[1])
-        q = axes[k, 0] * dx + axes[k, 1] * dy
-        if q == 0.0:
-            if abs(p) > half[k]:
-                return False
-            continue
-        ta = (-half[k] - p) / q
-        tb = (half[k] - p) / q
-        t0 = max(t0, min(ta, tb))
-        t1 = min(t1, max(ta, tb))
-        if t0 > t1:
-            return False
-    return True
+# The segment-shape tests are geometry.exact's, compiled here: the same kernel as validation's
+# and the optimum's, and the light's numpy reference (light.segments_meet).
+circle_entry_at = _kernel(inline="always")(exact.circle_entry_at)
+rectangle_entry_at = _kernel(inline="always")(exact.rectangle_entry_at)
 
 
 @_kernel()
@@ -290,15 +263,17 @@ def _bud_light(
                 if abs(ex * gy - ey * gx) > reach or along < -reach or along > t * qa + reach:
                     continue
                 if k < n_circles:
-                    hit = _segment_hits_circle(
-                        cx, cy, dx, dy, circles[k, 0], circles[k, 1], circles[k, 2]
+                    entry = circle_entry_at(
+                        cx - circles[k, 0], cy - circles[k, 1], dx, dy, circles[k, 2]
                     )
                 else:
                     j = k - n_circles
-                    hit = _segment_hits_rectangle(
-                        cx, cy, dx, dy, rect_center[j], rect_axes[j], rect_half[j]
-                    )
-                if hit:
+                    u, h = rect_axes[j], rect_half[j]
+                    entry = rectangle_entry_at(
+                        cx - rect_center[j, 0], cy - rect_center[j, 1], dx, dy,
+                        u[0, 0], u[0, 1], u[1, 0], u[1, 1], h[0], h[1],
+                    )  # fmt: skip
+                if entry >= 0.0:
                     value = value * fparams[F_SHADOW]  # Eq. 8, once per cell
                     break
         if second >= 0:

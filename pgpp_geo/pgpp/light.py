@@ -12,7 +12,9 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from pgpp_geo.geometry.exact import circle_entries, rectangle_entries
 from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.pgpp.params import BOUNDARY_EPS, SECTOR_WIDTH, SECTORS, TIE_EPS
 
 if TYPE_CHECKING:
     from pgpp_geo.geometry.raster import Raster
@@ -21,7 +23,6 @@ if TYPE_CHECKING:
     from pgpp_geo.pgpp.params import PGPPParams
 
 __all__ = [
-    "SECTORS",
     "LightField",
     "LightModel",
     "best_sector",
@@ -42,11 +43,6 @@ __all__ = [
     "to_polar",
     "wrap_angle",
 ]
-
-SECTORS = 12  # Eq. 9: twelve 15-degree sectors
-SECTOR_WIDTH = math.pi / SECTORS
-# Cells this close (radians) to a sector boundary count half in each neighbouring sector.
-BOUNDARY_EPS = 1e-9
 
 
 def polar_axis_angle(bud: np.ndarray, target: np.ndarray) -> float:
@@ -461,6 +457,8 @@ def shadow_segments(
 def segments_meet(obstacle: Obstacle, starts: np.ndarray, steps: np.ndarray) -> np.ndarray:
     """Whether each closed segment ``starts + t steps`` meets the closed ``obstacle``.
 
+    geometry.exact's pairwise entries (the kernel the compiled light test shares).
+
     Parameters
     ----------
     obstacle : Circle or Rectangle
@@ -470,37 +468,24 @@ def segments_meet(obstacle: Obstacle, starts: np.ndarray, steps: np.ndarray) -> 
     -------
     (n,) bool
     """
+    n = len(starts)
+    centers = np.broadcast_to(np.asarray(obstacle.center, dtype=float), (n, 2))
     if isinstance(obstacle, Circle):
-        c = np.asarray(obstacle.center)
-        dd = (steps * steps).sum(axis=1)
-        t = np.divide(((c - starts) * steps).sum(axis=1), dd, out=np.zeros(len(dd)), where=dd > 0)
-        off = starts + np.clip(t, 0.0, 1.0)[:, None] * steps - c
-        return (off * off).sum(axis=1) <= obstacle.radius**2
-    axes = obstacle.axes
-    p = (starts - np.asarray(obstacle.center)) @ axes.T
-    q = steps @ axes.T
-    half = np.asarray(obstacle.size) / 2
-    t0 = np.zeros(len(starts))
-    t1 = np.ones(len(starts))
-    ok = np.ones(len(starts), dtype=bool)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for k in range(2):
-            flat = q[:, k] == 0.0
-            ok &= ~(flat & (np.abs(p[:, k]) > half[k]))
-            ta = (-half[k] - p[:, k]) / q[:, k]
-            tb = (half[k] - p[:, k]) / q[:, k]
-            t0 = np.where(flat, t0, np.maximum(t0, np.minimum(ta, tb)))
-            t1 = np.where(flat, t1, np.minimum(t1, np.maximum(ta, tb)))
-    return ok & (t0 <= t1)
+        entries = circle_entries(starts, steps, centers, np.full(n, float(obstacle.radius)))
+    else:
+        axes = np.broadcast_to(obstacle.axes, (n, 2, 2))
+        half = np.broadcast_to(np.asarray(obstacle.size, dtype=float) / 2, (n, 2))
+        entries = rectangle_entries(starts, steps, centers, axes, half)
+    return ~np.isnan(entries)
 
 
 def best_sector(sums: np.ndarray, rng: np.random.Generator) -> int:
     """The brightest sector; ties go to the one nearest the polar axis, then at random."""
-    top = np.flatnonzero(sums >= sums.max() - 1e-12)
+    top = np.flatnonzero(sums >= sums.max() - TIE_EPS)
     if len(top) == 1:
         return int(top[0])
     nearest = np.abs(sector_mid_angles()[top])
-    top = top[nearest <= nearest.min() + 1e-12]
+    top = top[nearest <= nearest.min() + TIE_EPS]
     return int(top[0] if len(top) == 1 else rng.choice(top))
 
 

@@ -12,7 +12,15 @@ from pgpp_geo.errors import ParameterError
 from pgpp_geo.limits import MAX_COUNT, to_float
 from pgpp_geo.text import shown
 
-__all__ = ["CELL_SIZE_NAMES", "PRESETS", "PGPPParams"]
+__all__ = [
+    "BOUNDARY_EPS",
+    "CELL_SIZE_NAMES",
+    "PRESETS",
+    "SECTORS",
+    "SECTOR_WIDTH",
+    "TIE_EPS",
+    "PGPPParams",
+]
 
 # The least default iteration budget (PGPPParams.iteration_budget): the paper's maps on a
 # unit grid take 24-66 iterations.
@@ -20,6 +28,14 @@ DEFAULT_MIN_ITERATIONS = 500
 
 # Named resolutions: chosen from the world, or the paper's grid of one world unit.
 CELL_SIZE_NAMES = ("auto", "unit")
+
+# Constants of the equations, not tunable (light.py and the compiled kernel read them here):
+SECTORS = 12  # Eq. 9: twelve 15-degree sectors
+SECTOR_WIDTH = math.pi / SECTORS
+# Cells this close (radians) to a sector boundary count half in each neighbouring sector.
+BOUNDARY_EPS = 1e-9
+# Sector sums (and angles to the polar axis) this close count as a tie (light.best_sector).
+TIE_EPS = 1e-12
 
 # Named presets: the values each sets on top of the field defaults (docs/algorithm.md,
 # "Presets", gives every value's reason).

@@ -22,13 +22,12 @@ import shapely
 from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.pgpp import kernel
 from pgpp_geo.pgpp.light import (
-    SECTOR_WIDTH,
     LightModel,
     reference_half_disk,
     sector_mid_angles,
     shadow_polygon,
 )
-from pgpp_geo.pgpp.params import PGPPParams
+from pgpp_geo.pgpp.params import SECTOR_WIDTH, PGPPParams
 from pgpp_geo.pgpp.plant import Plant
 from pgpp_geo.planning.recorder import IDS_SHOWN_UP_TO, Layout, Recorder, Series
 
