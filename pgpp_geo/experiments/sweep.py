@@ -889,9 +889,9 @@ class _Cluster:
 
 def _worker_version() -> str:
     """The pgpp_geo version a worker imports (run on each worker)."""
-    import pgpp_geo
+    from pgpp_geo._version import __version__
 
-    return pgpp_geo.__version__
+    return __version__
 
 
 def _thread_count(client: Any) -> int:
