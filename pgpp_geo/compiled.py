@@ -69,7 +69,8 @@ class Kernels:
     ) -> Callable[[Callable[..., Any]], Any]:
         """``numba.njit(cache=True, **options)``, applied when a kernel first runs
         (:meth:`jit`); ``prebuilt``: the kernel also runs from a module built ahead of time
-        (:class:`Prebuilt`)."""
+        (:class:`Prebuilt`).
+        """
 
         def register(func: Callable[..., Any]) -> Any:
             self.sources[func.__name__] = (func, options)
@@ -80,7 +81,8 @@ class Kernels:
     def jit(self) -> dict[str, Any]:
         """Every kernel as numba's dispatcher, by name; bound in the source module too (but
         for the prebuilt ones, whose name keeps their :class:`Prebuilt`), where a kernel's
-        calls find the others."""
+        calls find the others.
+        """
         if self._jitted is None:
             from numba import njit
 
@@ -105,7 +107,8 @@ class Kernels:
         """The module built ahead of time of the kernels ``exports`` (name -> arguments of
         the types to build for; ``key``: their :func:`type_key`), None when there is none
         (it is built first inside :func:`building_ahead`, unless a build of it failed
-        before) or the key does not cover the arguments."""
+        before) or the key does not cover the arguments.
+        """
         if key is None or jit_disabled():
             return None
         stem = f"{self.prefix}_{label}_{self.digest(key)}"
@@ -128,7 +131,8 @@ class Kernels:
         """Of what a prebuilt module depends on: the source module's file, the argument
         types, the Python and numpy versions, the numba installed (its file's size and time:
         importlib.metadata's version takes 20 ms to import) and the processor level it
-        targets."""
+        targets.
+        """
         spec = importlib.util.find_spec("numba")
         numba = os.stat(spec.origin) if spec is not None and spec.origin else None
         installed = f"{numba.st_size} {numba.st_mtime_ns}" if numba else ""
@@ -141,7 +145,8 @@ class Kernels:
         """Build the module of ``path``: the kernels ``exports`` (name -> arguments) for the
         types of their arguments, compiled by numba, in place of this label's older modules
         for this Python. A failure is written to :func:`failed`, which stops later
-        attempts."""
+        attempts.
+        """
         import signal
         import tempfile
         import warnings
@@ -195,7 +200,8 @@ class Pending:
 
 class Prebuilt:
     """A kernel that runs from the module built ahead of time for the types of its arguments
-    when there is one (found, or built inside :func:`building_ahead`), else under numba."""
+    when there is one (found, or built inside :func:`building_ahead`), else under numba.
+    """
 
     def __init__(self, kernels: Kernels, func: Callable[..., Any]) -> None:
         functools.update_wrapper(self, func)
@@ -220,7 +226,8 @@ def building_ahead() -> Iterator[None]:
     """Inside, a prebuilt kernel (or :meth:`Kernels.load`) whose argument types have no
     prebuilt module builds it (5-20 s, once a machine and version of its source file),
     unless a build of it failed before (``<name>.failed`` beside it says why); outside,
-    such a call runs under numba (or the caller's fallback)."""
+    such a call runs under numba (or the caller's fallback).
+    """
     global _building
     before, _building = _building, True
     try:
@@ -237,7 +244,8 @@ def jit_disabled() -> bool:
 def type_key(value: Any) -> Any:
     """A key (a string, or a tuple of keys for a tuple) equal for two values only when numba
     types them alike (it also tells an unaligned array apart, which numba does not); None
-    for a value it does not cover."""
+    for a value it does not cover.
+    """
     kind = type(value)
     if kind is tuple:
         keys = tuple(map(type_key, value))
@@ -296,7 +304,8 @@ _X86_LEVELS = (
 def target_cpu() -> str:
     """The processor model the prebuilt code is for: the highest x86-64 level this one has
     (its code runs on any processor of that level, about as fast as numba's own code for
-    this exact model; the generic model was 10 % slower), '' (LLVM's generic) elsewhere."""
+    this exact model; the generic model was 10 % slower), '' (LLVM's generic) elsewhere.
+    """
     if os.uname().machine != "x86_64":
         return ""
     try:
@@ -315,7 +324,8 @@ def target_cpu() -> str:
 
 def calling(kernel: Any, func: Callable[..., Any]) -> Callable[..., Any]:
     """A function of ``func``'s parameters that returns ``kernel`` called with them (pycc
-    exports a function of as many parameters as its signature has types)."""
+    exports a function of as many parameters as its signature has types).
+    """
     import inspect
 
     names = ", ".join(inspect.signature(func).parameters)

@@ -38,7 +38,8 @@ def _escape(ch: str) -> str:
 
 def printable(text: str) -> str:
     """``text`` with every control, format (bidi overrides...), separator other than the plain
-    space, surrogate and unassigned character written as a Python escape."""
+    space, surrogate and unassigned character written as a Python escape.
+    """
     if text.isprintable():
         return text
     return "".join(ch if ch.isprintable() else _escape(ch) for ch in text)
@@ -46,7 +47,8 @@ def printable(text: str) -> str:
 
 def shown(text: str, limit: int = SHOWN_LIMIT) -> str:
     """``text`` escaped (:func:`printable`) and cut to ``limit`` characters of the original,
-    saying how long it was."""
+    saying how long it was.
+    """
     if len(text) <= limit:
         return printable(text)
     return f"{printable(text[:limit])}... ({len(text):,} characters)"

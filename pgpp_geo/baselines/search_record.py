@@ -203,7 +203,8 @@ class MotionRecorder:
 
     def stop(self) -> None:
         """The search is over (the simplifier's checks are not recorded): log the last
-        step's counts."""
+        step's counts.
+        """
         self.solving = False
         self._counts()
 

@@ -263,7 +263,8 @@ class WaypointProblem:
 
     def _indexed_depth(self, samples: np.ndarray) -> np.ndarray:
         """:meth:`_dense_depth` over each sample's candidate obstacles only (the same terms:
-        an obstacle whose box does not hold a sample adds 0 to it)."""
+        an obstacle whose box does not hold a sample adds 0 to it).
+        """
         assert self._grids is not None
         pts = samples.reshape(-1, 2)
         depth = np.zeros(len(pts))
@@ -338,7 +339,8 @@ class WaypointProblem:
 
 def check_batch(name: str, size: int, n_waypoints: object, samples_per_segment: object) -> None:
     """Raise a ParameterError when a batch of ``size`` candidates (the option ``name``) holds
-    more than :data:`MAX_BATCH_SAMPLES` threat samples; checks the two counts too."""
+    more than :data:`MAX_BATCH_SAMPLES` threat samples; checks the two counts too.
+    """
     segments = check_int("n_waypoints", n_waypoints, 1) + 1
     per_segment = check_int("samples_per_segment", samples_per_segment, 1)
     samples = size * segments * per_segment

@@ -105,7 +105,8 @@ def _preload(args: argparse.Namespace) -> None:
     where a Ctrl-C is lost: the compiled kernels of PGPP and of the bucket checks (their
     prebuilt modules, built first on a new machine; numba's compiled code where there is
     none, whose llvmlite callbacks print and swallow it) and matplotlib (its import turns it
-    into a warning); the run then went on, exit 0."""
+    into a warning); the run then went on, exit 0.
+    """
     if args.command not in ("plan", "bench", "sweep"):
         return
     if args.command != "plan" or getattr(args, "out", None) is not None:
@@ -133,7 +134,8 @@ def _say_interrupted(exc: KeyboardInterrupt) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 1 a negative verdict, 2 bad input, 130
-    stopped by Ctrl-C or SIGTERM, with one line on stderr and no traceback)."""
+    stopped by Ctrl-C or SIGTERM, with one line on stderr and no traceback).
+    """
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
     # rerun's Rust side warns when an interrupted run drops its recording's unsent buffer

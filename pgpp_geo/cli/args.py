@@ -1,6 +1,7 @@
 """What several ``pgpp`` sub-commands share in their arguments: the adders of the options
 that mean the same in each, and the readers and checks of their values, so that every
-command words them (and their errors) alike."""
+command words them (and their errors) alike.
+"""
 
 from __future__ import annotations
 
@@ -45,7 +46,8 @@ def add_names(
     what: str,
 ) -> None:
     """Add ``flag``, a comma-separated list read by :func:`names`; its help is ``what`` and
-    the default, ``defaults`` joined."""
+    the default, ``defaults`` joined.
+    """
     default = ",".join(defaults)
     parser.add_argument(flag, default=default, metavar=metavar, help=f"{what} (default {default})")
 

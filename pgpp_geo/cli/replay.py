@@ -1,5 +1,6 @@
 """``pgpp plan --replay RESULT.json``: plan a recorded run again, exactly, and say whether
-the path is identical; and the provenance ``pgpp plan`` writes into ``result.json``."""
+the path is identical; and the provenance ``pgpp plan`` writes into ``result.json``.
+"""
 
 from __future__ import annotations
 
@@ -97,7 +98,8 @@ def with_provenance(
 ) -> PlanResult:
     """``result`` with its :func:`~pgpp_geo.experiments.provenance.provenance` (world file re-read
     for
-    its hash)."""
+    its hash).
+    """
     settings = planner_settings(result.planner, options, max_iterations)
     prov = provenance(
         WorldSource.read(world_file), world, result.planner, settings, result.seed, max_iterations

@@ -318,7 +318,8 @@ def _world_sources(args: argparse.Namespace) -> list[WorldSource]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; exit 0, 1 when some run raised, 3 when runs are left for --resume
-    (lost to infrastructure failures, or the scheduler gone), 130 when interrupted."""
+    (lost to infrastructure failures, or the scheduler gone), 130 when interrupted.
+    """
     planners = names(args.planners)
     at_least("--max-iterations", args.max_iterations, 1)
     at_least("--log-every", args.log_every, 0)

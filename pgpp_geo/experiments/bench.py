@@ -271,7 +271,8 @@ def _plan_all(
     """Every run of one planner on one world (after its warm-up); also the first result.
 
     A world beyond the planner's limit (the exact optimum's graph) gives one refused run
-    instead of stopping the whole benchmark."""
+    instead of stopping the whole benchmark.
+    """
     from pgpp_geo.baselines.optimum import GraphTooLarge
 
     first = specs[0]

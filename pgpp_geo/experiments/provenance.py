@@ -96,7 +96,8 @@ class WorldSource:
     @classmethod
     def of_world(cls, world: World, path: str = "") -> WorldSource:
         """A world made in memory, as the TOML text :func:`~pgpp_geo.io.worldfile.save_world`
-        would write (``path``: where it is, or would be, saved)."""
+        would write (``path``: where it is, or would be, saved).
+        """
         from pgpp_geo.io.worldfile import dumps_world
 
         text = dumps_world(world, "toml")

@@ -249,7 +249,8 @@ _PLANNER_SITE = re.compile(r" at [^ :]+\.py:\d+$")
 
 def cell(value: Any) -> str:
     """A CSV cell: repr precision for floats (so they parse back equal), empty for None/nan;
-    line breaks become spaces (one row, one line)."""
+    line breaks become spaces (one row, one line).
+    """
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ""
     if isinstance(value, float):
@@ -298,7 +299,8 @@ def _read(p: Path) -> tuple[list[RunRecord], tuple[str, ...] | None]:
 def rewrite_runs(path: str | Path, records: Iterable[RunRecord]) -> None:
     """Write ``records`` as the whole of ``path``, in the current columns: a new file beside
     it, flushed to disk, then renamed over it (a reader or a kill sees the old file or
-    the new one, never a part)."""
+    the new one, never a part).
+    """
     p = Path(path)
     tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
     try:

@@ -91,7 +91,8 @@ def load_runs(paths: Sequence[str | Path]) -> list[RunRecord]:
 
 def _natural(value: Any) -> tuple[Any, ...]:
     """A sort key that orders None first, numbers by value, text with its numbers as
-    numbers (``circles-2`` before ``circles-10``)."""
+    numbers (``circles-2`` before ``circles-10``).
+    """
     if value is None or value == "":
         return (0,)
     if isinstance(value, bool):
@@ -104,7 +105,8 @@ def _natural(value: Any) -> tuple[Any, ...]:
 
 def sort_records(records: Sequence[RunRecord]) -> list[RunRecord]:
     """``records`` in a fixed order (world, planner, preset, config, seed, then the
-    measured columns), whatever order they were written in."""
+    measured columns), whatever order they were written in.
+    """
     return sorted(
         records,
         key=lambda r: (
@@ -117,7 +119,8 @@ def sort_records(records: Sequence[RunRecord]) -> list[RunRecord]:
 def duplicate_runs(records: Sequence[RunRecord]) -> int:
     """Rows whose run key (world, its hash, planner, config, seed) an earlier row has: 0 for
     one sweep's file (two sweeps written into one folder before ``pgpp sweep`` locked it,
-    or the same file given twice, give more)."""
+    or the same file given twice, give more).
+    """
     return len(records) - len({r.key for r in records})
 
 
@@ -138,13 +141,15 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
 
 def group_label(columns: Sequence[str], key: Sequence[Any]) -> str:
     """A group's name: ``pgpp [extended]``, ``astar8``, ``pgpp [extended,
-    branch_probability=0.3]``; empty values are left out (no stray ``, ``)."""
+    branch_probability=0.3]``; empty values are left out (no stray ``, ``).
+    """
     return _label(dict(zip(columns, key, strict=True)))
 
 
 def column_value(record: RunRecord, column: str) -> Any:
     """``record``'s value in ``column``: a field, or a setting of its ``params`` JSON (None
-    when the planner has no such setting)."""
+    when the planner has no such setting).
+    """
     if column in RUN_COLUMNS:
         return getattr(record, column)
     return _params(record).get(column)
@@ -330,7 +335,8 @@ def bench_tables(
     """``pgpp bench``'s tables of ``records``: each group of the ``by`` columns but
     ``world`` stands as one planner (labelled ``pgpp [extended]``...); None without
     ``world`` in ``by`` or when some group lacks runs on some world. Worlds and groups
-    in sorted order; times over the solved runs unless ``include_failures``."""
+    in sorted order; times over the solved runs unless ``include_failures``.
+    """
     if "world" not in by or not records:
         return None
     records = sort_records(records)
@@ -482,7 +488,8 @@ def write_report(
 
 def _figure_groups(by: Sequence[str]) -> list[str]:
     """The columns a figure's lines or bars stand for: ``by`` without ``world`` (the
-    worlds get the heat maps), or planner and preset when ``world`` is all."""
+    worlds get the heat maps), or planner and preset when ``world`` is all.
+    """
     rest = [c for c in by if c != "world"]
     return rest or ["planner", "preset"]
 

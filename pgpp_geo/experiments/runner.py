@@ -150,7 +150,8 @@ def failed_record(
 
 def check_planners(planners: Sequence[str]) -> list[str]:
     """The distinct planner names, in order; unknown names and OMPL planners without the
-    ``ompl`` package are a ParameterError."""
+    ``ompl`` package are a ParameterError.
+    """
     names = list(dict.fromkeys(planners))
     if not names:
         raise ParameterError("planners: expected at least one planner name, got none")
@@ -213,7 +214,8 @@ def repeat_timing(
     record: RunRecord, first: PlanResult, repeats: int, plan: Callable[[], PlanResult]
 ) -> RunRecord:
     """``record`` (of the plan ``first``) with the median time of it and ``repeats - 1`` more
-    calls of ``plan``, each of which must return ``first``'s path."""
+    calls of ``plan``, each of which must return ``first``'s path.
+    """
     times = [record.time_s]
     for _ in range(repeats - 1):
         again = plan()

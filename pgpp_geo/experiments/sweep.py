@@ -126,7 +126,8 @@ class SweepInterrupted(KeyboardInterrupt):
 
 class SweepStopped(PGPPError, RuntimeError):
     """The sweep stopped for a reason outside the planners (the scheduler gone and not
-    back, a full disk): every row written is kept and ``--resume`` continues."""
+    back, a full disk): every row written is kept and ``--resume`` continues.
+    """
 
 
 @dataclass(frozen=True)
@@ -473,7 +474,8 @@ def _duration(seconds: float) -> str:
 
 class _Progress:
     """A tqdm bar on a terminal (counts, rate, ETA); elsewhere a line to ``stream`` every
-    ``every_runs`` runs or ``every_s`` seconds, whichever comes first, and at the end."""
+    ``every_runs`` runs or ``every_s`` seconds, whichever comes first, and at the end.
+    """
 
     def __init__(
         self,
@@ -788,7 +790,8 @@ def _sweep_locked(
 
 class _Cluster:
     """A Dask client on an existing scheduler (reconnected when it comes back), or on a
-    local cluster made for the sweep."""
+    local cluster made for the sweep.
+    """
 
     def __init__(self, scheduler: str | None, jobs: int, connect_timeout_s: float) -> None:
         self.scheduler, self.jobs = scheduler, jobs
@@ -930,7 +933,8 @@ def _run_on_dask(
     its row records. A task that fails for a reason outside the planner (a lost worker, a
     cancelled future) is submitted again, at most ``retries`` times. When the scheduler
     goes, the runs in flight go back to the queue and the sweep waits up to
-    ``reconnect_s`` for it to be back."""
+    ``reconnect_s`` for it to be back.
+    """
     from dask.distributed import as_completed
 
     queue = deque(todo)
@@ -1021,7 +1025,8 @@ _LOCAL = threading.local()
 def _task(spec: RunSpec, workers: int, warmup: bool, run_timeout: float | None) -> RunRecord:
     """A Dask task: :func:`~pgpp_geo.experiments.runner.run_task` in the worker's process, or, with
     a
-    ``run_timeout``, in a child of it that is killed at the limit."""
+    ``run_timeout``, in a child of it that is killed at the limit.
+    """
     try:
         from dask.distributed import get_worker
 
@@ -1068,7 +1073,8 @@ def _describe(
     extra: dict[str, Any],
 ) -> None:
     """Record the grid's specification and append this call's entry to ``sweep.json``
-    (``extra`` is the entry's other fields; ``described`` is set in it once written)."""
+    (``extra`` is the entry's other fields; ``described`` is set in it once written).
+    """
     data = _read_sweep_json(out)
     entries = data.get("calls", []) if isinstance(data.get("calls"), list) else []
     entries.append(

@@ -293,7 +293,8 @@ class BenchmarkResult:
         """Write ``runs.csv``, ``<world>.md`` / ``.csv``, ``table7.*``, ``table8.*`` and
         ``report.md`` to ``out_dir``; returns them by name (also kept in ``files``).
 
-        A world's file stem is its name made safe (:func:`file_stems`)."""
+        A world's file stem is its name made safe (:func:`file_stems`).
+        """
         out = prepare_out_dir(out_dir)
         files: dict[str, Path] = {}
         files["runs.csv"] = write_csv(

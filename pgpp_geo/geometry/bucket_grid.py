@@ -124,7 +124,8 @@ class BucketChecks:
 
         def plain_closures() -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
             """The plain-Python closures (built when first asked for: with the compiled
-            kernels, only when a query is in doubt)."""
+            kernels, only when a query is in doubt).
+            """
 
             def per_cell(kind: np.ndarray) -> list[tuple[tuple[Any, ...], ...]]:
                 chosen = kind[grid.items]
@@ -321,7 +322,8 @@ def _compiled(
     """``point_free`` and ``segment_free`` by the compiled kernels over the packed
     ``buffer`` (:func:`pgpp_geo.geometry.bucket_kernel.pack`; the closures keep it alive), an
     in-doubt query by the plain-Python closures (which ask the exact tests; ``plain_checks()``
-    builds them the first time)."""
+    builds them the first time).
+    """
     address = buffer.ctypes.data
 
     def point_free(p: Point) -> bool:

@@ -87,7 +87,8 @@ _KERNELS.on_jit.append(_pointers)
 @_kernel(inline="always")
 def _unpack(address):
     """Views of the packed buffer at ``address`` (module notes): ints ``i``, floats ``f``,
-    the circles' and rectangles' rows, and the two kinds' CSR arrays."""
+    the circles' and rectangles' rows, and the two kinds' CSR arrays.
+    """
     h = carray(_i64_ptr(address), (6,))
     nc, nr, ni, nf = h[2], h[3], h[4], h[5]
     ncell = h[0] * h[1]
@@ -262,7 +263,8 @@ def pack(
     """The packed buffer (module notes; int64, its float part viewed as float64) of
     bucket_grid's per-obstacle ``params`` (circles' first five floats, rectangles' first
     six) over its ``grid``. The kernels read it at its address (``buf.ctypes.data``): keep
-    it alive, unchanged, while they may."""
+    it alive, unchanged, while they may.
+    """
     flags = is_circle.tolist()
     circles = [p[:5] for p, c in zip(params, flags, strict=True) if c]
     rects = [p[:6] for p, c in zip(params, flags, strict=True) if not c]
@@ -299,7 +301,8 @@ _LOADED: list[tuple[Callable[..., int], Callable[..., int]] | None] = []
 
 def compiled_checks() -> tuple[Callable[..., int], Callable[..., int]] | None:
     """``(point_check, segment_check)`` from the module built ahead of time, None without
-    one (built first inside :func:`~pgpp_geo.compiled.building_ahead` if it can be)."""
+    one (built first inside :func:`~pgpp_geo.compiled.building_ahead` if it can be).
+    """
     if _LOADED and (_LOADED[0] is not None or not compiled._building):
         return _LOADED[0]
     exports = {"point_check": (0.0, 0.0, 0), "segment_check": (0.0, 0.0, 0.0, 0.0, 0)}

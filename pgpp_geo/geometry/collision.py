@@ -256,7 +256,8 @@ def _all_contacts(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: Any) 
 
 def _entry(a: np.ndarray, d: np.ndarray, o: Obstacle) -> float | None:
     """Smallest t in [0, 1] with ``a + t d`` in the closed obstacle ``o``, or None (the exact
-    kernels of :mod:`pgpp_geo.geometry.exact`)."""
+    kernels of :mod:`pgpp_geo.geometry.exact`).
+    """
     if isinstance(o, Circle):
         return circle_entry(a, d, o.center, o.radius)
     return rectangle_entry(a, d, o.center, o.axes, (o.size[0] / 2, o.size[1] / 2))
@@ -411,13 +412,15 @@ class CollisionChecker:
 
     def _touches(self, k: int, a: np.ndarray, d: np.ndarray) -> bool:
         """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets the
-        closed obstacle ``k`` (closed form: ray-circle, or slabs in the rectangle's frame)."""
+        closed obstacle ``k`` (closed form: ray-circle, or slabs in the rectangle's frame).
+        """
         self.counts.exact += 1
         return _entry(a, d, self._obstacles[k]) is not None
 
     def _segment_touches(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether the segment ``a -> b`` (``a != b``) meets any obstacle: fcl's hits, each
-        confirmed by :meth:`_touches`."""
+        confirmed by :meth:`_touches`.
+        """
         self.counts.segments += 1
         state = _FirstExactHit(self, a, b - a)
         self._manager.collide(self._segment_object(a, b), state, _first_exact_hit)
@@ -427,7 +430,8 @@ class CollisionChecker:
 
     def _colliding(self, a: np.ndarray, b: np.ndarray) -> list[int]:
         """Indices, ascending, of the obstacles the segment ``a -> b`` meets: every fcl hit
-        of its thin box (a broad phase), kept when the exact test confirms it."""
+        of its thin box (a broad phase), kept when the exact test confirms it.
+        """
         seg = self._segment_object(a, b)
         data = fcl.CollisionData(
             fcl.CollisionRequest(num_max_contacts=MAX_CONTACTS), fcl.CollisionResult()
@@ -547,7 +551,8 @@ class CollisionChecker:
 
     def _polygons_of(self, indices: np.ndarray) -> np.ndarray:
         """Shapely polygons of obstacles ``indices`` ((m,) int), as ``world.shapes`` has them:
-        (m,) object."""
+        (m,) object.
+        """
         out = np.empty(len(indices), dtype=object)
         for pos, k in enumerate(indices.tolist()):
             polygon = self._polygons.get(k)
@@ -596,7 +601,8 @@ class CollisionChecker:
 
     def _padded(self, obstacles: set[int]) -> np.ndarray:
         """``obstacles`` as a sorted array, with one more added where a lone rectangle or a
-        lone circle would change numpy's kernel (see :meth:`_gaps`)."""
+        lone circle would change numpy's kernel (see :meth:`_gaps`).
+        """
         chosen = set(obstacles)
         rects = [k for k in chosen if not self._is_circle[k]]
         if len(rects) == 1 and len(self._rect_idx) >= 2:
@@ -635,7 +641,8 @@ class CollisionChecker:
     def _check_range(self, p: np.ndarray) -> None:
         """A GeometryError for a point outside the world's supported numeric range
         (:mod:`pgpp_geo.limits`): the exact tests square coordinates, and fcl crashes on
-        coordinates near 1e155."""
+        coordinates near 1e155.
+        """
         size = world_size(self.world.bounds)
         far = np.flatnonzero((np.abs(p) > MAX_SPAN * size).any(axis=1))
         if far.size:

@@ -409,7 +409,8 @@ class Raster:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Per obstacle, the cells ``start .. start + n - 1`` along one axis whose test
         square may meet the interval ``[low, high]`` (one cell of slack each side: the exact
-        test decides); an empty span has ``lo > hi``. (k,) int64 each."""
+        test decides); an empty span has ``lo > hi``. (k,) int64 each.
+        """
         s, h = self.cell_size, self._half
         lo = np.clip(np.floor((low - h - origin) / s) - 1, start, start + n)
         hi = np.clip(np.ceil((high + h - origin) / s) + 1, start - 1, start + n - 1)
@@ -511,7 +512,8 @@ class Raster:
         y_hi: np.ndarray,
     ) -> np.ndarray:  # fmt: skip
         """Whether each closed test square ``[x_lo, x_hi] x [y_lo, y_hi]`` meets each circle
-        of ``sel`` (k,): (k, ., .) bool, broadcast from (., ., .) float bounds."""
+        of ``sel`` (k,): (k, ., .) bool, broadcast from (., ., .) float bounds.
+        """
         cx = self._circ_center[sel, 0][:, None, None]
         cy = self._circ_center[sel, 1][:, None, None]
         # Nearest point of each closed square to the centre, per axis (separable).
@@ -524,7 +526,8 @@ class Raster:
         y_hi: np.ndarray, x_mid: np.ndarray, y_mid: np.ndarray,
     ) -> np.ndarray:  # fmt: skip
         """:meth:`_circle_hits` for the rectangles of ``sel``, the squares centred on
-        ``(x_mid, y_mid)``."""
+        ``(x_mid, y_mid)``.
+        """
         h = self._half
         b = self._rect_bounds[sel][:, :, None, None]
         # Separating axes: the square's own axes (bounding boxes) ...
@@ -695,7 +698,8 @@ def connects(raster: Raster, a: tuple[float, float], b: tuple[float, float]) -> 
 
 def _best_first(raster: Raster, a: tuple[int, int], b: tuple[int, int]) -> bool | None:
     """Whether free cell ``b`` is 8-connected to free cell ``a``, by a best-first search
-    (squared distance to ``b``); None after :data:`CONNECT_SEARCH_CELLS` expansions."""
+    (squared distance to ``b``); None after :data:`CONNECT_SEARCH_CELLS` expansions.
+    """
     nx, ny = raster.shape
     t = raster.tile_size
     tiles_across = -(-ny // t)

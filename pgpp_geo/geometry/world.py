@@ -42,7 +42,8 @@ ENTRIES_PER_ITEM = 16
 def obstacle_range_problem(o: Obstacle, size: float) -> tuple[str, str] | None:
     """``(field, message)`` when obstacle ``o`` lies outside the supported numeric range of a
     world of size ``size`` (:mod:`pgpp_geo.limits`), else None; ``field`` is a key path
-    inside the obstacle such as ``center[0]`` or ``size[1]``."""
+    inside the obstacle such as ``center[0]`` or ``size[1]``.
+    """
     for k, v in enumerate(o.center):
         problem = coordinate_problem(v, size)
         if problem:
@@ -196,7 +197,8 @@ class BoxGrid:
         self, cells: np.ndarray, owners: np.ndarray | None = None, with_cells: bool = False
     ) -> tuple[np.ndarray, ...]:
         """(owner, item[, cell]) for every item of every listed cell; owner defaults to the
-        position in ``cells``."""
+        position in ``cells``.
+        """
         lo = self.starts[cells]
         counts = self.starts[cells + 1] - lo
         owner = np.repeat(np.arange(len(cells)) if owners is None else owners, counts)
@@ -261,7 +263,8 @@ class _Membership:
 
     def inside(self, k: int, x: float, y: float) -> bool:
         """Whether obstacle ``k`` holds the one point ``(x, y)``, as ``contains_points`` on a
-        (1, 2) array decides it."""
+        (1, 2) array decides it.
+        """
         par = self.params[k]
         x0, y0, x1, y1 = self.box_list[k]
         if not (x0 <= x <= x1 and y0 <= y <= y1):

@@ -170,7 +170,8 @@ def _segment_hits_rectangle(px, py, dx, dy, center, axes, half) -> bool:
 @_kernel()
 def _bounding_disks(light, fparams):
     """Each obstacle's bounding disk (centre x, y, radius), circles first, for the rejections
-    in :func:`_bud_light`: the radius is padded far above the rounding of either test."""
+    in :func:`_bud_light`: the radius is padded far above the rounding of either test.
+    """
     target, circles, rect_center, rect_half = light[1], light[3], light[4], light[6]
     n_circles = len(circles)
     disks = np.empty((n_circles + len(rect_center), 3))
@@ -927,7 +928,8 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need, 
 @_kernel(inline="always")
 def _grown_near(cells, start, stop, i, j, reach):
     """Whether a plant cell of rows ``start:stop`` lies within ``reach`` cells (both axes)
-    of cell (i, j)."""
+    of cell (i, j).
+    """
     for row in range(start, stop):
         if abs(cells[row, 0] - i) <= reach and abs(cells[row, 1] - j) <= reach:
             return True

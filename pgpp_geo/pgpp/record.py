@@ -340,7 +340,8 @@ class IterationRecorder:
 
     def _label_box(self, anchor: np.ndarray, lines: list[str]) -> tuple[float, float, float, float]:
         """The world box (xmin, ymin, xmax, ymax) a label of ``lines`` covers at ``anchor``:
-        centred below it on screen (the view shows +y up)."""
+        centred below it on screen (the view shows +y up).
+        """
         width = (max(len(line) for line in lines) * _CHAR_PX + 8) * self.pixel
         height = (len(lines) * _LINE_PX + 6) * self.pixel
         x, y = float(anchor[0]), float(anchor[1])

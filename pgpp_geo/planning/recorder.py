@@ -72,7 +72,8 @@ class LineStyle(ArrowStyle, total=False):
 
 class PointStyle(LineStyle, total=False):
     """Keyword options of :meth:`Recorder.points`: ``colors``, ``labels`` (one per point),
-    and ``radii`` (one, or (n,) float, in world units)."""
+    and ``radii`` (one, or (n,) float, in world units).
+    """
 
     radii: float | np.ndarray | None
 

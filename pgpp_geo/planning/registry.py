@@ -211,7 +211,8 @@ class PlannerSpec:
 
     def option_names(self) -> list[str] | None:
         """The keyword options of the plan function's signature, sorted (not the common
-        ones); None when it takes ``**overrides`` (it checks its own names)."""
+        ones); None when it takes ``**overrides`` (it checks its own names).
+        """
         parameters = inspect.signature(self.load()).parameters
         if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
             return None
@@ -299,7 +300,8 @@ class PlannerSpec:
 
     def call_options(self, settings: Mapping[str, Any]) -> dict[str, Any]:
         """The plan function's keyword options that plan with ``settings``
-        (:meth:`settings`)."""
+        (:meth:`settings`).
+        """
         params_type = self.params_type()
         if params_type is not None:
             return {"params": params_type(**settings)}
@@ -406,14 +408,16 @@ def get_planner(name: str) -> Planner:
 
 def style(name: str) -> tuple[str, str]:
     """The matplotlib colour and line style of ``name``'s paths (an unknown or uninstalled
-    planner, as in an old ``runs.csv``: the default spec's)."""
+    planner, as in an old ``runs.csv``: the default spec's).
+    """
     spec = SPECS.get(name) or PlannerSpec(name, "")
     return spec.colour, spec.line
 
 
 def is_deterministic(name: str) -> bool:
     """Whether ``name``'s result does not depend on the seed (:attr:`PlannerSpec.deterministic`);
-    False for a name no longer registered (a report of an old ``runs.csv``)."""
+    False for a name no longer registered (a report of an old ``runs.csv``).
+    """
     try:
         return planner_spec(name).deterministic
     except ParameterError:

@@ -39,7 +39,8 @@ class PlanStatus(enum.Enum):
 
 def endpoint_status(world: World) -> PlanStatus | None:
     """``INVALID_START`` / ``INVALID_GOAL`` when that point is outside the bounds or inside an
-    obstacle (exact test), None when both are free; every planner checks this first."""
+    obstacle (exact test), None when both are free; every planner checks this first.
+    """
     # World.point_free: points_free's answers without its arrays (4 % of a paper-map plan).
     if not world.point_free(world.start):
         return PlanStatus.INVALID_START
@@ -50,7 +51,8 @@ def endpoint_status(world: World) -> PlanStatus | None:
 
 def seeded_rng(seed: int | None) -> np.random.Generator:
     """The plan's only source of randomness; a seed that is not an int >= 0 (or None) is a
-    ParameterError."""
+    ParameterError.
+    """
     from pgpp_geo.errors import ParameterError
 
     if seed is not None and (

@@ -28,7 +28,8 @@ MAX_INCHES = 14.0
 
 def _figure_size(world: World) -> tuple[float, float]:
     """Inches (width, height): the bounds' aspect, each side within [MIN_INCHES, MAX_INCHES]
-    (a 1 x 10000 world asked for 80,000 inches and the image failed)."""
+    (a 1 x 10000 world asked for 80,000 inches and the image failed).
+    """
     xmin, ymin, xmax, ymax = world.bounds
     aspect = (ymax - ymin) / (xmax - xmin)
     width, height = 8.0, 8.0 * aspect

@@ -163,7 +163,8 @@ def _draw_order(name: str) -> float:
 
 def _color(colors: Any) -> Any:
     """The colours a planner gave, or :data:`UNKEYED_COLOR` (rerun's own pick per entity
-    can be the path's green)."""
+    can be the path's green).
+    """
     return UNKEYED_COLOR if colors is None else colors
 
 
@@ -175,7 +176,8 @@ def _line_width(name: str) -> Any:
 
 def _labels(labels: list[str] | None) -> dict:
     """``labels`` and ``show_labels`` keywords for an archetype: shown whenever given
-    (rerun hides labels past a few instances otherwise); none when ``labels`` is None."""
+    (rerun hides labels past a few instances otherwise); none when ``labels`` is None.
+    """
     return {} if labels is None else {"labels": labels, "show_labels": True}
 
 

@@ -55,7 +55,8 @@ _ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/v
 
 def viewer_executable() -> str | None:
     """The rerun viewer: the binary shipped in the ``rerun_cli`` package, else ``rerun`` on
-    PATH, else the one beside this interpreter (a venv's ``bin/`` is often not on PATH)."""
+    PATH, else the one beside this interpreter (a venv's ``bin/`` is often not on PATH).
+    """
     spec = importlib.util.find_spec("rerun_cli")
     if spec is not None and spec.submodule_search_locations:
         for folder in spec.submodule_search_locations:
