@@ -67,8 +67,9 @@ class Kernels:
     def kernel(
         self, *, prebuilt: bool = False, **options: Any
     ) -> Callable[[Callable[..., Any]], Any]:
-        """``numba.njit(cache=True, **options)``, applied when a kernel first runs
-        (:meth:`jit`); ``prebuilt``: the kernel also runs from a module built ahead of time
+        """``numba.njit(cache=True, **options)``, applied when a kernel first runs (:meth:`jit`).
+
+        ``prebuilt``: the kernel also runs from a module built ahead of time
         (:class:`Prebuilt`).
         """
 
@@ -79,9 +80,10 @@ class Kernels:
         return register
 
     def jit(self) -> dict[str, Any]:
-        """Every kernel as numba's dispatcher, by name; bound in the source module too (but
-        for the prebuilt ones, whose name keeps their :class:`Prebuilt`), where a kernel's
-        calls find the others.
+        """Every kernel as numba's dispatcher, by name.
+
+        Each is bound in the source module too (but for the prebuilt ones, whose name keeps
+        their :class:`Prebuilt`), where a kernel's calls find the others.
         """
         if self._jitted is None:
             from numba import njit
@@ -104,10 +106,12 @@ class Kernels:
         return Path(cache, *here.parts[1:]) if cache else here / "__pycache__"
 
     def load(self, label: str, exports: dict[str, tuple], key: Any) -> ModuleType | None:
-        """The module built ahead of time of the kernels ``exports`` (name -> arguments of
-        the types to build for; ``key``: their :func:`type_key`), None when there is none
-        (it is built first inside :func:`building_ahead`, unless a build of it failed
-        before) or the key does not cover the arguments.
+        """The module built ahead of time of the kernels ``exports``, or None.
+
+        ``exports``: name -> arguments of the types to build for; ``key``: their
+        :func:`type_key`. None when there is no such module (it is built first inside
+        :func:`building_ahead`, unless a build of it failed before) or the key does not cover
+        the arguments.
         """
         if key is None or jit_disabled():
             return None
@@ -128,10 +132,11 @@ class Kernels:
         return module
 
     def digest(self, key: Any) -> str:
-        """Of what a prebuilt module depends on: the source module's file, the argument
-        types, the Python and numpy versions, the numba installed (its file's size and time:
-        importlib.metadata's version takes 20 ms to import) and the processor level it
-        targets.
+        """A digest (20 hex digits) of what a prebuilt module depends on.
+
+        The source module's file, the argument types (``key``), the Python and numpy
+        versions, the numba installed (its file's size and time: importlib.metadata's version
+        takes 20 ms to import) and the processor level it targets.
         """
         spec = importlib.util.find_spec("numba")
         numba = os.stat(spec.origin) if spec is not None and spec.origin else None
@@ -142,10 +147,11 @@ class Kernels:
         return h.hexdigest()[:20]
 
     def build(self, label: str, exports: dict[str, tuple], path: Path) -> None:
-        """Build the module of ``path``: the kernels ``exports`` (name -> arguments) for the
-        types of their arguments, compiled by numba, in place of this label's older modules
-        for this Python. A failure is written to :func:`failed`, which stops later
-        attempts.
+        """Build the module of ``path``: the kernels ``exports`` (name -> arguments).
+
+        They are compiled by numba for the types of their arguments, in place of this label's
+        older modules for this Python. A failure is written to :func:`failed`, which stops
+        later attempts.
         """
         import signal
         import tempfile
@@ -199,8 +205,10 @@ class Pending:
 
 
 class Prebuilt:
-    """A kernel that runs from the module built ahead of time for the types of its arguments
-    when there is one (found, or built inside :func:`building_ahead`), else under numba.
+    """A kernel that runs from a module built ahead of time, else under numba.
+
+    The module is the one for the types of its arguments, when there is one (found, or built
+    inside :func:`building_ahead`).
     """
 
     def __init__(self, kernels: Kernels, func: Callable[..., Any]) -> None:
@@ -223,7 +231,9 @@ _building = False
 
 @contextlib.contextmanager
 def building_ahead() -> Iterator[None]:
-    """Inside, a prebuilt kernel (or :meth:`Kernels.load`) whose argument types have no
+    """A block inside which the prebuilt modules that are missing are built.
+
+    Inside, a prebuilt kernel (or :meth:`Kernels.load`) whose argument types have no
     prebuilt module builds it (5-20 s, once a machine and version of its source file),
     unless a build of it failed before (``<name>.failed`` beside it says why); outside,
     such a call runs under numba (or the caller's fallback).
@@ -242,9 +252,10 @@ def jit_disabled() -> bool:
 
 
 def type_key(value: Any) -> Any:
-    """A key (a string, or a tuple of keys for a tuple) equal for two values only when numba
-    types them alike (it also tells an unaligned array apart, which numba does not); None
-    for a value it does not cover.
+    """A key equal for two values only when numba types them alike; None if it does not cover it.
+
+    The key is a string, or a tuple of keys for a tuple. It also tells an unaligned array
+    apart, which numba does not.
     """
     kind = type(value)
     if kind is tuple:
@@ -302,9 +313,11 @@ _X86_LEVELS = (
 
 @functools.cache
 def target_cpu() -> str:
-    """The processor model the prebuilt code is for: the highest x86-64 level this one has
-    (its code runs on any processor of that level, about as fast as numba's own code for
-    this exact model; the generic model was 10 % slower), '' (LLVM's generic) elsewhere.
+    """The processor model the prebuilt code is for.
+
+    The highest x86-64 level this one has (its code runs on any processor of that level,
+    about as fast as numba's own code for this exact model; the generic model was 10 %
+    slower), '' (LLVM's generic) elsewhere.
     """
     if os.uname().machine != "x86_64":
         return ""
@@ -323,8 +336,9 @@ def target_cpu() -> str:
 
 
 def calling(kernel: Any, func: Callable[..., Any]) -> Callable[..., Any]:
-    """A function of ``func``'s parameters that returns ``kernel`` called with them (pycc
-    exports a function of as many parameters as its signature has types).
+    """A function of ``func``'s parameters that returns ``kernel`` called with them.
+
+    pycc exports a function of as many parameters as its signature has types.
     """
     import inspect
 

@@ -82,8 +82,9 @@ GAP_RESOLUTION = 1e-9
 
 
 def check_int(name: str, value: object, low: int, high: int = MAX_COUNT) -> int:
-    """``value`` as an int in [``low``, ``high``] (numpy ints too, returned as int); a bool or
-    anything else is a ParameterError.
+    """``value`` as an int in [``low``, ``high``] (numpy ints too, returned as int).
+
+    A bool or anything else is a ParameterError.
     """
     if isinstance(value, bool) or not isinstance(value, Integral) or int(value) < low:
         raise ParameterError(f"{name}: must be an int >= {low}, got {shown(repr(value))}")
@@ -93,9 +94,10 @@ def check_int(name: str, value: object, low: int, high: int = MAX_COUNT) -> int:
 
 
 def to_float(value: object) -> float:
-    """``float(value)``, but an int beyond the float range becomes +-inf instead of raising
-    OverflowError (``float(10**400)``), so the caller's finiteness check refuses it with its
-    own message. Anything ``float`` cannot take still raises TypeError or ValueError.
+    """``float(value)``, but an int beyond the float range becomes +-inf.
+
+    ``float(10**400)`` raises OverflowError; as +-inf, the caller's finiteness check refuses it
+    with its own message. Anything ``float`` cannot take still raises TypeError or ValueError.
     """
     try:
         return float(value)  # type: ignore[arg-type]

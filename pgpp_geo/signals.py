@@ -1,5 +1,7 @@
-"""Holding SIGINT and SIGTERM over a step that must not be cut: one helper for the command's
-start (its imports) and for the writing of a run's files (:mod:`pgpp_geo.io.run_folder`).
+"""Holding SIGINT and SIGTERM over a step that must not be cut.
+
+One helper for the command's start (its imports) and for the writing of a run's files
+(:mod:`pgpp_geo.io.run_folder`).
 
 Standard library only, so the command can take it up before anything heavy loads.
 """
@@ -18,9 +20,10 @@ _HELD = (signal.SIGINT, signal.SIGTERM)
 
 @contextlib.contextmanager
 def signals_held() -> Iterator[None]:
-    """SIGINT and SIGTERM wait inside; the first that came goes, when the block ends, to the
-    handler that was in place (Ctrl-C's KeyboardInterrupt, the command's SIGTERM exception,
-    or the default action).
+    """A block inside which SIGINT and SIGTERM wait.
+
+    The first that came goes, when the block ends, to the handler that was in place (Ctrl-C's
+    KeyboardInterrupt, the command's SIGTERM exception, or the default action).
 
     Held at the Python level, by swapping the handlers: blocking the main thread's signal
     mask did not hold them, since a signal sent to the process can reach another thread

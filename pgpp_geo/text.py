@@ -1,4 +1,4 @@
-"""Text from files and users made safe to print: control characters escaped, length bounded.
+r"""Text from files and users made safe to print: control characters escaped, length bounded.
 
 A world's name, an obstacle id or an unknown key comes from a file and may hold anything:
 a terminal escape sequence, a newline that forges a second report line, or ten megabytes.
@@ -9,8 +9,8 @@ Examples
 --------
 >>> shown("ok")
 'ok'
->>> shown("a\\x1b[31mred\\nline")
-'a\\\\x1b[31mred\\\\nline'
+>>> shown("a\x1b[31mred\nline")
+'a\\x1b[31mred\\nline'
 >>> shown("x" * 100, limit=10)
 'xxxxxxxxxx... (100 characters)'
 """
@@ -37,8 +37,10 @@ def _escape(ch: str) -> str:
 
 
 def printable(text: str) -> str:
-    """``text`` with every control, format (bidi overrides...), separator other than the plain
-    space, surrogate and unassigned character written as a Python escape.
+    """``text`` with every character that does not print plainly written as a Python escape.
+
+    Every control, format (bidi overrides...), separator other than the plain space,
+    surrogate and unassigned character.
     """
     if text.isprintable():
         return text
@@ -46,8 +48,9 @@ def printable(text: str) -> str:
 
 
 def shown(text: str, limit: int = SHOWN_LIMIT) -> str:
-    """``text`` escaped (:func:`printable`) and cut to ``limit`` characters of the original,
-    saying how long it was.
+    """``text`` escaped (:func:`printable`) and cut to ``limit`` characters of the original.
+
+    A cut text says how long it was.
     """
     if len(text) <= limit:
         return printable(text)

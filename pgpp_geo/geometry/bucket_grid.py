@@ -123,8 +123,9 @@ class BucketChecks:
         is_circle = np.array([isinstance(o, Circle) for o in obstacles], dtype=bool)
 
         def plain_closures() -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
-            """The plain-Python closures (built when first asked for: with the compiled
-            kernels, only when a query is in doubt).
+            """The plain-Python closures, built when first asked for.
+
+            With the compiled kernels, they are asked for only when a query is in doubt.
             """
 
             def per_cell(kind: np.ndarray) -> list[tuple[tuple[Any, ...], ...]]:
@@ -319,10 +320,11 @@ def _compiled(
     segment_check: Callable[..., int],
     plain_checks: Callable[[], tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]],
 ) -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
-    """``point_free`` and ``segment_free`` by the compiled kernels over the packed
-    ``buffer`` (:func:`pgpp_geo.geometry.bucket_kernel.pack`; the closures keep it alive), an
-    in-doubt query by the plain-Python closures (which ask the exact tests; ``plain_checks()``
-    builds them the first time).
+    """``point_free`` and ``segment_free`` by the compiled kernels over the packed ``buffer``.
+
+    The buffer is :func:`pgpp_geo.geometry.bucket_kernel.pack`'s; the closures keep it alive.
+    An in-doubt query goes to the plain-Python closures (which ask the exact tests;
+    ``plain_checks()`` builds them the first time).
     """
     address = buffer.ctypes.data
 

@@ -86,8 +86,9 @@ _KERNELS.on_jit.append(_pointers)
 
 @_kernel(inline="always")
 def _unpack(address):
-    """Views of the packed buffer at ``address`` (module notes): ints ``i``, floats ``f``,
-    the circles' and rectangles' rows, and the two kinds' CSR arrays.
+    """Views of the packed buffer at ``address`` (module notes).
+
+    Ints ``i``, floats ``f``, the circles' and rectangles' rows, and the two kinds' CSR arrays.
     """
     h = carray(_i64_ptr(address), (6,))
     nc, nr, ni, nf = h[2], h[3], h[4], h[5]
@@ -260,10 +261,11 @@ def pack(
     params: Sequence[tuple[Any, ...]],
     is_circle: np.ndarray,
 ) -> np.ndarray:
-    """The packed buffer (module notes; int64, its float part viewed as float64) of
-    bucket_grid's per-obstacle ``params`` (circles' first five floats, rectangles' first
-    six) over its ``grid``. The kernels read it at its address (``buf.ctypes.data``): keep
-    it alive, unchanged, while they may.
+    """The packed buffer of bucket_grid's per-obstacle ``params`` over its ``grid``.
+
+    See the module notes: int64, its float part viewed as float64; of ``params``, the circles'
+    first five floats and the rectangles' first six. The kernels read it at its address
+    (``buf.ctypes.data``): keep it alive, unchanged, while they may.
     """
     flags = is_circle.tolist()
     circles = [p[:5] for p, c in zip(params, flags, strict=True) if c]
@@ -300,8 +302,9 @@ _LOADED: list[tuple[Callable[..., int], Callable[..., int]] | None] = []
 
 
 def compiled_checks() -> tuple[Callable[..., int], Callable[..., int]] | None:
-    """``(point_check, segment_check)`` from the module built ahead of time, None without
-    one (built first inside :func:`~pgpp_geo.compiled.building_ahead` if it can be).
+    """``(point_check, segment_check)`` from the module built ahead of time, None without one.
+
+    The module is built first inside :func:`~pgpp_geo.compiled.building_ahead` if it can be.
     """
     if _LOADED and (_LOADED[0] is not None or not compiled._building):
         return _LOADED[0]
@@ -316,9 +319,11 @@ def compiled_checks() -> tuple[Callable[..., int], Callable[..., int]] | None:
 
 
 def load_checks() -> bool:
-    """Load the compiled checks now (their prebuilt module, about a millisecond), built first
-    if this machine has none (5-20 s once); whether they are loaded. The ``pgpp`` command
-    calls it first for the OMPL planners (``pgpp_geo.pgpp.planner.load_kernels`` does too).
+    """Load the compiled checks now; whether they are loaded.
+
+    Their prebuilt module takes about a millisecond, built first if this machine has none
+    (5-20 s once). The ``pgpp`` command calls it first for the OMPL planners
+    (``pgpp_geo.pgpp.planner.load_kernels`` does too).
     """
     with compiled.building_ahead():
         return compiled_checks() is not None

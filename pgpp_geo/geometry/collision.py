@@ -255,8 +255,9 @@ def _all_contacts(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: Any) 
 
 
 def _entry(a: np.ndarray, d: np.ndarray, o: Obstacle) -> float | None:
-    """Smallest t in [0, 1] with ``a + t d`` in the closed obstacle ``o``, or None (the exact
-    kernels of :mod:`pgpp_geo.geometry.exact`).
+    """Smallest t in [0, 1] with ``a + t d`` in the closed obstacle ``o``, or None.
+
+    By the exact kernels of :mod:`pgpp_geo.geometry.exact`.
     """
     if isinstance(o, Circle):
         return circle_entry(a, d, o.center, o.radius)
@@ -411,15 +412,17 @@ class CollisionChecker:
         return not self._segment_touches(a, b)
 
     def _touches(self, k: int, a: np.ndarray, d: np.ndarray) -> bool:
-        """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets the
-        closed obstacle ``k`` (closed form: ray-circle, or slabs in the rectangle's frame).
+        """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets ``k``.
+
+        ``k`` is a closed obstacle; closed form: ray-circle, or slabs in the rectangle's frame.
         """
         self.counts.exact += 1
         return _entry(a, d, self._obstacles[k]) is not None
 
     def _segment_touches(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Whether the segment ``a -> b`` (``a != b``) meets any obstacle: fcl's hits, each
-        confirmed by :meth:`_touches`.
+        """Whether the segment ``a -> b`` (``a != b``) meets any obstacle.
+
+        fcl's hits, each confirmed by :meth:`_touches`.
         """
         self.counts.segments += 1
         state = _FirstExactHit(self, a, b - a)
@@ -429,8 +432,9 @@ class CollisionChecker:
         return state.hit
 
     def _colliding(self, a: np.ndarray, b: np.ndarray) -> list[int]:
-        """Indices, ascending, of the obstacles the segment ``a -> b`` meets: every fcl hit
-        of its thin box (a broad phase), kept when the exact test confirms it.
+        """Indices, ascending, of the obstacles the segment ``a -> b`` meets.
+
+        Every fcl hit of its thin box (a broad phase), kept when the exact test confirms it.
         """
         seg = self._segment_object(a, b)
         data = fcl.CollisionData(
@@ -453,9 +457,10 @@ class CollisionChecker:
     def _gaps(
         self, starts: np.ndarray, steps: np.ndarray, obstacles: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Exact distance from each segment ``a + t d`` to each of ``obstacles``, and where
-        (:func:`pgpp_geo.geometry.exact.segment_gaps`, whose notes on rounding :meth:`_gap_blocks`
-        follows).
+        """Exact distance from each segment ``a + t d`` to each of ``obstacles``, and where.
+
+        By :func:`pgpp_geo.geometry.exact.segment_gaps`, whose notes on rounding
+        :meth:`_gap_blocks` follows.
 
         Parameters
         ----------
@@ -550,8 +555,9 @@ class CollisionChecker:
         return out
 
     def _polygons_of(self, indices: np.ndarray) -> np.ndarray:
-        """Shapely polygons of obstacles ``indices`` ((m,) int), as ``world.shapes`` has them:
-        (m,) object.
+        """Shapely polygons of obstacles ``indices`` ((m,) int): (m,) object.
+
+        As ``world.shapes`` has them.
         """
         out = np.empty(len(indices), dtype=object)
         for pos, k in enumerate(indices.tolist()):
@@ -600,8 +606,10 @@ class CollisionChecker:
         return [(f, stop, self._padded(u)) for f, stop, u in blocks]
 
     def _padded(self, obstacles: set[int]) -> np.ndarray:
-        """``obstacles`` as a sorted array, with one more added where a lone rectangle or a
-        lone circle would change numpy's kernel (see :meth:`_gaps`).
+        """``obstacles`` as a sorted array, with one more added where needed.
+
+        One more where a lone rectangle or a lone circle would change numpy's kernel (see
+        :meth:`_gaps`).
         """
         chosen = set(obstacles)
         rects = [k for k in chosen if not self._is_circle[k]]
@@ -639,9 +647,10 @@ class CollisionChecker:
     # -- paths -------------------------------------------------------------------------------
 
     def _check_range(self, p: np.ndarray) -> None:
-        """A GeometryError for a point outside the world's supported numeric range
-        (:mod:`pgpp_geo.limits`): the exact tests square coordinates, and fcl crashes on
-        coordinates near 1e155.
+        """A GeometryError for a point outside the world's supported numeric range.
+
+        The range is :mod:`pgpp_geo.limits`'s: the exact tests square coordinates, and fcl
+        crashes on coordinates near 1e155.
         """
         size = world_size(self.world.bounds)
         far = np.flatnonzero((np.abs(p) > MAX_SPAN * size).any(axis=1))

@@ -81,8 +81,9 @@ def box_slack(*scales: float) -> float:
 
 
 def in_disk(dx: Real, dy: Real, r2: Real, strict: bool = False) -> Any:
-    """Whether the offsets ``(dx, dy)`` from a circle's centre lie in the disk of squared
-    radius ``r2``: closed, or open with ``strict``.
+    """Whether offsets ``(dx, dy)`` from a circle's centre lie in the disk of squared radius ``r2``.
+
+    The disk is closed, or open with ``strict``.
 
     Floats or arrays of one shape (broadcast), so a scalar query pays no array overhead;
     returns a bool or a bool array of that shape. ``r2`` is the caller's ``(r + pad) ** 2``.
@@ -92,8 +93,9 @@ def in_disk(dx: Real, dy: Real, r2: Real, strict: bool = False) -> Any:
 
 
 def in_box(lx: Real, ly: Real, hx: Real, hy: Real, strict: bool = False) -> Any:
-    """Whether rectangle-local coordinates ``(lx, ly)`` lie in the box of half extents
-    ``(hx, hy)`` (already grown by any pad): closed, or open with ``strict``.
+    """Whether rectangle-local coordinates ``(lx, ly)`` lie in the box of half extents ``(hx, hy)``.
+
+    The half extents are already grown by any pad; the box is closed, or open with ``strict``.
 
     Floats or arrays (broadcast), as :func:`in_disk`.
     """
@@ -161,8 +163,9 @@ def rectangle_entry(
     half: tuple[float, float],
     pad: float = 0.0,
 ) -> float | None:
-    """Smallest t in [0, 1] with ``a + t d`` in the closed rectangle grown by ``pad`` on each
-    side (slabs in its frame), or None.
+    """Smallest t in [0, 1] with ``a + t d`` in the closed rectangle grown by ``pad``, or None.
+
+    The rectangle is grown by ``pad`` on each side; slabs in its frame.
 
     ``a``, ``d`` (2,) float; ``axes`` (2, 2) rows: the rectangle's own x and y; ``half`` its
     half extents.

@@ -407,8 +407,9 @@ class Raster:
     def _cell_span(
         self, low: np.ndarray, high: np.ndarray, origin: float, start: int, n: int
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Per obstacle, the cells ``start .. start + n - 1`` along one axis whose test
-        square may meet the interval ``[low, high]`` (one cell of slack each side: the exact
+        """Per obstacle, the cells along one axis whose test square may meet ``[low, high]``.
+
+        Among the cells ``start .. start + n - 1``, with one cell of slack each side (the exact
         test decides); an empty span has ``lo > hi``. (k,) int64 each.
         """
         s, h = self.cell_size, self._half
@@ -511,8 +512,9 @@ class Raster:
         self, sel: np.ndarray, x_lo: np.ndarray, x_hi: np.ndarray, y_lo: np.ndarray,
         y_hi: np.ndarray,
     ) -> np.ndarray:  # fmt: skip
-        """Whether each closed test square ``[x_lo, x_hi] x [y_lo, y_hi]`` meets each circle
-        of ``sel`` (k,): (k, ., .) bool, broadcast from (., ., .) float bounds.
+        """Whether each closed test square ``[x_lo, x_hi] x [y_lo, y_hi]`` meets each circle.
+
+        The circles of ``sel`` (k,): (k, ., .) bool, broadcast from (., ., .) float bounds.
         """
         cx = self._circ_center[sel, 0][:, None, None]
         cy = self._circ_center[sel, 1][:, None, None]
@@ -525,8 +527,9 @@ class Raster:
         self, sel: np.ndarray, x_lo: np.ndarray, x_hi: np.ndarray, y_lo: np.ndarray,
         y_hi: np.ndarray, x_mid: np.ndarray, y_mid: np.ndarray,
     ) -> np.ndarray:  # fmt: skip
-        """:meth:`_circle_hits` for the rectangles of ``sel``, the squares centred on
-        ``(x_mid, y_mid)``.
+        """:meth:`_circle_hits` for the rectangles of ``sel``.
+
+        The squares are centred on ``(x_mid, y_mid)``.
         """
         h = self._half
         b = self._rect_bounds[sel][:, :, None, None]
@@ -554,8 +557,9 @@ def _nice(x: float, up: bool) -> float:
 
 
 def obstacle_gaps(world: World) -> np.ndarray:
-    """Each obstacle's gap to its nearest neighbour, for those not touching one, among the
-    obstacles whose bounding box meets the world's bounds.
+    """Each obstacle's gap to its nearest neighbour, for those not touching one.
+
+    Among the obstacles whose bounding box meets the world's bounds.
 
     Overlapping or touching obstacles (gap 0) form one barrier and are left out; obstacles
     wholly outside the bounds shape no path (100,000 of them beside 100 inside took 13 s
@@ -647,8 +651,10 @@ def _auto_cell_size(world: World) -> float:
 
 
 def check_grid_size(world: World, cell_size: float, limit: float, name: str) -> None:
-    """Raise a ParameterError naming ``name`` when a grid of ``cell_size`` over the world's
-    bounds would have more than ``limit`` cells, or the cell is larger than the world.
+    """Raise a ParameterError naming ``name`` for a grid of ``cell_size`` too fine or too coarse.
+
+    When a grid of ``cell_size`` over the world's bounds would have more than ``limit`` cells,
+    or the cell is larger than the world.
 
     Counted in floats: a subnormal cell makes the counts inf (A* with ``cell_size=5e-324``
     ended in an OverflowError from ``math.floor``).
@@ -697,8 +703,10 @@ def connects(raster: Raster, a: tuple[float, float], b: tuple[float, float]) -> 
 
 
 def _best_first(raster: Raster, a: tuple[int, int], b: tuple[int, int]) -> bool | None:
-    """Whether free cell ``b`` is 8-connected to free cell ``a``, by a best-first search
-    (squared distance to ``b``); None after :data:`CONNECT_SEARCH_CELLS` expansions.
+    """Whether free cell ``b`` is 8-connected to free cell ``a``, by a best-first search.
+
+    The search goes by squared distance to ``b``; None after :data:`CONNECT_SEARCH_CELLS`
+    expansions.
     """
     nx, ny = raster.shape
     t = raster.tile_size

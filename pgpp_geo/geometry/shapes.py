@@ -58,6 +58,7 @@ class Circle:
 
     @property
     def kind(self) -> str:
+        """``"circle"``, the obstacle's ``type`` in a world file."""
         return "circle"
 
     @property
@@ -111,6 +112,7 @@ class Rectangle:
 
     @property
     def kind(self) -> str:
+        """``"rectangle"``, the obstacle's ``type`` in a world file."""
         return "rectangle"
 
     # Derived once per rectangle (the fields are frozen) and read-only: every exact test,

@@ -40,8 +40,9 @@ ENTRIES_PER_ITEM = 16
 
 
 def obstacle_range_problem(o: Obstacle, size: float) -> tuple[str, str] | None:
-    """``(field, message)`` when obstacle ``o`` lies outside the supported numeric range of a
-    world of size ``size`` (:mod:`pgpp_geo.limits`), else None; ``field`` is a key path
+    """``(field, message)`` when obstacle ``o`` lies outside the supported numeric range, else None.
+
+    The range of a world of size ``size`` (:mod:`pgpp_geo.limits`); ``field`` is a key path
     inside the obstacle such as ``center[0]`` or ``size[1]``.
     """
     for k, v in enumerate(o.center):
@@ -196,8 +197,9 @@ class BoxGrid:
     def _cell_pairs(
         self, cells: np.ndarray, owners: np.ndarray | None = None, with_cells: bool = False
     ) -> tuple[np.ndarray, ...]:
-        """(owner, item[, cell]) for every item of every listed cell; owner defaults to the
-        position in ``cells``.
+        """(owner, item[, cell]) for every item of every listed cell.
+
+        The owner defaults to the position in ``cells``.
         """
         lo = self.starts[cells]
         counts = self.starts[cells + 1] - lo
@@ -262,8 +264,9 @@ class _Membership:
             self.cx[k], self.cy[k], self.r2[k] = self.params[k]
 
     def inside(self, k: int, x: float, y: float) -> bool:
-        """Whether obstacle ``k`` holds the one point ``(x, y)``, as ``contains_points`` on a
-        (1, 2) array decides it.
+        """Whether obstacle ``k`` holds the one point ``(x, y)``.
+
+        As ``contains_points`` on a (1, 2) array decides it.
         """
         par = self.params[k]
         x0, y0, x1, y1 = self.box_list[k]
@@ -316,8 +319,10 @@ _T = TypeVar("_T")
 
 
 class Derived:
-    """What is derived from one :class:`World` and kept for its later plans: one owner of
-    every cache, held by the world (:attr:`World.derived`) and dropped when it is pickled.
+    """What is derived from one :class:`World` and kept for its later plans.
+
+    One owner of every cache, held by the world (:attr:`World.derived`) and dropped when it is
+    pickled.
 
     Each entry is built on first use by the module that knows how, through :meth:`get`,
     under a name and, where one world has several, a key:

@@ -357,7 +357,7 @@ def loads_world(
     fmt: str = "toml",
     require_free_endpoints: bool = True,
 ) -> World:
-    """Parse a world from TOML or JSON text.
+    r"""Parse a world from TOML or JSON text.
 
     Parameters
     ----------
@@ -381,7 +381,7 @@ def loads_world(
 
     Examples
     --------
-    >>> w = loads_world('bounds = [0, 0, 10, 10]\\nstart = [1, 1]\\ngoal = [9, 9]')
+    >>> w = loads_world('bounds = [0, 0, 10, 10]\nstart = [1, 1]\ngoal = [9, 9]')
     >>> w.bounds, len(w.obstacles)
     ((0.0, 0.0, 10.0, 10.0), 0)
     """
