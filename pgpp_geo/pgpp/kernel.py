@@ -169,8 +169,10 @@ def _segment_hits_rectangle(px, py, dx, dy, center, axes, half) -> bool:
 
 @_kernel()
 def _bounding_disks(light, fparams):
-    """Each obstacle's bounding disk (centre x, y, radius), circles first, for the rejections
-    in :func:`_bud_light`: the radius is padded far above the rounding of either test.
+    """Each obstacle's bounding disk (centre x, y, radius), circles first.
+
+    For the rejections in :func:`_bud_light`: the radius is padded far above the rounding of
+    either test.
     """
     target, circles, rect_center, rect_half = light[1], light[3], light[4], light[6]
     n_circles = len(circles)
@@ -637,10 +639,11 @@ def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
 
 @_kernel()
 def _finish_path(row, state, light, fparams, iparams, path):
-    """Step 6 for the cell ``row`` that reached the light, as ``PGPPPlanner._path_to`` does
-    it in Python: the cell centres from the seed through the parents, the chords between
-    growth points where free (``iparams[I_CHORDS]``), the start and the goal at the ends,
-    then the galloping shortcuts of :func:`pgpp_geo.planning.smoothing.shortcut_path`
+    """Step 6 for the cell ``row`` that reached the light, as ``PGPPPlanner._path_to`` does it.
+
+    The same steps as that Python method: the cell centres from the seed through the parents, the
+    chords between growth points where free (``iparams[I_CHORDS]``), the start and the goal at the
+    ends, then the galloping shortcuts of :func:`pgpp_geo.planning.smoothing.shortcut_path`
     (``iparams[I_SHORTCUT]``). Writes the points to ``path`` and returns their number, or
     PATH_IN_DOUBT / PATH_NO_ROOM, and the caller does it in Python.
     """
@@ -927,8 +930,9 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need, 
 
 @_kernel(inline="always")
 def _grown_near(cells, start, stop, i, j, reach):
-    """Whether a plant cell of rows ``start:stop`` lies within ``reach`` cells (both axes)
-    of cell (i, j).
+    """Whether a plant cell of rows ``start:stop`` lies within ``reach`` cells of cell (i, j).
+
+    Within ``reach`` along both axes.
     """
     for row in range(start, stop):
         if abs(cells[row, 0] - i) <= reach and abs(cells[row, 1] - j) <= reach:
@@ -949,8 +953,10 @@ def _room_to_resprout(state, scratch, need):
 
 @_kernel()
 def _resprout(state, fparams, iparams, live):
-    """Wake dormant buds: up to RESPROUT_BUDS plant cells nearest the light that border a
-    free cell each put out a new bud there, one division long (exhausted_rule="resprout").
+    """Wake dormant buds (exhausted_rule="resprout").
+
+    Up to RESPROUT_BUDS plant cells nearest the light that border a free cell each put out a
+    new bud there, one division long.
 
     Every plant cell may hold a dormant bud, released when no apex is left (the release
     from apical dominance that the plant metaphor gives); each new bud adds a cell, so the

@@ -241,6 +241,7 @@ class LightField:
 
     @property
     def li_max(self) -> float:
+        """Li_max, the light of the brightest sector: ``sums[best]``."""
         return float(self.sums[self.best])
 
     def sector_direction(self, sector: int) -> np.ndarray:

@@ -209,9 +209,10 @@ class PGPPParams:
             )
 
     def _check_types(self) -> None:
-        """Each number field a number of its kind (ints for the int fields; a bool is neither),
-        before the range checks compare it: from Python, None, a string or a list for a
-        number was a TypeError from those comparisons, and a float budget (1e308) ran on.
+        """Each number field a number of its kind (ints for the int fields; a bool is neither).
+
+        Checked before the range checks compare it: from Python, None, a string or a list for
+        a number was a TypeError from those comparisons, and a float budget (1e308) ran on.
         """
         for f in dataclasses.fields(self):
             value, kind = getattr(self, f.name), str(f.type)

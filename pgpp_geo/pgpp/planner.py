@@ -121,14 +121,15 @@ def summary_lines(result: PlanResult) -> list[str]:
 
 
 def load_kernels() -> None:
-    """Load the compiled PGPP kernels now, by planning an empty 4 x 4 world: the module of
-    :func:`pgpp_geo.pgpp.kernel.grow` built ahead of time (about a millisecond), built first
-    if this machine has none (:func:`pgpp_geo.pgpp.kernel.building_ahead`, 5-20 s once);
-    numba's compiled kernels where it cannot be built (read from numba's cache: 0.5-1 s).
-    And the module of the compiled bucket checks (:mod:`pgpp_geo.geometry.bucket_kernel`, which the
-    OMPL peers and PGPP's step 6 call through :class:`pgpp_geo.geometry.bucket_grid.BucketChecks`),
-    built first in the same way; without it they stay plain Python (numba is not started
-    for them).
+    """Load the compiled PGPP kernels now, by planning an empty 4 x 4 world.
+
+    The module of :func:`pgpp_geo.pgpp.kernel.grow` built ahead of time (about a millisecond),
+    built first if this machine has none (:func:`pgpp_geo.pgpp.kernel.building_ahead`, 5-20 s
+    once); numba's compiled kernels where it cannot be built (read from numba's cache:
+    0.5-1 s). And the module of the compiled bucket checks
+    (:mod:`pgpp_geo.geometry.bucket_kernel`, which the OMPL peers and PGPP's step 6 call
+    through :class:`pgpp_geo.geometry.bucket_grid.BucketChecks`), built first in the same way;
+    without it they stay plain Python (numba is not started for them).
 
     For a caller that must not be interrupted while they load: the ``pgpp`` command calls it
     with SIGINT held, because a Ctrl-C that lands in llvmlite's callbacks is printed and
@@ -140,8 +141,9 @@ def load_kernels() -> None:
 
 
 def check_for_world(world: World, params: PGPPParams) -> None:
-    """Raise a ParameterError, naming the parameter, when the grid or the goal tolerance is
-    too fine or too large for ``world``.
+    """Raise a ParameterError, naming the parameter, when it is too fine or too large for ``world``.
+
+    The parameters checked: the grid (``cell_size``) and the goal tolerance.
 
     ``PGPPParams`` checks its values alone, before any world is known; a value that is only
     too large for *this* world is caught here: ``cell_size=1e-9`` on a 130 x 90 map asked

@@ -120,52 +120,67 @@ class Plant:
 
     @property
     def n_buds(self) -> int:
+        """Number of buds, live and dead (``b``)."""
         return int(self.counts[kernel.C_BUDS])
 
     # -- views of the used rows ------------------------------------------------------------
 
     @property
     def cells(self) -> np.ndarray:
+        """Every plant cell, in the order it grew, (n, 2) int64; row 0 is the seed."""
         return self._cells[: self.size]
 
     @property
     def parent(self) -> np.ndarray:
+        """Row of each cell's parent (-1 for the seed), (n,) int64."""
         return self._parent[: self.size]
 
     @property
     def grower(self) -> np.ndarray:
+        """Bud that grew each cell (0 for the seed), (n,) int64."""
         return self._grower[: self.size]
 
     @property
     def knot(self) -> np.ndarray:
+        """Growth points, (n,) bool.
+
+        The seed and every cell where a bud ended an iteration's growth.
+        """
         return self._knot[: self.size]
 
     @property
     def bud_cell(self) -> np.ndarray:
+        """The cell each bud is on, (b, 2) int64."""
         return self._bud_cell[: self.n_buds]
 
     @property
     def bud_age(self) -> np.ndarray:
+        """Divisions since each bud's branch last germinated (Sect. 3.2), (b,) int64."""
         return self._bud_age[: self.n_buds]
 
     @property
     def bud_alive(self) -> np.ndarray:
+        """Whether each bud is alive, (b,) bool."""
         return self._bud_alive[: self.n_buds]
 
     @property
     def bud_parent(self) -> np.ndarray:
+        """The bud each branched from (-1 for the first), (b,) int64."""
         return self._bud_parent[: self.n_buds]
 
     @property
     def bud_last(self) -> np.ndarray:
+        """Each bud's last-iteration growth vector in cells (G_Last, Eq. 12), (b, 2) float."""
         return self._bud_last[: self.n_buds]
 
     @property
     def bud_inherited(self) -> np.ndarray:
+        """The sector of its parent's light a just germinated bud takes, else -1, (b,) int64."""
         return self._bud_inherited[: self.n_buds]
 
     @property
     def seed_cell(self) -> Cell:
+        """The seed's cell (i, j), where the first bud germinated."""
         return int(self._cells[0, 0]), int(self._cells[0, 1])
 
     @property

@@ -339,8 +339,9 @@ class IterationRecorder:
         return np.array(leaders, dtype=np.int64), members
 
     def _label_box(self, anchor: np.ndarray, lines: list[str]) -> tuple[float, float, float, float]:
-        """The world box (xmin, ymin, xmax, ymax) a label of ``lines`` covers at ``anchor``:
-        centred below it on screen (the view shows +y up).
+        """The world box (xmin, ymin, xmax, ymax) a label of ``lines`` covers at ``anchor``.
+
+        The label is centred below the anchor on screen (the view shows +y up).
         """
         width = (max(len(line) for line in lines) * _CHAR_PX + 8) * self.pixel
         height = (len(lines) * _LINE_PX + 6) * self.pixel

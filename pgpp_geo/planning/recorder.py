@@ -71,8 +71,10 @@ class LineStyle(ArrowStyle, total=False):
 
 
 class PointStyle(LineStyle, total=False):
-    """Keyword options of :meth:`Recorder.points`: ``colors``, ``labels`` (one per point),
-    and ``radii`` (one, or (n,) float, in world units).
+    """Keyword options of :meth:`Recorder.points`.
+
+    ``colors``, ``labels`` (one per point), and ``radii`` (one, or (n,) float, in world
+    units).
     """
 
     radii: float | np.ndarray | None
@@ -185,30 +187,39 @@ class NullRecorder:
     overlay_limit = 0
 
     def begin(self, world: World, planner: str) -> None:
+        """Nothing: the world is not logged (:meth:`Recorder.begin`)."""
         return None
 
     def declare(self, layout: Layout) -> None:
+        """Nothing: the layout is dropped (:meth:`Recorder.declare`)."""
         return None
 
     def set_iteration(self, iteration: int) -> None:
+        """Nothing: there is no timeline (:meth:`Recorder.set_iteration`)."""
         return None
 
     def points(self, name: str, xy: np.ndarray, **kwargs: object) -> None:
+        """Nothing: the points are dropped (:meth:`Recorder.points`)."""
         return None
 
     def lines(self, name: str, strips: list[np.ndarray], **kwargs: object) -> None:
+        """Nothing: the polylines are dropped (:meth:`Recorder.lines`)."""
         return None
 
     def arrows(self, name: str, origins: np.ndarray, vectors: np.ndarray, **kw: object) -> None:
+        """Nothing: the arrows are dropped (:meth:`Recorder.arrows`)."""
         return None
 
     def scalars(self, values: dict[str, float]) -> None:
+        """Nothing: the figures are dropped (:meth:`Recorder.scalars`)."""
         return None
 
     def text(self, message: str, level: str = "INFO") -> None:
+        """Nothing: the event is dropped (:meth:`Recorder.text`)."""
         return None
 
     def end(self, result: PlanResult) -> None:
+        """Nothing: the result is not logged (:meth:`Recorder.end`)."""
         return None
 
 
@@ -241,8 +252,9 @@ class RecordedCall:
 
 
 class MemoryRecorder:
-    """Keeps every call in memory: to inspect a run from Python without a viewer, and for
-    tests of what a planner records.
+    """Keeps every call in memory, as a list of :class:`RecordedCall`.
+
+    To inspect a run from Python without a viewer, and for tests of what a planner records.
 
     Parameters
     ----------
@@ -266,30 +278,39 @@ class MemoryRecorder:
         self.calls.append(RecordedCall(kind, self.iteration, name, data, options))
 
     def begin(self, world: World, planner: str) -> None:
+        """Keep a ``begin`` call whose data is the planner's name (the world is not kept)."""
         self._add("begin", planner)
 
     def declare(self, layout: Layout) -> None:
+        """Keep ``layout`` as :attr:`layout`, and a ``declare`` call of it."""
         self.layout = layout
         self._add("declare", layout)
 
     def set_iteration(self, iteration: int) -> None:
+        """Keep an ``iteration`` call; the later calls are kept at ``iteration``."""
         self.iteration = iteration
         self._add("iteration", iteration)
 
     def points(self, name: str, xy: np.ndarray, **kwargs: object) -> None:
+        """Keep a ``points`` call: ``xy`` as an array, the style keywords as its options."""
         self._add("points", np.asarray(xy), name, **kwargs)
 
     def lines(self, name: str, strips: Sequence[np.ndarray], **kwargs: object) -> None:
+        """Keep a ``lines`` call: the strips as a list, the style keywords as its options."""
         self._add("lines", list(strips), name, **kwargs)
 
     def arrows(self, name: str, origins: np.ndarray, vectors: np.ndarray, **kw: object) -> None:
+        """Keep an ``arrows`` call: the arrays ``(origins, vectors)``, the style as options."""
         self._add("arrows", (np.asarray(origins), np.asarray(vectors)), name, **kw)
 
     def scalars(self, values: dict[str, float]) -> None:
+        """Keep a ``scalars`` call with a copy of ``values``."""
         self._add("scalars", dict(values))
 
     def text(self, message: str, level: str = "INFO") -> None:
+        """Keep a ``text`` call of ``message``, with ``level`` in its options."""
         self._add("text", message, level=level)
 
     def end(self, result: PlanResult) -> None:
+        """Keep an ``end`` call whose data is ``result``."""
         self._add("end", result)

@@ -88,7 +88,9 @@ class Planner(Protocol):
         max_iterations: int | None = None,
         recorder: Recorder | None = None,
         **options: Any,
-    ) -> PlanResult: ...
+    ) -> PlanResult:
+        """The plan of a path through ``world``, with the planner's own keyword ``options``."""
+        ...
 
 
 def _load(target: str) -> Any:
@@ -210,8 +212,9 @@ class PlannerSpec:
             )
 
     def option_names(self) -> list[str] | None:
-        """The keyword options of the plan function's signature, sorted (not the common
-        ones); None when it takes ``**overrides`` (it checks its own names).
+        """The keyword options of the plan function's signature, sorted (not the common ones).
+
+        None when it takes ``**overrides`` (it checks its own names).
         """
         parameters = inspect.signature(self.load()).parameters
         if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
@@ -224,8 +227,10 @@ class PlannerSpec:
     def options_from_strings(
         self, raw: Mapping[str, str], preset: str | None = None
     ) -> dict[str, object]:
-        """The plan function's keyword options from ``NAME=VALUE`` text (``--param``,
-        ``--option``), on top of ``preset`` (a parameter set's; the default when None).
+        """The plan function's keyword options from ``NAME=VALUE`` text.
+
+        The text of ``--param`` or ``--option``, on top of ``preset`` (a parameter set's; the
+        default when None).
 
         Raises
         ------
@@ -299,9 +304,7 @@ class PlannerSpec:
         return {k: _json_value(v) for k, v in sorted(settings.items())}
 
     def call_options(self, settings: Mapping[str, Any]) -> dict[str, Any]:
-        """The plan function's keyword options that plan with ``settings``
-        (:meth:`settings`).
-        """
+        """The plan function's keyword options that plan with ``settings`` (:meth:`settings`)."""
         params_type = self.params_type()
         if params_type is not None:
             return {"params": params_type(**settings)}
@@ -407,15 +410,17 @@ def get_planner(name: str) -> Planner:
 
 
 def style(name: str) -> tuple[str, str]:
-    """The matplotlib colour and line style of ``name``'s paths (an unknown or uninstalled
-    planner, as in an old ``runs.csv``: the default spec's).
+    """The matplotlib colour and line style of ``name``'s paths.
+
+    An unknown or uninstalled planner, as in an old ``runs.csv``, gets the default spec's.
     """
     spec = SPECS.get(name) or PlannerSpec(name, "")
     return spec.colour, spec.line
 
 
 def is_deterministic(name: str) -> bool:
-    """Whether ``name``'s result does not depend on the seed (:attr:`PlannerSpec.deterministic`);
+    """Whether ``name``'s result does not depend on the seed (:attr:`PlannerSpec.deterministic`).
+
     False for a name no longer registered (a report of an old ``runs.csv``).
     """
     try:

@@ -38,8 +38,10 @@ class PlanStatus(enum.Enum):
 
 
 def endpoint_status(world: World) -> PlanStatus | None:
-    """``INVALID_START`` / ``INVALID_GOAL`` when that point is outside the bounds or inside an
-    obstacle (exact test), None when both are free; every planner checks this first.
+    """``INVALID_START`` / ``INVALID_GOAL`` when that point is not free, None when both are.
+
+    Not free: outside the bounds or inside an obstacle (exact test). Every planner checks this
+    first.
     """
     # World.point_free: points_free's answers without its arrays (4 % of a paper-map plan).
     if not world.point_free(world.start):
@@ -50,8 +52,9 @@ def endpoint_status(world: World) -> PlanStatus | None:
 
 
 def seeded_rng(seed: int | None) -> np.random.Generator:
-    """The plan's only source of randomness; a seed that is not an int >= 0 (or None) is a
-    ParameterError.
+    """The plan's only source of randomness, from ``seed``.
+
+    A seed that is not an int >= 0 (or None) is a ParameterError.
     """
     from pgpp_geo.errors import ParameterError
 
@@ -116,6 +119,7 @@ class PlanResult:
 
     @property
     def solved(self) -> bool:
+        """True when the status is ``SOLVED`` (a path that passed the exact check)."""
         return self.status is PlanStatus.SOLVED
 
     @property
@@ -125,6 +129,7 @@ class PlanResult:
 
     @property
     def length(self) -> float:
+        """Length of ``path`` in world units; nan when there is none."""
         return path_length(self.path) if len(self.path) else float("nan")
 
     def to_dict(self) -> dict[str, Any]:

@@ -27,8 +27,9 @@ MAX_INCHES = 14.0
 
 
 def _figure_size(world: World) -> tuple[float, float]:
-    """Inches (width, height): the bounds' aspect, each side within [MIN_INCHES, MAX_INCHES]
-    (a 1 x 10000 world asked for 80,000 inches and the image failed).
+    """Inches (width, height): the bounds' aspect, each side within [MIN_INCHES, MAX_INCHES].
+
+    Bounded: a 1 x 10000 world asked for 80,000 inches and the image failed.
     """
     xmin, ymin, xmax, ymax = world.bounds
     aspect = (ymax - ymin) / (xmax - xmin)
@@ -95,8 +96,9 @@ def plot_results(
 
 
 def load_matplotlib() -> None:
-    """Import the matplotlib modules :func:`plot_results` draws with, now (ImportError
-    without it).
+    """Import the matplotlib modules :func:`plot_results` draws with, now.
+
+    ImportError without matplotlib.
 
     For a caller that must not be interrupted while they load: the ``pgpp`` command calls it
     with SIGINT held, because a Ctrl-C during matplotlib's import (its classes' set-up) is

@@ -162,8 +162,9 @@ def _draw_order(name: str) -> float:
 
 
 def _color(colors: Any) -> Any:
-    """The colours a planner gave, or :data:`UNKEYED_COLOR` (rerun's own pick per entity
-    can be the path's green).
+    """The colours a planner gave, or :data:`UNKEYED_COLOR`.
+
+    Not rerun's own pick per entity, which can be the path's green.
     """
     return UNKEYED_COLOR if colors is None else colors
 
@@ -175,8 +176,9 @@ def _line_width(name: str) -> Any:
 
 
 def _labels(labels: list[str] | None) -> dict:
-    """``labels`` and ``show_labels`` keywords for an archetype: shown whenever given
-    (rerun hides labels past a few instances otherwise); none when ``labels`` is None.
+    """``labels`` and ``show_labels`` keywords for an archetype; none when ``labels`` is None.
+
+    The labels are shown whenever given (rerun hides labels past a few instances otherwise).
     """
     return {} if labels is None else {"labels": labels, "show_labels": True}
 
@@ -401,8 +403,10 @@ class RerunRecorder:
         rec.log("events", rr.TextLog(f"{planner} starts on {world.name or 'world'}", level="INFO"))
 
     def declare(self, layout: Layout) -> None:
-        """Take the planner's layout: one time-series panel per ``Series.panel``, each series
-        with its fixed name and colour, accumulating and transient entities.
+        """Take the planner's layout.
+
+        One time-series panel per ``Series.panel``, each series with its fixed name and
+        colour, accumulating and transient entities.
 
         The blueprint goes out with the first iteration (or :meth:`end`), so it is sent once.
         """

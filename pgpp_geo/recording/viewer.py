@@ -54,8 +54,10 @@ _ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/v
 
 
 def viewer_executable() -> str | None:
-    """The rerun viewer: the binary shipped in the ``rerun_cli`` package, else ``rerun`` on
-    PATH, else the one beside this interpreter (a venv's ``bin/`` is often not on PATH).
+    """The rerun viewer executable.
+
+    The binary shipped in the ``rerun_cli`` package, else ``rerun`` on PATH, else the one
+    beside this interpreter (a venv's ``bin/`` is often not on PATH).
     """
     spec = importlib.util.find_spec("rerun_cli")
     if spec is not None and spec.submodule_search_locations:
@@ -149,6 +151,7 @@ class ViewerProcess:
 
     @property
     def pid(self) -> int:
+        """The viewer's process id."""
         return self.process.pid
 
     def output(self) -> str:
