@@ -69,8 +69,9 @@ MAX_GRID_CELLS = 10**12
 
 
 def _key(f: float, unit: float) -> float:
-    """``f`` rounded (to 1e-9 of a cell ``unit``) so that sums of the same moves in another
-    order tie exactly, at any world scale.
+    """``f`` rounded to 1e-9 of a cell ``unit``.
+
+    Sums of the same moves in another order then tie exactly, at any world scale.
     """
     return round(f / unit, 9)
 
@@ -84,9 +85,11 @@ def _check_common(max_iterations: int | None, record_every: int) -> int:
 
 
 def resolve_cell_size(world: World, cell_size: float | str) -> float:
-    """``cell_size`` in world units: ``"auto"`` the grid PGPP picks for ``world``
-    (:func:`pgpp_geo.geometry.raster.auto_cell_size`; the paper's maps get 1), ``"unit"`` 1, or a
-    number > 0. A grid of more than :data:`MAX_GRID_CELLS` cells is a ParameterError.
+    """``cell_size`` in world units.
+
+    ``"auto"``: the grid PGPP picks for ``world``
+    (:func:`pgpp_geo.geometry.raster.auto_cell_size`; the paper's maps get 1); ``"unit"``: 1;
+    or a number > 0. A grid of more than :data:`MAX_GRID_CELLS` cells is a ParameterError.
     """
     if cell_size == "auto":
         return auto_cell_size(world)
@@ -102,9 +105,10 @@ def resolve_cell_size(world: World, cell_size: float | str) -> float:
 
 
 def _grid_cell_size(world: World, cell_size: float | str) -> float:
-    """``cell_size`` resolved (:func:`resolve_cell_size`), or 1.0 when the start or the goal is
-    not free: the frame then ends the plan before any search, and ``"auto"`` would refine its
-    grid towards an end it cannot free.
+    """``cell_size`` resolved (:func:`resolve_cell_size`), or 1.0 when an end is not free.
+
+    When the start or the goal is not free, the frame ends the plan before any search, and
+    ``"auto"`` would refine its grid towards an end it cannot free.
     """
     return resolve_cell_size(world, cell_size) if endpoint_status(world) is None else 1.0
 

@@ -24,8 +24,9 @@ __all__ = [
 
 
 def _finite(value: object) -> TypeGuard[float]:
-    """True for a finite real number (numpy's too) that is not a bool; False for an int
-    beyond the float range (``math.isfinite(10**400)`` raises OverflowError).
+    """True for a finite real number (numpy's too) that is not a bool.
+
+    False for an int beyond the float range (``math.isfinite(10**400)`` raises OverflowError).
     """
     if isinstance(value, bool | np.bool_) or not isinstance(value, Real):
         return False

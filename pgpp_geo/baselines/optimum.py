@@ -341,8 +341,9 @@ def _free_points(g: _Grown, world: World) -> np.ndarray:
 
 
 def candidate_segments(world: World, margin: float | None = None) -> int:
-    """How many candidate segments the visibility graph of ``world`` tests, at most, with
-    obstacles grown by ``margin`` (default :data:`MARGIN_FRACTION` world sizes).
+    """How many candidate segments the visibility graph of ``world`` tests, at most.
+
+    The obstacles are grown by ``margin`` (default :data:`MARGIN_FRACTION` world sizes).
 
     Start, goal and the free grown corners pairwise (``p (p - 1) / 2``), each of them to each
     grown circle's two tangent points (``2 p c``), and the four bitangents of every circle

@@ -174,9 +174,11 @@ def record_generation(
 
 
 class MotionRecorder:
-    """Records an OMPL planner's motion checks while it solves: each one at the step its
-    iteration count has reached, as a free (tree) or rejected segment, and the counts
-    once a step (BIT* checks several motions in some iterations, none in others).
+    """Records an OMPL planner's motion checks while it solves.
+
+    Each check goes at the step its iteration count has reached, as a free (tree) or rejected
+    segment, and the counts once a step (BIT* checks several motions in some iterations, none
+    in others).
 
     Parameters
     ----------
@@ -202,8 +204,9 @@ class MotionRecorder:
         self.solving = True
 
     def stop(self) -> None:
-        """The search is over (the simplifier's checks are not recorded): log the last
-        step's counts.
+        """The search is over: log the last step's counts.
+
+        The simplifier's checks are not recorded.
         """
         self.solving = False
         self._counts()

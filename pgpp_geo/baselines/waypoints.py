@@ -262,8 +262,9 @@ class WaypointProblem:
         return cost, length, threat
 
     def _indexed_depth(self, samples: np.ndarray) -> np.ndarray:
-        """:meth:`_dense_depth` over each sample's candidate obstacles only (the same terms:
-        an obstacle whose box does not hold a sample adds 0 to it).
+        """:meth:`_dense_depth` over each sample's candidate obstacles only.
+
+        The same terms: an obstacle whose box does not hold a sample adds 0 to it.
         """
         assert self._grids is not None
         pts = samples.reshape(-1, 2)
@@ -338,8 +339,10 @@ class WaypointProblem:
 
 
 def check_batch(name: str, size: int, n_waypoints: object, samples_per_segment: object) -> None:
-    """Raise a ParameterError when a batch of ``size`` candidates (the option ``name``) holds
-    more than :data:`MAX_BATCH_SAMPLES` threat samples; checks the two counts too.
+    """Raise a ParameterError for a batch of more than :data:`MAX_BATCH_SAMPLES` threat samples.
+
+    The batch is ``size`` candidates (the option ``name``); the two counts (``n_waypoints``,
+    ``samples_per_segment``) are checked too.
     """
     segments = check_int("n_waypoints", n_waypoints, 1) + 1
     per_segment = check_int("samples_per_segment", samples_per_segment, 1)

@@ -101,11 +101,12 @@ def _terminate(signum: int, frame: object) -> None:
 
 
 def _preload(args: argparse.Namespace) -> None:
-    """Load now, with the signals held, what the command would otherwise load mid-run and
-    where a Ctrl-C is lost: the compiled kernels of PGPP and of the bucket checks (their
-    prebuilt modules, built first on a new machine; numba's compiled code where there is
-    none, whose llvmlite callbacks print and swallow it) and matplotlib (its import turns it
-    into a warning); the run then went on, exit 0.
+    """Load now, with the signals held, what the command would otherwise load mid-run.
+
+    Mid-run, a Ctrl-C is lost there: in the compiled kernels of PGPP and of the bucket checks
+    (their prebuilt modules, built first on a new machine; numba's compiled code where there
+    is none, whose llvmlite callbacks print and swallow it) and in matplotlib (its import
+    turns it into a warning); the run then went on, exit 0.
     """
     if args.command not in ("plan", "bench", "sweep"):
         return
@@ -133,8 +134,10 @@ def _say_interrupted(exc: KeyboardInterrupt) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 ok, 1 a negative verdict, 2 bad input, 130
-    stopped by Ctrl-C or SIGTERM, with one line on stderr and no traceback).
+    """Entry point; returns the exit code.
+
+    0 ok, 1 a negative verdict, 2 bad input, 130 stopped by Ctrl-C or SIGTERM, with one line
+    on stderr and no traceback.
     """
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None

@@ -1,6 +1,7 @@
-"""What several ``pgpp`` sub-commands share in their arguments: the adders of the options
-that mean the same in each, and the readers and checks of their values, so that every
-command words them (and their errors) alike.
+"""What several ``pgpp`` sub-commands share in their arguments.
+
+The adders of the options that mean the same in each, and the readers and checks of their
+values, so that every command words them (and their errors) alike.
 """
 
 from __future__ import annotations
@@ -45,8 +46,9 @@ def add_names(
     metavar: str,
     what: str,
 ) -> None:
-    """Add ``flag``, a comma-separated list read by :func:`names`; its help is ``what`` and
-    the default, ``defaults`` joined.
+    """Add ``flag``, a comma-separated list read by :func:`names`.
+
+    Its help is ``what`` and the default, ``defaults`` joined.
     """
     default = ",".join(defaults)
     parser.add_argument(flag, default=default, metavar=metavar, help=f"{what} (default {default})")
@@ -94,8 +96,9 @@ def names(text: str) -> list[str]:
 
 
 def at_least(option: str, value: int | None, minimum: int, maximum: int = MAX_COUNT) -> None:
-    """Refuse an int option outside [``minimum``, ``maximum``] (argparse takes any int, 10**400
-    too); None, not given, passes.
+    """Refuse an int option outside [``minimum``, ``maximum``]; None, not given, passes.
+
+    argparse takes any int, 10**400 too.
 
     Raises
     ------

@@ -108,9 +108,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 class _PlannerNames:
-    """``--planner``'s choices, :func:`pgpp_geo.planning.registry.planner_names`, read only
-    when they are listed (the help, an error) or a name is not built in: the installed
-    packages' entry points take 25 ms to read, a tenth of the start of a plan.
+    """``--planner``'s choices, :func:`pgpp_geo.planning.registry.planner_names`.
+
+    Read only when they are listed (the help, an error) or a name is not built in: the
+    installed packages' entry points take 25 ms to read, a tenth of the start of a plan.
     """
 
     def __contains__(self, name: object) -> bool:
@@ -312,8 +313,10 @@ def _named(exc: Exception, partial: Path | None, target: Path | None) -> str:
 
 
 def _save(outputs: RunOutputs, world: World, result: PlanResult) -> list[str]:
-    """Stage the run's files; returns their names. A picture that fails is a warning only:
-    the plan's status and exit code do not depend on it.
+    """Stage the run's files; returns their names.
+
+    A picture that fails is a warning only: the plan's status and exit code do not depend on
+    it.
     """
     from pgpp_geo.errors import PlotError
     from pgpp_geo.recording.plot import plot_results

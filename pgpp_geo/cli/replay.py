@@ -1,5 +1,7 @@
-"""``pgpp plan --replay RESULT.json``: plan a recorded run again, exactly, and say whether
-the path is identical; and the provenance ``pgpp plan`` writes into ``result.json``.
+"""``pgpp plan --replay RESULT.json``: plan a recorded run again, exactly.
+
+It says whether the path is identical. The module also holds the provenance that
+``pgpp plan`` writes into ``result.json``.
 """
 
 from __future__ import annotations
@@ -47,7 +49,9 @@ def add_replay_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def prepare_replay(args: argparse.Namespace) -> Replay | None:
-    """With ``--replay``: read it, set ``args.world``, ``planner``, ``seed`` and
+    """The replay of ``--replay`` (its arguments set from it), or None without one.
+
+    With ``--replay``: read it, set ``args.world``, ``planner``, ``seed`` and
     ``max_iterations`` from it; without, check that WORLD was given.
 
     Raises
@@ -96,9 +100,9 @@ def with_provenance(
     options: dict[str, Any],
     max_iterations: int | None,
 ) -> PlanResult:
-    """``result`` with its :func:`~pgpp_geo.experiments.provenance.provenance` (world file re-read
-    for
-    its hash).
+    """``result`` with its :func:`~pgpp_geo.experiments.provenance.provenance`.
+
+    The world file is read again for its hash.
     """
     settings = planner_settings(result.planner, options, max_iterations)
     prov = provenance(

@@ -317,8 +317,10 @@ def _world_sources(args: argparse.Namespace) -> list[WorldSource]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the sweep; exit 0, 1 when some run raised, 3 when runs are left for --resume
-    (lost to infrastructure failures, or the scheduler gone), 130 when interrupted.
+    """Run the sweep; returns the exit code.
+
+    0, or 1 when some run raised, 3 when runs are left for --resume (lost to infrastructure
+    failures, or the scheduler gone), 130 when interrupted.
     """
     planners = names(args.planners)
     at_least("--max-iterations", args.max_iterations, 1)

@@ -1,5 +1,6 @@
-"""Provenance of a plan: the world file's hash, the planner, every option value, the seed
-and the package version, so that two configurations can be told apart and a plan re-run.
+"""Provenance of a plan, so that two configurations can be told apart and a plan re-run.
+
+It is the world file's hash, the planner, every option value, the seed and the package version.
 
 A world travels as a :class:`WorldSource` (its file's text and hash), never as a
 :class:`~pgpp_geo.geometry.world.World` with its caches. :func:`planner_settings` resolves
@@ -95,8 +96,9 @@ class WorldSource:
 
     @classmethod
     def of_world(cls, world: World, path: str = "") -> WorldSource:
-        """A world made in memory, as the TOML text :func:`~pgpp_geo.io.worldfile.save_world`
-        would write (``path``: where it is, or would be, saved).
+        """A world made in memory, as the TOML text of :func:`~pgpp_geo.io.worldfile.save_world`.
+
+        ``path``: where it is, or would be, saved.
         """
         from pgpp_geo.io.worldfile import dumps_world
 
@@ -118,8 +120,9 @@ class WorldSource:
 def planner_settings(
     name: str, options: Mapping[str, Any] | None = None, max_iterations: int | None = None
 ) -> dict[str, Any]:
-    """Every value ``name`` plans with, given ``options`` (its keyword options):
-    :meth:`~pgpp_geo.planning.registry.PlannerSpec.settings` of its spec.
+    """Every value ``name`` plans with, given ``options`` (its keyword options).
+
+    The :meth:`~pgpp_geo.planning.registry.PlannerSpec.settings` of its spec.
 
     Parameters
     ----------
@@ -287,9 +290,11 @@ def _cpu_model() -> str:
 
 
 def machine() -> dict[str, str]:
-    """What a run's row records of the machine: ``host``, ``cpu`` (model), and the versions
-    of ``python``, ``numpy``, ``numba``, ``shapely``, ``fcl`` and ``ompl`` (empty when not
-    installed); read once per process, without importing the packages.
+    """What a run's row records of the machine.
+
+    ``host``, ``cpu`` (model), and the versions of ``python``, ``numpy``, ``numba``,
+    ``shapely``, ``fcl`` and ``ompl`` (empty when not installed); read once per process,
+    without importing the packages.
 
     Examples
     --------

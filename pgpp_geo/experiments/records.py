@@ -1,5 +1,6 @@
-"""Run records: one row of ``runs.csv`` per plan, with its provenance, and the CSV that
-``pgpp bench`` writes and ``pgpp sweep`` appends to as runs finish.
+"""Run records: one row of ``runs.csv`` per plan, with its provenance, and the CSV file.
+
+``pgpp bench`` writes the file and ``pgpp sweep`` appends to it as runs finish.
 
 A row says what was planned (world, its file and SHA-256, planner, preset, every setting
 as JSON, the configuration's short hash, seed, budget, package version) and what came of
@@ -231,8 +232,10 @@ MEASURED_COLUMNS = ("time_s", "workers", *MACHINE_COLUMNS)
 
 
 def is_infrastructure_error(record: RunRecord) -> bool:
-    """Whether an ``error`` row records a lost scheduler, worker or connection (as sweeps
-    wrote them before they retried such failures), not an exception inside the planner.
+    """Whether an ``error`` row records a lost scheduler, worker or connection.
+
+    Not an exception inside the planner: sweeps wrote such rows before they retried such
+    failures.
 
     A planner's exception ends with where it was raised (``... at astar.py:120``);
     an infrastructure failure has no such place and names one of
@@ -248,8 +251,9 @@ _PLANNER_SITE = re.compile(r" at [^ :]+\.py:\d+$")
 
 
 def cell(value: Any) -> str:
-    """A CSV cell: repr precision for floats (so they parse back equal), empty for None/nan;
-    line breaks become spaces (one row, one line).
+    """A CSV cell: repr precision for floats (so they parse back equal), empty for None/nan.
+
+    Line breaks become spaces (one row, one line).
     """
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ""
@@ -297,9 +301,10 @@ def _read(p: Path) -> tuple[list[RunRecord], tuple[str, ...] | None]:
 
 
 def rewrite_runs(path: str | Path, records: Iterable[RunRecord]) -> None:
-    """Write ``records`` as the whole of ``path``, in the current columns: a new file beside
-    it, flushed to disk, then renamed over it (a reader or a kill sees the old file or
-    the new one, never a part).
+    """Write ``records`` as the whole of ``path``, in the current columns.
+
+    A new file beside it, flushed to disk, then renamed over it: a reader or a kill sees the
+    old file or the new one, never a part.
     """
     p = Path(path)
     tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
@@ -399,6 +404,7 @@ class RunsWriter:
             raise OSError(exc.errno, exc.strerror, str(self.path)) from None
 
     def write_all(self, records: Iterable[RunRecord]) -> None:
+        """Write each of ``records`` as a row (:meth:`write`), in order."""
         for r in records:
             self.write(r)
 

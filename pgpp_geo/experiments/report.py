@@ -90,8 +90,9 @@ def load_runs(paths: Sequence[str | Path]) -> list[RunRecord]:
 
 
 def _natural(value: Any) -> tuple[Any, ...]:
-    """A sort key that orders None first, numbers by value, text with its numbers as
-    numbers (``circles-2`` before ``circles-10``).
+    """A sort key that orders None first, numbers by value, text with its numbers as numbers.
+
+    Natural order: ``circles-2`` before ``circles-10``.
     """
     if value is None or value == "":
         return (0,)
@@ -104,8 +105,9 @@ def _natural(value: Any) -> tuple[Any, ...]:
 
 
 def sort_records(records: Sequence[RunRecord]) -> list[RunRecord]:
-    """``records`` in a fixed order (world, planner, preset, config, seed, then the
-    measured columns), whatever order they were written in.
+    """``records`` in a fixed order, whatever order they were written in.
+
+    The order: world, planner, preset, config, seed, then the measured columns.
     """
     return sorted(
         records,
@@ -117,9 +119,10 @@ def sort_records(records: Sequence[RunRecord]) -> list[RunRecord]:
 
 
 def duplicate_runs(records: Sequence[RunRecord]) -> int:
-    """Rows whose run key (world, its hash, planner, config, seed) an earlier row has: 0 for
-    one sweep's file (two sweeps written into one folder before ``pgpp sweep`` locked it,
-    or the same file given twice, give more).
+    """Rows whose run key (world, its hash, planner, config, seed) an earlier row has.
+
+    0 for one sweep's file (two sweeps written into one folder before ``pgpp sweep`` locked
+    it, or the same file given twice, give more).
     """
     return len(records) - len({r.key for r in records})
 
@@ -140,15 +143,17 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
 
 
 def group_label(columns: Sequence[str], key: Sequence[Any]) -> str:
-    """A group's name: ``pgpp [extended]``, ``astar8``, ``pgpp [extended,
-    branch_probability=0.3]``; empty values are left out (no stray ``, ``).
+    """A group's name: ``pgpp [extended]``, ``astar8``, ``pgpp [extended, branch_probability=0.3]``.
+
+    Empty values are left out (no stray ``, ``).
     """
     return _label(dict(zip(columns, key, strict=True)))
 
 
 def column_value(record: RunRecord, column: str) -> Any:
-    """``record``'s value in ``column``: a field, or a setting of its ``params`` JSON (None
-    when the planner has no such setting).
+    """``record``'s value in ``column``: a field, or a setting of its ``params`` JSON.
+
+    None when the planner has no such setting.
     """
     if column in RUN_COLUMNS:
         return getattr(record, column)
@@ -237,8 +242,9 @@ def _times(rows: Sequence[RunRecord], include_failures: bool) -> list[float]:
 def group_summary(
     records: Sequence[RunRecord], by: Sequence[str], *, include_failures: bool = False
 ) -> list[GroupSummary]:
-    """One :class:`GroupSummary` per distinct value of the ``by`` columns, in sorted order
-    (natural: ``circles-2`` before ``circles-10``).
+    """One :class:`GroupSummary` per distinct value of the ``by`` columns, in sorted order.
+
+    The order is natural: ``circles-2`` before ``circles-10``.
 
     Parameters
     ----------
@@ -332,10 +338,12 @@ def bench_tables(
     *,
     include_failures: bool = False,
 ) -> BenchmarkResult | None:
-    """``pgpp bench``'s tables of ``records``: each group of the ``by`` columns but
-    ``world`` stands as one planner (labelled ``pgpp [extended]``...); None without
-    ``world`` in ``by`` or when some group lacks runs on some world. Worlds and groups
-    in sorted order; times over the solved runs unless ``include_failures``.
+    """``pgpp bench``'s tables of ``records``, or None.
+
+    Each group of the ``by`` columns but ``world`` stands as one planner (labelled
+    ``pgpp [extended]``...); None without ``world`` in ``by`` or when some group lacks runs
+    on some world. Worlds and groups in sorted order; times over the solved runs unless
+    ``include_failures``.
     """
     if "world" not in by or not records:
         return None
@@ -407,9 +415,11 @@ def write_report(
     figures: bool = True,
     include_failures: bool = False,
 ) -> dict[str, Path]:
-    """Write ``summary.md`` / ``.csv``, with ``world`` in ``by`` also ``pgpp bench``'s
-    tables (``<world>.md`` / ``.csv``, ``table7.*``, ``table8.*``), ``report.md`` and the
-    figures (:func:`write_figures`); returns them by name.
+    """Write the summary, tables, report and figures of ``records``; returns them by name.
+
+    ``summary.md`` / ``.csv``; with ``world`` in ``by`` also ``pgpp bench``'s tables
+    (``<world>.md`` / ``.csv``, ``table7.*``, ``table8.*``); ``report.md`` and the figures
+    (:func:`write_figures`).
 
     Parameters
     ----------
@@ -487,8 +497,10 @@ def write_report(
 
 
 def _figure_groups(by: Sequence[str]) -> list[str]:
-    """The columns a figure's lines or bars stand for: ``by`` without ``world`` (the
-    worlds get the heat maps), or planner and preset when ``world`` is all.
+    """The columns a figure's lines or bars stand for.
+
+    ``by`` without ``world`` (the worlds get the heat maps), or planner and preset when
+    ``world`` is all.
     """
     rest = [c for c in by if c != "world"]
     return rest or ["planner", "preset"]
@@ -789,8 +801,9 @@ _OMPL_RUN_PROPERTIES: tuple[tuple[str, Any], ...] = (
 
 
 def write_ompl_logs(records: Sequence[RunRecord], out_dir: str | Path) -> list[Path]:
-    """OMPL benchmark logs of ``records``: one file per world (an OMPL *experiment*), each
-    planner configuration one OMPL *planner*, each row one run with its properties.
+    """OMPL benchmark logs of ``records``: one file per world (an OMPL *experiment*).
+
+    Each planner configuration is one OMPL *planner*, each row one run with its properties.
 
     ``ompl_benchmark_statistics.py DIR/*.log -d benchmark.db`` (OMPL's own script) loads
     them into its SQLite database, which Planner Arena plots. A run's properties: time,
@@ -881,8 +894,9 @@ def write_ompl_logs(records: Sequence[RunRecord], out_dir: str | Path) -> list[P
 
 
 def write_parquet(records: Sequence[RunRecord], path: str | Path) -> Path:
-    """The runs table as Parquet (typed columns: floats, ints, booleans, text), for pandas
-    and polars; ``runs.csv`` stays the file of record.
+    """The runs table as Parquet (typed columns: floats, ints, booleans, text).
+
+    For pandas and polars; ``runs.csv`` stays the file of record.
 
     Raises
     ------

@@ -92,6 +92,7 @@ class RunSpec:
 
     @property
     def config(self) -> str:
+        """The config's short hash (:func:`~pgpp_geo.experiments.provenance.settings_key`)."""
         return settings_key(self.planner, self.settings, self.max_iterations)
 
     @property
@@ -149,8 +150,9 @@ def failed_record(
 
 
 def check_planners(planners: Sequence[str]) -> list[str]:
-    """The distinct planner names, in order; unknown names and OMPL planners without the
-    ``ompl`` package are a ParameterError.
+    """The distinct planner names, in order.
+
+    Unknown names and OMPL planners without the ``ompl`` package are a ParameterError.
     """
     names = list(dict.fromkeys(planners))
     if not names:
@@ -213,8 +215,10 @@ def execute(
 def repeat_timing(
     record: RunRecord, first: PlanResult, repeats: int, plan: Callable[[], PlanResult]
 ) -> RunRecord:
-    """``record`` (of the plan ``first``) with the median time of it and ``repeats - 1`` more
-    calls of ``plan``, each of which must return ``first``'s path.
+    """``record`` (of the plan ``first``) with the median time of ``repeats`` plans.
+
+    The times of ``first`` and of ``repeats - 1`` more calls of ``plan``, each of which must
+    return ``first``'s path.
     """
     times = [record.time_s]
     for _ in range(repeats - 1):

@@ -125,8 +125,10 @@ class SweepInterrupted(KeyboardInterrupt):
 
 
 class SweepStopped(PGPPError, RuntimeError):
-    """The sweep stopped for a reason outside the planners (the scheduler gone and not
-    back, a full disk): every row written is kept and ``--resume`` continues.
+    """The sweep stopped for a reason outside the planners.
+
+    The scheduler gone and not back, a full disk: every row written is kept and ``--resume``
+    continues.
     """
 
 
@@ -309,8 +311,9 @@ def _setting_diff(a: Mapping[str, Any], b: Mapping[str, Any]) -> str:
 
 
 def diff_specs(folder: Mapping[str, Any], here: Mapping[str, Any]) -> list[str]:
-    """What differs between the specification recorded in a folder and this grid's, one
-    phrase each (empty: the same grid).
+    """What differs between the specification recorded in a folder and this grid's.
+
+    One phrase each (empty: the same grid).
 
     Examples
     --------
@@ -473,8 +476,10 @@ def _duration(seconds: float) -> str:
 
 
 class _Progress:
-    """A tqdm bar on a terminal (counts, rate, ETA); elsewhere a line to ``stream`` every
-    ``every_runs`` runs or ``every_s`` seconds, whichever comes first, and at the end.
+    """A tqdm bar on a terminal (counts, rate, ETA); elsewhere progress lines to ``stream``.
+
+    A line every ``every_runs`` runs or ``every_s`` seconds, whichever comes first, and at
+    the end.
     """
 
     def __init__(
@@ -789,8 +794,9 @@ def _sweep_locked(
 
 
 class _Cluster:
-    """A Dask client on an existing scheduler (reconnected when it comes back), or on a
-    local cluster made for the sweep.
+    """A Dask client on an existing scheduler, or on a local cluster made for the sweep.
+
+    The client on an existing scheduler is reconnected when the scheduler comes back.
     """
 
     def __init__(self, scheduler: str | None, jobs: int, connect_timeout_s: float) -> None:
@@ -925,8 +931,9 @@ def _run_on_dask(
     retried: Callable[[], None],
     note: Callable[[str], None] = lambda text: None,
 ) -> int:
-    """Plan ``todo`` on the cluster, handing each record to ``record`` as it finishes;
-    returns how many runs were lost (no row) after their retries.
+    """Plan ``todo`` on the cluster; returns how many runs were lost (no row) after retries.
+
+    Each record is handed to ``record`` as it finishes.
 
     At most a few tasks per worker are in flight. A task carries the cluster's thread count
     when it is submitted (re-read at most once a second: workers may join or leave), which
@@ -1023,9 +1030,10 @@ _LOCAL = threading.local()
 
 
 def _task(spec: RunSpec, workers: int, warmup: bool, run_timeout: float | None) -> RunRecord:
-    """A Dask task: :func:`~pgpp_geo.experiments.runner.run_task` in the worker's process, or, with
-    a
-    ``run_timeout``, in a child of it that is killed at the limit.
+    """A Dask task: :func:`~pgpp_geo.experiments.runner.run_task`.
+
+    It runs in the worker's process or, with a ``run_timeout``, in a child of it that is
+    killed at the limit.
     """
     try:
         from dask.distributed import get_worker
@@ -1072,8 +1080,9 @@ def _describe(
     scheduler: str | None,
     extra: dict[str, Any],
 ) -> None:
-    """Record the grid's specification and append this call's entry to ``sweep.json``
-    (``extra`` is the entry's other fields; ``described`` is set in it once written).
+    """Record the grid's specification and append this call's entry to ``sweep.json``.
+
+    ``extra`` is the entry's other fields; ``described`` is set in it once written.
     """
     data = _read_sweep_json(out)
     entries = data.get("calls", []) if isinstance(data.get("calls"), list) else []

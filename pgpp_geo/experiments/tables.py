@@ -99,6 +99,7 @@ class PlannerSummary:
 
     @property
     def valid_rate(self) -> float:
+        """Share of the runs whose path passed the exact check; nan without runs."""
         return self.valid_runs / self.runs if self.runs else math.nan
 
     @property
@@ -290,8 +291,10 @@ class BenchmarkResult:
     # --- files ---------------------------------------------------------------------------
 
     def write(self, out_dir: str | Path) -> dict[str, Path]:
-        """Write ``runs.csv``, ``<world>.md`` / ``.csv``, ``table7.*``, ``table8.*`` and
-        ``report.md`` to ``out_dir``; returns them by name (also kept in ``files``).
+        """Write the runs, tables and report to ``out_dir``; returns them by name.
+
+        ``runs.csv``, ``<world>.md`` / ``.csv``, ``table7.*``, ``table8.*`` and ``report.md``;
+        the names are also kept in ``files``.
 
         A world's file stem is its name made safe (:func:`file_stems`).
         """
@@ -435,6 +438,7 @@ def prepare_out_dir(out_dir: str | Path) -> Path:
 
 
 def write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> Path:
+    """Write ``header`` and ``rows`` to ``path`` as CSV, UTF-8; returns ``path``."""
     with path.open("w", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
         writer.writerow(header)
@@ -443,6 +447,7 @@ def write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> Path:
 
 
 def write_text(path: Path, text: str) -> Path:
+    """Write ``text`` to ``path``, UTF-8; returns ``path``."""
     path.write_text(text, encoding="utf-8")
     return path
 
@@ -472,6 +477,11 @@ def _seed_text(seeds: Sequence[int]) -> str:
 
 
 def summarise(world: str, planner: str, runs: list[RunRecord], optimum: float) -> PlannerSummary:
+    """The :class:`PlannerSummary` of ``planner``'s ``runs`` on ``world``.
+
+    ``optimum`` is the world's exact shortest length. The lengths are those of the runs that
+    returned a path; the planner refused the world when every run has status :data:`REFUSED`.
+    """
     lengths = [r.length for r in runs if not math.isnan(r.length)]
     return PlannerSummary(
         world=world,
