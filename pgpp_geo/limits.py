@@ -89,8 +89,10 @@ GAP_RESOLUTION = 1e-9
 
 
 def check_int(name: str, value: object, low: int, high: int = MAX_COUNT) -> int:
-    """``value`` as an int in [``low``, ``high``] (numpy ints too, returned as int); a bool or
-    anything else is a ParameterError."""
+    """``value`` as an int in [``low``, ``high``] (numpy ints too, returned as int).
+
+    A bool or anything else is a ParameterError.
+    """
     if isinstance(value, bool) or not isinstance(value, Integral) or int(value) < low:
         raise ParameterError(f"{name}: must be an int >= {low}, got {shown(repr(value))}")
     if int(value) > high:
@@ -99,9 +101,11 @@ def check_int(name: str, value: object, low: int, high: int = MAX_COUNT) -> int:
 
 
 def to_float(value: object) -> float:
-    """``float(value)``, but an int beyond the float range becomes +-inf instead of raising
-    OverflowError (``float(10**400)``), so the caller's finiteness check refuses it with its
-    own message. Anything ``float`` cannot take still raises TypeError or ValueError."""
+    """``float(value)``, but an int beyond the float range becomes +-inf.
+
+    ``float(10**400)`` raises OverflowError; as +-inf, the caller's finiteness check refuses it
+    with its own message. Anything ``float`` cannot take still raises TypeError or ValueError.
+    """
     try:
         return float(value)  # type: ignore[arg-type]
     except OverflowError:
@@ -109,8 +113,10 @@ def to_float(value: object) -> float:
 
 
 def is_finite_number(value: object) -> TypeGuard[float]:
-    """True for a finite real number (numpy's too) that is not a bool; False for an int
-    beyond the float range (``math.isfinite(10**400)`` raises OverflowError)."""
+    """True for a finite real number (numpy's too) that is not a bool.
+
+    False for an int beyond the float range (``math.isfinite(10**400)`` raises OverflowError).
+    """
     # numpy's bool is no Real; Python's bool is an int, so it is refused by name.
     if isinstance(value, bool) or not isinstance(value, Real):
         return False
@@ -143,8 +149,11 @@ def check_nonnegative(name: str, value: object) -> float:
 def check_above(
     name: str, value: object, low: float = 0.0, strict: bool = True, high: float = math.inf
 ) -> float:
-    """``value`` as a finite float above ``low`` (``>`` with ``strict``, else ``>=``) and at
-    most ``high``; a bool or anything else is a ParameterError saying the range."""
+    """``value`` as a finite float above ``low`` and at most ``high``.
+
+    Above is ``>`` with ``strict``, else ``>=``; a bool or anything else is a ParameterError
+    saying the range.
+    """
     if not (
         is_finite_number(value) and (value > low if strict else value >= low) and value <= high
     ):
@@ -157,8 +166,9 @@ def check_above(
 
 
 def at_least(option: str, value: int | None, minimum: int, maximum: int = MAX_COUNT) -> None:
-    """Refuse a command's int option outside [``minimum``, ``maximum``] (argparse takes any
-    int, 10**400 too); None, not given, passes.
+    """Refuse a command's int option outside [``minimum``, ``maximum``]; None passes.
+
+    argparse takes any int, 10**400 too; None is an option not given.
 
     Raises
     ------

@@ -82,8 +82,9 @@ def box_slack(*scales: float) -> float:
 
 
 def in_disk(dx: Real, dy: Real, r2: Real, strict: bool = False) -> Any:
-    """Whether the offsets ``(dx, dy)`` from a circle's centre lie in the disk of squared
-    radius ``r2``: closed, or open with ``strict``.
+    """Whether offsets ``(dx, dy)`` from a circle's centre lie in the disk of squared radius ``r2``.
+
+    The disk is closed, or open with ``strict``.
 
     Floats or arrays of one shape (broadcast), so a scalar query pays no array overhead;
     returns a bool or a bool array of that shape. ``r2`` is the caller's ``(r + pad) ** 2``.
@@ -93,8 +94,9 @@ def in_disk(dx: Real, dy: Real, r2: Real, strict: bool = False) -> Any:
 
 
 def in_box(lx: Real, ly: Real, hx: Real, hy: Real, strict: bool = False) -> Any:
-    """Whether rectangle-local coordinates ``(lx, ly)`` lie in the box of half extents
-    ``(hx, hy)`` (already grown by any pad): closed, or open with ``strict``.
+    """Whether rectangle-local coordinates ``(lx, ly)`` lie in the box of half extents ``(hx, hy)``.
+
+    The half extents are already grown by any pad; the box is closed, or open with ``strict``.
 
     Floats or arrays (broadcast), as :func:`in_disk`.
     """
@@ -133,15 +135,14 @@ def pair_local(rel: np.ndarray, axes: np.ndarray) -> np.ndarray:
 
 
 def circle_entry_at(fx: float, fy: float, dx: float, dy: float, r: float) -> float:
-    """Smallest t in [0, 1] with ``(fx, fy) + t (dx, dy)`` in the closed disk of radius ``r``
-    about the origin, or -1.0 when the segment misses it.
+    """Smallest t in [0, 1] with ``(fx, fy) + t (dx, dy)`` in a closed disk, or -1.0 if none.
 
-    ``(fx, fy)``: the segment's start less the circle's centre; ``r``: the radius grown by
-    any pad. Decided by the distance from the centre to the segment's closest point, which
-    rounds to about 1e-16 of the segment's distance from the centre whatever the radius (the
-    roots of the quadratic would lose ``|a - centre|^2 / r`` to cancellation, far too much
-    for a small circle, and overflow at coordinates near 1e77); only squares of lengths are
-    formed.
+    The disk has radius ``r`` about the origin: ``(fx, fy)`` is the segment's start less the
+    circle's centre, ``r`` the radius grown by any pad. Decided by the distance from the
+    centre to the segment's closest point, which rounds to about 1e-16 of the segment's
+    distance from the centre whatever the radius (the roots of the quadratic would lose
+    ``|a - centre|^2 / r`` to cancellation, far too much for a small circle, and overflow at
+    coordinates near 1e77); only squares of lengths are formed.
     """
     if math.hypot(fx, fy) <= r:
         return 0.0
@@ -170,13 +171,12 @@ def rectangle_entry_at(
     hx: float,
     hy: float,
 ) -> float:
-    """Smallest t in [0, 1] with ``(rx, ry) + t (dx, dy)`` in the closed rectangle centred
-    at the origin, or -1.0 when the segment misses it (slabs in its frame).
+    """Smallest t in [0, 1] with ``(rx, ry) + t (dx, dy)`` in a closed rectangle, or -1.0.
 
-    ``(rx, ry)``: the segment's start less the rectangle's centre; ``(ux, uy)``, ``(vx, vy)``:
-    the rectangle's own unit x and y axes; ``hx``, ``hy``: its half extents grown by any pad.
-    A subnormal direction gives t = +-inf in a slab, as it should (floats divide without a
-    warning).
+    The rectangle is centred at the origin (slabs in its frame): ``(rx, ry)`` is the
+    segment's start less its centre, ``(ux, uy)`` and ``(vx, vy)`` its own unit x and y axes,
+    ``hx``, ``hy`` its half extents grown by any pad. A subnormal direction gives t = +-inf
+    in a slab, as it should (floats divide without a warning).
     """
     t0, t1 = 0.0, 1.0
     for k in range(2):
@@ -216,8 +216,9 @@ def rectangle_entry(
     half: tuple[float, float],
     pad: float = 0.0,
 ) -> float | None:
-    """Smallest t in [0, 1] with ``a + t d`` in the closed rectangle grown by ``pad`` on each
-    side, or None.
+    """Smallest t in [0, 1] with ``a + t d`` in the closed rectangle grown by ``pad``, or None.
+
+    The rectangle is grown by ``pad`` on each side; slabs in its frame.
 
     ``a``, ``d`` (2,) float; ``axes`` (2, 2) rows: the rectangle's own x and y; ``half`` its
     half extents: :func:`rectangle_entry_at` for one segment.
