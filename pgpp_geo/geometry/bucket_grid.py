@@ -182,10 +182,12 @@ class BucketChecks:
                 return rectangle_entry(a, d, o.center, o.axes, half) is not None
 
             def segment_free(a: Point, b: Point) -> bool:
-                ax = a[0]
-                ay = a[1]
-                bx = b[0]
-                by = b[1]
+                # Python floats: numpy's scalars (a caller's array rows) are slower, and warn
+                # where a near-zero direction overflows t, which is clamped anyway.
+                ax = float(a[0])
+                ay = float(a[1])
+                bx = float(b[0])
+                by = float(b[1])
                 # The bounds are convex: the segment stays inside iff both ends do.
                 if not (
                     xmin <= ax <= xmax

@@ -47,6 +47,7 @@ __all__ = [
     "circle_entries",
     "circle_entry",
     "circle_entry_at",
+    "circle_meets_at",
     "in_box",
     "in_disk",
     "pair_local",
@@ -134,26 +135,40 @@ def pair_local(rel: np.ndarray, axes: np.ndarray) -> np.ndarray:
 # :func:`pair_local`), never a matrix product, whose rounding differs in a quarter of calls.
 
 
+def circle_meets_at(fx: float, fy: float, dx: float, dy: float, r: float) -> bool:
+    """Whether the closed segment ``(fx, fy) + t (dx, dy)``, t in [0, 1], meets a closed disk.
+
+    The disk has radius ``r`` about the origin: ``(fx, fy)`` is the segment's start less the
+    circle's centre, ``r`` the radius grown by any pad. The verdict of
+    :func:`circle_entry_at` (which calls it), without the entry: the squared distance from
+    the centre to the segment's closest point against ``r * r``, each within a few ulps of
+    the truth; squares of lengths stay finite in the numeric range (docs/worldfile.md).
+    """
+    r2 = r * r
+    if fx * fx + fy * fy <= r2:
+        return True
+    dd = dx * dx + dy * dy
+    if dd == 0.0:
+        return False
+    t = min(1.0, max(0.0, -(fx * dx + fy * dy) / dd))  # the segment's point nearest the centre
+    ex, ey = fx + t * dx, fy + t * dy
+    return ex * ex + ey * ey <= r2
+
+
 def circle_entry_at(fx: float, fy: float, dx: float, dy: float, r: float) -> float:
     """Smallest t in [0, 1] with ``(fx, fy) + t (dx, dy)`` in a closed disk, or -1.0 if none.
 
-    The disk has radius ``r`` about the origin: ``(fx, fy)`` is the segment's start less the
-    circle's centre, ``r`` the radius grown by any pad. Decided by the distance from the
-    centre to the segment's closest point, which rounds to about 1e-16 of the segment's
-    distance from the centre whatever the radius (the roots of the quadratic would lose
-    ``|a - centre|^2 / r`` to cancellation, far too much for a small circle, and overflow at
-    coordinates near 1e77); only squares of lengths are formed.
+    The disk and the verdict are :func:`circle_meets_at`'s. The entry is taken back from the
+    line's point nearest the centre by ``sqrt(r^2 - p^2) / |d|`` (``p`` that point's
+    distance, by ``hypot``), never from the roots of the quadratic, which would lose
+    ``|a - centre|^2 / r`` to cancellation, far too much for a small circle.
     """
-    if math.hypot(fx, fy) <= r:
+    if not circle_meets_at(fx, fy, dx, dy, r):
+        return -1.0
+    if fx * fx + fy * fy <= r * r:
         return 0.0
     dd = dx * dx + dy * dy
-    if dd == 0.0:
-        return -1.0
-    line_t = -(fx * dx + fy * dy) / dd  # the line's point nearest the centre
-    t = min(1.0, max(0.0, line_t))
-    if math.hypot(fx + t * dx, fy + t * dy) > r:
-        return -1.0
-    # The line enters sqrt(r^2 - p^2) / |d| before its nearest point, p its distance.
+    line_t = -(fx * dx + fy * dy) / dd
     p = math.hypot(fx + line_t * dx, fy + line_t * dy)
     back = math.sqrt(max(0.0, (r - p) * (r + p)) / dd)
     return min(1.0, max(0.0, line_t - back))
@@ -192,7 +207,9 @@ def rectangle_entry_at(
         tb = (h - p) / q
         t0 = max(t0, min(ta, tb))
         t1 = min(t1, max(ta, tb))
-    return t0 if t0 <= t1 else -1.0
+        if t0 > t1:
+            return -1.0  # the first slab leaves no t: the second need not be formed
+    return t0
 
 
 def circle_entry(
@@ -242,13 +259,15 @@ def circle_entries(
     fx, fy = a[:, 0] - centers[:, 0], a[:, 1] - centers[:, 1]
     dx, dy = d[:, 0], d[:, 1]
     r = radii + pad
-    start_in = np.hypot(fx, fy) <= r
+    r2 = r * r
+    start_in = fx * fx + fy * fy <= r2
     dd = dx * dx + dy * dy
     moving = dd > 0
     # A point (dd = 0) is decided by its start alone: line_t = 0 keeps the arithmetic finite.
     line_t = -(fx * dx + fy * dy) / np.where(moving, dd, 1.0)
     t = np.clip(line_t, 0.0, 1.0)
-    reaches = moving & (np.hypot(fx + t * dx, fy + t * dy) <= r)
+    ex, ey = fx + t * dx, fy + t * dy
+    reaches = moving & (ex * ex + ey * ey <= r2)
     p = np.hypot(fx + line_t * dx, fy + line_t * dy)
     # A segment of length near 1e-160 makes this quotient overflow, to inf as in the scalar
     # form: the entry is then its start, clipped to 0.

@@ -136,7 +136,7 @@ def _sector(theta: float) -> tuple[int, int, float]:
 
 # The segment-shape tests are geometry.exact's, compiled here: the same kernel as validation's
 # and the optimum's, and the light's numpy reference (light.segments_meet).
-circle_entry_at = _kernel(inline="always")(exact.circle_entry_at)
+circle_meets_at = _kernel(inline="always")(exact.circle_meets_at)
 rectangle_entry_at = _kernel(inline="always")(exact.rectangle_entry_at)
 
 
@@ -266,17 +266,17 @@ def _bud_light(
                 if abs(ex * gy - ey * gx) > reach or along < -reach or along > t * qa + reach:
                     continue
                 if k < n_circles:
-                    entry = circle_entry_at(
+                    hit = circle_meets_at(
                         cx - circles[k, 0], cy - circles[k, 1], dx, dy, circles[k, 2]
                     )
                 else:
                     j = k - n_circles
                     u, h = rect_axes[j], rect_half[j]
-                    entry = rectangle_entry_at(
+                    hit = rectangle_entry_at(
                         cx - rect_center[j, 0], cy - rect_center[j, 1], dx, dy,
                         u[0, 0], u[0, 1], u[1, 0], u[1, 1], h[0], h[1],
-                    )  # fmt: skip
-                if entry >= 0.0:
+                    ) >= 0.0  # fmt: skip
+                if hit:
                     value = value * fparams[F_SHADOW]  # Eq. 8, once per cell
                     break
         if second >= 0:
