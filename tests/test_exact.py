@@ -15,6 +15,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pgpp_geo.geometry.collision import validate_path
 from pgpp_geo.geometry.exact import (
     box_local,
     box_slack,
@@ -29,6 +30,7 @@ from pgpp_geo.geometry.exact import (
     segment_gaps,
 )
 from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.world import World
 
 SCALE = 100.0
 FAR = 1e-9 * SCALE  # a gap or depth below this may round either way
@@ -332,3 +334,30 @@ def test_point_gaps_against_shapely(shapes, x: float, y: float) -> None:
             inside = polygon.contains(point)
             expected = -polygon.exterior.distance(point) if inside else polygon.distance(point)
         assert gap == pytest.approx(expected, abs=FAR), (o, gap, expected)
+
+
+def test_a_segment_ending_on_a_side_meets_the_rectangle() -> None:
+    """An end exactly on a side touches the closed rectangle, whichever end and whatever the
+    start: from the start alone, ``a - centre`` rounds and missed 1 in 16 of these."""
+    rng = np.random.default_rng(3)
+    center, axes, half = (0.6, 1.0), np.eye(2), (0.6, 0.5)  # x in [0, 1.2], y in [0.5, 1.5]
+    for _ in range(4000):
+        b = np.array([0.0, rng.uniform(0.5, 1.5)])  # on the side x = 0, exactly
+        a = np.array([-rng.uniform(1e-3, 5.0), rng.uniform(-5.0, 5.0)])
+        assert rectangle_entry(a, b - a, center, axes, half) is not None, (a, b)
+        t = rectangle_entry(b, a - b, center, axes, half)  # the touching end first
+        assert t == 0.0, (a, b)
+
+
+def test_a_start_rounded_onto_a_side_is_seen_from_the_other_end() -> None:
+    """(eps, 0) -> (0, 1) crosses the strip 0 <= x <= eps/2 of the rectangle's side x = 0
+    from y = 0.5: ``eps - 0.6`` rounds to ``-0.6`` for eps <= 1e-17, and the start then
+    seemed to leave along the side."""
+    rect = Rectangle((0.6, 1.0), (1.2, 1.0), 0.0)
+    half = (rect.size[0] / 2, rect.size[1] / 2)
+    world = World((0, 0, 10, 10), (5, 5), (9, 9), (rect,))
+    for eps in (1e-15, 1e-17, 1e-20, 5e-324):
+        a, b = np.array([eps, 0.0]), np.array([0.0, 1.0])
+        assert rectangle_entry(a, b - a, rect.center, rect.axes, half) == 0.5
+        verdict = validate_path(world, np.array([a, b]))
+        assert not verdict.valid and verdict.hits[0].obstacle_ids == ("0",)

@@ -19,11 +19,15 @@ its pieces, an index and every obstacle at once, before and after a change):
   a ``(1, 2) @ (2, 2)`` product differently from a taller one, so a caller keeps its batch
   shape) or pair by pair from written-out two-term sums (:func:`pair_local`, the same for
   any batch).
-- Segment entry has a scalar form (:func:`circle_entry_at`, :func:`rectangle_entry_at`:
+- Segment entry has a scalar form (:func:`circle_span_at`, :func:`rectangle_span_at`:
   floats, for one segment at a time, about ten times faster there than numpy, and compiled
   by numba into the light kernel) and a pairwise numpy form (:func:`circle_entries`,
   :func:`rectangle_entries`) of the same formulas; they differ only in the last bit, where
-  numpy's ``hypot`` and Python's round differently (about 0.6 % of calls).
+  numpy's ``hypot`` and Python's round differently (about 0.6 % of calls). Validation's
+  :func:`circle_entry` and :func:`rectangle_entry` ask from both ends of a segment (an end on
+  the boundary can round off it); the pairwise forms ask from the start, for the optimum
+  (whose shapes are shrunk by its touch tolerance, so a touch within rounding decides
+  nothing) and the light's reference (the light kernel's verdicts).
 - :func:`segment_gaps` computes every segment against every shape in one go; its products
   take numpy's matrix kernels, whose rounding depends on the shapes of the operands (see
   there).
@@ -46,15 +50,15 @@ __all__ = [
     "box_slack",
     "circle_entries",
     "circle_entry",
-    "circle_entry_at",
     "circle_meets_at",
+    "circle_span_at",
     "in_box",
     "in_disk",
     "pair_local",
     "point_gaps",
     "rectangle_entries",
     "rectangle_entry",
-    "rectangle_entry_at",
+    "rectangle_span_at",
     "segment_gaps",
 ]
 
@@ -128,11 +132,11 @@ def pair_local(rel: np.ndarray, axes: np.ndarray) -> np.ndarray:
 # -- where a segment enters a shape ----------------------------------------------------------
 #
 # The one segment-against-shape kernel, in two forms of the same formulas: scalar (the
-# ``*_entry_at`` functions: plain floats and ``math`` only, so that Python calls them and
-# numba compiles them into the light kernel, :mod:`pgpp_geo.pgpp.kernel`) and pairwise numpy
-# (``*_entries``: validation's batches, the optimum, the light's numpy reference). Local
-# coordinates of a rotated rectangle are written-out two-term sums in both (the same as
-# :func:`pair_local`), never a matrix product, whose rounding differs in a quarter of calls.
+# ``*_at`` functions: plain floats and ``math`` only, so that Python calls them and numba
+# compiles them into the light kernel, :mod:`pgpp_geo.pgpp.kernel`) and pairwise numpy
+# (``*_entries``: the optimum, the light's numpy reference). Local coordinates of a rotated
+# rectangle are written-out two-term sums in both (the same as :func:`pair_local`), never a
+# matrix product, whose rounding differs in a quarter of calls.
 
 
 def circle_meets_at(fx: float, fy: float, dx: float, dy: float, r: float) -> bool:
@@ -140,9 +144,9 @@ def circle_meets_at(fx: float, fy: float, dx: float, dy: float, r: float) -> boo
 
     The disk has radius ``r`` about the origin: ``(fx, fy)`` is the segment's start less the
     circle's centre, ``r`` the radius grown by any pad. The verdict of
-    :func:`circle_entry_at` (which calls it), without the entry: the squared distance from
-    the centre to the segment's closest point against ``r * r``, each within a few ulps of
-    the truth; squares of lengths stay finite in the numeric range (docs/worldfile.md).
+    :func:`circle_span_at` (which calls it): the squared distance from the centre to the
+    segment's closest point against ``r * r``, each within a few ulps of the truth; squares
+    of lengths stay finite in the numeric range (docs/worldfile.md).
     """
     r2 = r * r
     if fx * fx + fy * fy <= r2:
@@ -155,26 +159,28 @@ def circle_meets_at(fx: float, fy: float, dx: float, dy: float, r: float) -> boo
     return ex * ex + ey * ey <= r2
 
 
-def circle_entry_at(fx: float, fy: float, dx: float, dy: float, r: float) -> float:
-    """Smallest t in [0, 1] with ``(fx, fy) + t (dx, dy)`` in a closed disk, or -1.0 if none.
+def circle_span_at(fx: float, fy: float, dx: float, dy: float, r: float) -> tuple[float, float]:
+    """The parameters ``(t0, t1)`` in [0, 1] of the segment's part inside a closed disk.
 
-    The disk and the verdict are :func:`circle_meets_at`'s. The entry is taken back from the
-    line's point nearest the centre by ``sqrt(r^2 - p^2) / |d|`` (``p`` that point's
-    distance, by ``hypot``), never from the roots of the quadratic, which would lose
-    ``|a - centre|^2 / r`` to cancellation, far too much for a small circle.
+    The disk and the verdict are :func:`circle_meets_at`'s; ``t0 > t1`` when it misses. The
+    entry and exit are taken from the line's point nearest the centre, ``sqrt(r^2 - p^2) /
+    |d|`` before and after it (``p`` that point's distance, by ``hypot``), never from the
+    roots of the quadratic, which would lose ``|a - centre|^2 / r`` to cancellation, far too
+    much for a small circle.
     """
     if not circle_meets_at(fx, fy, dx, dy, r):
-        return -1.0
-    if fx * fx + fy * fy <= r * r:
-        return 0.0
+        return 1.0, 0.0
     dd = dx * dx + dy * dy
+    if dd == 0.0:
+        return 0.0, 0.0  # a point in the disk
     line_t = -(fx * dx + fy * dy) / dd
     p = math.hypot(fx + line_t * dx, fy + line_t * dy)
     back = math.sqrt(max(0.0, (r - p) * (r + p)) / dd)
-    return min(1.0, max(0.0, line_t - back))
+    t0 = 0.0 if fx * fx + fy * fy <= r * r else min(1.0, max(0.0, line_t - back))
+    return t0, min(1.0, max(t0, line_t + back))
 
 
-def rectangle_entry_at(
+def rectangle_span_at(
     rx: float,
     ry: float,
     dx: float,
@@ -185,13 +191,14 @@ def rectangle_entry_at(
     vy: float,
     hx: float,
     hy: float,
-) -> float:
-    """Smallest t in [0, 1] with ``(rx, ry) + t (dx, dy)`` in a closed rectangle, or -1.0.
+) -> tuple[float, float]:
+    """The parameters ``(t0, t1)`` in [0, 1] of ``(rx, ry) + t (dx, dy)`` in a closed rectangle.
 
-    The rectangle is centred at the origin (slabs in its frame): ``(rx, ry)`` is the
-    segment's start less its centre, ``(ux, uy)`` and ``(vx, vy)`` its own unit x and y axes,
-    ``hx``, ``hy`` its half extents grown by any pad. A subnormal direction gives t = +-inf
-    in a slab, as it should (floats divide without a warning).
+    ``t0 > t1`` when the segment misses it. The rectangle is centred at the origin (slabs in
+    its frame): ``(rx, ry)`` is the segment's start less its centre, ``(ux, uy)`` and
+    ``(vx, vy)`` its own unit x and y axes, ``hx``, ``hy`` its half extents grown by any pad.
+    A subnormal direction gives t = +-inf in a slab, as it should (floats divide without a
+    warning).
     """
     t0, t1 = 0.0, 1.0
     for k in range(2):
@@ -201,15 +208,22 @@ def rectangle_entry_at(
             p, q, h = vx * rx + vy * ry, vx * dx + vy * dy, hy
         if q == 0.0:
             if abs(p) > h:
-                return -1.0
+                return 1.0, 0.0
             continue
         ta = (-h - p) / q
         tb = (h - p) / q
         t0 = max(t0, min(ta, tb))
         t1 = min(t1, max(ta, tb))
         if t0 > t1:
-            return -1.0  # the first slab leaves no t: the second need not be formed
-    return t0
+            return t0, t1  # the first slab leaves no t: the second need not be formed
+    return t0, t1
+
+
+# Validation asks about a segment from both of its ends: ``a - centre`` rounds, and can move
+# an end that lies on the boundary just off it (a start ``(1e-17, 0)`` against a side at
+# x = 0 becomes exactly ``-half``, and the segment then seems to leave along it); from the
+# other end, whose offset rounds afresh, the touch is seen. A segment met from either end
+# meets the shape, its entry the first end's, else ``1 - `` the other's exit.
 
 
 def circle_entry(
@@ -217,12 +231,15 @@ def circle_entry(
 ) -> float | None:
     """Smallest t in [0, 1] with ``a + t d`` in the closed disk grown by ``pad``, or None.
 
-    ``a``, ``d`` (2,) float: :func:`circle_entry_at` for one segment.
+    ``a``, ``d`` (2,) float: :func:`circle_span_at` from ``a``, and from ``a + d`` back.
     """
-    t = circle_entry_at(
-        float(a[0]) - center[0], float(a[1]) - center[1], float(d[0]), float(d[1]), radius + pad
-    )
-    return None if t < 0.0 else t
+    ax, ay, dx, dy = float(a[0]), float(a[1]), float(d[0]), float(d[1])
+    r = radius + pad
+    t0, t1 = circle_span_at(ax - center[0], ay - center[1], dx, dy, r)
+    if t0 <= t1:
+        return t0
+    s0, s1 = circle_span_at(ax + dx - center[0], ay + dy - center[1], -dx, -dy, r)
+    return 1.0 - s1 if s0 <= s1 else None
 
 
 def rectangle_entry(
@@ -235,17 +252,18 @@ def rectangle_entry(
 ) -> float | None:
     """Smallest t in [0, 1] with ``a + t d`` in the closed rectangle grown by ``pad``, or None.
 
-    The rectangle is grown by ``pad`` on each side; slabs in its frame.
-
     ``a``, ``d`` (2,) float; ``axes`` (2, 2) rows: the rectangle's own x and y; ``half`` its
-    half extents: :func:`rectangle_entry_at` for one segment.
+    half extents: :func:`rectangle_span_at` from ``a``, and from ``a + d`` back.
     """
     (ux, uy), (vx, vy) = axes.tolist()
-    t = rectangle_entry_at(
-        float(a[0]) - float(center[0]), float(a[1]) - float(center[1]), float(d[0]),
-        float(d[1]), ux, uy, vx, vy, half[0] + pad, half[1] + pad,
-    )  # fmt: skip
-    return None if t < 0.0 else t
+    ax, ay, dx, dy = float(a[0]), float(a[1]), float(d[0]), float(d[1])
+    cx, cy = float(center[0]), float(center[1])
+    hx, hy = half[0] + pad, half[1] + pad
+    t0, t1 = rectangle_span_at(ax - cx, ay - cy, dx, dy, ux, uy, vx, vy, hx, hy)
+    if t0 <= t1:
+        return t0
+    s0, s1 = rectangle_span_at(ax + dx - cx, ay + dy - cy, -dx, -dy, ux, uy, vx, vy, hx, hy)
+    return 1.0 - s1 if s0 <= s1 else None
 
 
 def circle_entries(

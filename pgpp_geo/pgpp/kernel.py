@@ -137,7 +137,7 @@ def _sector(theta: float) -> tuple[int, int, float]:
 # The segment-shape tests are geometry.exact's, compiled here: the same kernel as validation's
 # and the optimum's, and the light's numpy reference (light.segments_meet).
 circle_meets_at = _kernel(inline="always")(exact.circle_meets_at)
-rectangle_entry_at = _kernel(inline="always")(exact.rectangle_entry_at)
+rectangle_span_at = _kernel(inline="always")(exact.rectangle_span_at)
 
 
 @_kernel()
@@ -272,10 +272,11 @@ def _bud_light(
                 else:
                     j = k - n_circles
                     u, h = rect_axes[j], rect_half[j]
-                    hit = rectangle_entry_at(
+                    t0, t1 = rectangle_span_at(
                         cx - rect_center[j, 0], cy - rect_center[j, 1], dx, dy,
                         u[0, 0], u[0, 1], u[1, 0], u[1, 1], h[0], h[1],
-                    ) >= 0.0  # fmt: skip
+                    )  # fmt: skip
+                    hit = t0 <= t1
                 if hit:
                     value = value * fparams[F_SHADOW]  # Eq. 8, once per cell
                     break
