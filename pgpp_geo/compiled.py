@@ -31,7 +31,7 @@ import importlib.util
 import os
 import sys
 from pathlib import Path
-from types import ModuleType
+from types import FunctionType, ModuleType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -99,6 +99,14 @@ class Kernels:
                 namespace.update(make())
             jitted = {}
             for name, (func, options) in self.sources.items():
+                if func.__module__ != self.module:
+                    # Another module's function (geometry.exact's kernels): numba reads the
+                    # globals of a function's own module, where the kernels it calls are
+                    # plain Python; with this module's, they are the dispatchers bound here.
+                    func = FunctionType(
+                        func.__code__, namespace, func.__name__, func.__defaults__,
+                        func.__closure__,
+                    )  # fmt: skip
                 jitted[name] = njit(cache=True, **options)(func)
                 if isinstance(namespace.get(name), Pending):
                     namespace[name] = jitted[name]

@@ -48,7 +48,7 @@ import numpy as np
 
 from pgpp_geo.geometry import bucket_kernel
 from pgpp_geo.geometry.bucket_kernel import FREE, IN_DOUBT
-from pgpp_geo.geometry.exact import box_slack, circle_entry, rectangle_entry
+from pgpp_geo.geometry.exact import box_slack, box_span_at, circle_entry, rectangle_entry
 from pgpp_geo.geometry.shapes import Circle, Obstacle
 from pgpp_geo.geometry.world import BoxGrid, World
 
@@ -280,7 +280,7 @@ class BucketChecks:
                             if (
                                 hx > margin
                                 and hy > margin
-                                and _slabs(px, py, qx, qy, hx - margin, hy - margin)
+                                and _meets_box(px, py, qx, qy, hx - margin, hy - margin)
                             ) or exact_hit(ax, ay, dx, dy, o):
                                 return False
                 return True
@@ -346,25 +346,10 @@ def _compiled(
     return point_free, segment_free
 
 
-def _slabs(px: float, py: float, qx: float, qy: float, hx: float, hy: float) -> bool:
-    """Whether ``p + t q``, t in [0, 1], meets the closed box ``|x| <= hx, |y| <= hy``."""
-    t0, t1 = 0.0, 1.0
-    for p, q, h in ((px, qx, hx), (py, qy, hy)):
-        if q == 0.0:
-            if abs(p) > h:
-                return False
-            continue
-        ta = (-h - p) / q
-        tb = (h - p) / q
-        if ta > tb:
-            ta, tb = tb, ta
-        if ta > t0:
-            t0 = ta
-        if tb < t1:
-            t1 = tb
-        if t0 > t1:
-            return False
-    return True
+def _meets_box(px: float, py: float, qx: float, qy: float, hx: float, hy: float) -> bool:
+    """Whether ``p + t q``, t in [0, 1], meets the closed box: :func:`box_span_at`'s verdict."""
+    t0, t1 = box_span_at(px, py, qx, qy, hx, hy)
+    return t0 <= t1
 
 
 def bucket_checks_for(world: World) -> BucketChecks:

@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from pgpp_geo import compiled
+from pgpp_geo.geometry import exact
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
@@ -46,7 +47,7 @@ __all__ = ["BLOCKED", "FREE", "IN_DOUBT", "compiled_checks", "load_checks", "pac
 BLOCKED, FREE, IN_DOUBT = 0, 1, 2
 _HEAD = 6  # the buffer's header: nx, ny, circles, rectangles, ints (with it), floats
 
-_KERNELS = compiled.Kernels(__name__, "bucket")
+_KERNELS = compiled.Kernels(__name__, "bucket", depends=("pgpp_geo.geometry.exact",))
 _kernel = _KERNELS.kernel
 
 
@@ -140,36 +141,15 @@ def _point(x, y, f, i, circ, rect, cst, cit, rst, rit):
     return FREE
 
 
+# The box slabs are geometry.exact's, compiled here (bucket_grid's filter uses them too).
+box_span_at = _kernel(inline="always")(exact.box_span_at)
+
+
 @_kernel(inline="always")
 def _slabs(px, py, qx, qy, hx, hy):
-    """bucket_grid._slabs: whether p + t q, t in [0, 1], meets |x| <= hx, |y| <= hy."""
-    t0 = 0.0
-    t1 = 1.0
-    if qx == 0.0:
-        if abs(px) > hx:
-            return False
-    else:
-        ta = (-hx - px) / qx
-        tb = (hx - px) / qx
-        if ta > tb:
-            ta, tb = tb, ta
-        t0 = max(t0, ta)
-        t1 = min(t1, tb)
-        if t0 > t1:
-            return False
-    if qy == 0.0:
-        if abs(py) > hy:
-            return False
-    else:
-        ta = (-hy - py) / qy
-        tb = (hy - py) / qy
-        if ta > tb:
-            ta, tb = tb, ta
-        t0 = max(t0, ta)
-        t1 = min(t1, tb)
-        if t0 > t1:
-            return False
-    return True
+    """Whether ``p + t q``, t in [0, 1], meets the closed box: :func:`box_span_at`'s verdict."""
+    t0, t1 = box_span_at(px, py, qx, qy, hx, hy)
+    return t0 <= t1
 
 
 @_kernel()

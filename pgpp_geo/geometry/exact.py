@@ -48,6 +48,7 @@ __all__ = [
     "TOUCH_FRACTION",
     "box_local",
     "box_slack",
+    "box_span_at",
     "circle_entries",
     "circle_entry",
     "circle_meets_at",
@@ -180,6 +181,32 @@ def circle_span_at(fx: float, fy: float, dx: float, dy: float, r: float) -> tupl
     return t0, min(1.0, max(t0, line_t + back))
 
 
+def box_span_at(
+    px: float, py: float, qx: float, qy: float, hx: float, hy: float
+) -> tuple[float, float]:
+    """The parameters ``(t0, t1)`` in [0, 1] of ``p + t q`` in the box ``|x| <= hx, |y| <= hy``.
+
+    In the box's own frame (slabs); ``t0 > t1`` when the segment misses it. A subnormal
+    direction gives t = +-inf in a slab, as it should (floats divide without a warning).
+    The rectangles' test (:func:`rectangle_span_at`) and the float filters of the bucket
+    checks and of PGPP's step 6 (on boxes grown and shrunk by their margins) are this one.
+    """
+    t0, t1 = 0.0, 1.0
+    for k in range(2):
+        p, q, h = (px, qx, hx) if k == 0 else (py, qy, hy)
+        if q == 0.0:
+            if abs(p) > h:
+                return 1.0, 0.0
+            continue
+        ta = (-h - p) / q
+        tb = (h - p) / q
+        t0 = max(t0, min(ta, tb))
+        t1 = min(t1, max(ta, tb))
+        if t0 > t1:
+            return t0, t1  # the first slab leaves no t: the second need not be tried
+    return t0, t1
+
+
 def rectangle_span_at(
     rx: float,
     ry: float,
@@ -194,29 +221,14 @@ def rectangle_span_at(
 ) -> tuple[float, float]:
     """The parameters ``(t0, t1)`` in [0, 1] of ``(rx, ry) + t (dx, dy)`` in a closed rectangle.
 
-    ``t0 > t1`` when the segment misses it. The rectangle is centred at the origin (slabs in
-    its frame): ``(rx, ry)`` is the segment's start less its centre, ``(ux, uy)`` and
-    ``(vx, vy)`` its own unit x and y axes, ``hx``, ``hy`` its half extents grown by any pad.
-    A subnormal direction gives t = +-inf in a slab, as it should (floats divide without a
-    warning).
+    ``t0 > t1`` when the segment misses it. The rectangle is centred at the origin:
+    ``(rx, ry)`` is the segment's start less its centre, ``(ux, uy)`` and ``(vx, vy)`` its
+    own unit x and y axes, ``hx``, ``hy`` its half extents grown by any pad; the segment is
+    taken into its frame by written-out sums, then :func:`box_span_at`.
     """
-    t0, t1 = 0.0, 1.0
-    for k in range(2):
-        if k == 0:
-            p, q, h = ux * rx + uy * ry, ux * dx + uy * dy, hx
-        else:
-            p, q, h = vx * rx + vy * ry, vx * dx + vy * dy, hy
-        if q == 0.0:
-            if abs(p) > h:
-                return 1.0, 0.0
-            continue
-        ta = (-h - p) / q
-        tb = (h - p) / q
-        t0 = max(t0, min(ta, tb))
-        t1 = min(t1, max(ta, tb))
-        if t0 > t1:
-            return t0, t1  # the first slab leaves no t: the second need not be formed
-    return t0, t1
+    px, py = ux * rx + uy * ry, vx * rx + vy * ry
+    qx, qy = ux * dx + uy * dy, vx * dx + vy * dy
+    return box_span_at(px, py, qx, qy, hx, hy)
 
 
 # Validation asks about a segment from both of its ends: ``a - centre`` rounds, and can move

@@ -138,6 +138,7 @@ def _sector(theta: float) -> tuple[int, int, float]:
 # and the optimum's, and the light's numpy reference (light.segments_meet).
 circle_meets_at = _kernel(inline="always")(exact.circle_meets_at)
 rectangle_span_at = _kernel(inline="always")(exact.rectangle_span_at)
+box_span_at = _kernel(inline="always")(exact.box_span_at)
 
 
 @_kernel()
@@ -511,23 +512,9 @@ def _room(state, fparams, iparams, scratch, need, n_live):
 
 @_kernel(inline="always")
 def _slabs_hit(px, py, qx, qy, hx, hy) -> bool:
-    """Whether ``p + t q``, t in [0, 1], meets the closed box ``|x| <= hx, |y| <= hy``."""
-    t0, t1 = 0.0, 1.0
-    for k in range(2):
-        p, q, h = (px, qx, hx) if k == 0 else (py, qy, hy)
-        if q == 0.0:
-            if abs(p) > h:
-                return False
-            continue
-        ta = (-h - p) / q
-        tb = (h - p) / q
-        if ta > tb:
-            ta, tb = tb, ta
-        t0 = max(t0, ta)
-        t1 = min(t1, tb)
-        if t0 > t1:
-            return False
-    return True
+    """Whether ``p + t q``, t in [0, 1], meets the closed box: exact.box_span_at's verdict."""
+    t0, t1 = box_span_at(px, py, qx, qy, hx, hy)
+    return t0 <= t1
 
 
 @_kernel()
