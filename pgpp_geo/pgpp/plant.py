@@ -169,6 +169,11 @@ class Plant:
         return self._bud_parent[: self.n_buds]
 
     @property
+    def bud_origin(self) -> np.ndarray:
+        """Row of the cell each bud germinated on, (b,) int64."""
+        return self._bud_origin[: self.n_buds]
+
+    @property
     def bud_last(self) -> np.ndarray:
         """Each bud's last-iteration growth vector in cells (G_Last, Eq. 12), (b, 2) float."""
         return self._bud_last[: self.n_buds]

@@ -398,14 +398,7 @@ def planner_spec(name: str) -> PlannerSpec:
 
 
 def get_planner(name: str) -> Planner:
-    """The planner registered as ``name``, built in or installed through an entry point.
-
-    Raises
-    ------
-    ParameterError
-        For an unknown name (the message lists the known ones), or an installed entry
-        point that does not load.
-    """
+    """The plan function of :func:`planner_spec`'s spec for ``name`` (raising as it does)."""
     return planner_spec(name).load()
 
 
