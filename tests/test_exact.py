@@ -361,3 +361,45 @@ def test_a_start_rounded_onto_a_side_is_seen_from_the_other_end() -> None:
         assert rectangle_entry(a, b - a, rect.center, rect.axes, half) == 0.5
         verdict = validate_path(world, np.array([a, b]))
         assert not verdict.valid and verdict.hits[0].obstacle_ids == ("0",)
+
+
+def test_the_scalar_and_pairwise_forms_give_the_same_verdicts_near_the_boundary() -> None:
+    """One kernel in two forms: the pairwise numpy verdicts are the scalar ones, bit for bit,
+    on segments that end within a few ulps of the boundary (where a formula written twice
+    would part)."""
+    from pgpp_geo.geometry.exact import circle_meets_at, rectangle_span_at
+
+    rng = np.random.default_rng(11)
+    n = 4000
+    centers = rng.uniform(-50, 50, (n, 2))
+    radii = rng.uniform(0.5, 20, n)
+    theta = rng.uniform(0, 2 * np.pi, n)
+    # Ends on the circle, nudged by a few ulps in or out; starts anywhere.
+    ends = centers + (radii * (1 + rng.integers(-4, 5, n) * 2.2e-16))[:, None] * np.stack(
+        [np.cos(theta), np.sin(theta)], axis=1
+    )
+    starts = rng.uniform(-80, 80, (n, 2))
+    steps = ends - starts
+    pairwise = ~np.isnan(circle_entries(starts, steps, centers, radii))
+    scalar = [circle_meets_at(*(starts[k] - centers[k]), *steps[k], radii[k]) for k in range(n)]
+    assert pairwise.tolist() == scalar
+    assert 0 < sum(scalar) < n  # both verdicts occur
+    angles = rng.uniform(0, 2 * np.pi, n)
+    axes = np.stack(
+        [
+            np.stack([np.cos(angles), np.sin(angles)], 1),
+            np.stack([-np.sin(angles), np.cos(angles)], 1),
+        ],
+        axis=1,
+    )
+    half = rng.uniform(0.5, 20, (n, 2))
+    corners = centers + (half[:, 0:1] * axes[:, 0] + half[:, 1:2] * axes[:, 1])
+    entries = rectangle_entries(starts, corners - starts, centers, axes, half)
+    spans = [
+        rectangle_span_at(*(starts[k] - centers[k]), *(corners[k] - starts[k]),
+                          *axes[k, 0], *axes[k, 1], *half[k])
+        for k in range(n)
+    ]  # fmt: skip
+    assert [t0 <= t1 for t0, t1 in spans] == (~np.isnan(entries)).tolist()
+    hit = ~np.isnan(entries)
+    assert [t0 for (t0, t1), h in zip(spans, hit, strict=True) if h] == entries[hit].tolist()
