@@ -48,7 +48,7 @@ def shell_lines() -> list[str]:
                 continue
             if command.startswith(".venv/bin/rerun ") and " rrd " not in command:
                 continue  # opens the viewer window
-            if "rerun_view" in command and "--screenshot" not in command:
+            if "recording.viewer" in command and "--screenshot" not in command:
                 continue  # opens the viewer window
             lines.append(command)
     return lines

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import functools
 import io
 import json
 import math
@@ -34,9 +35,9 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-import pgpp_geo.cli.plan as cli_plan
 from pgpp_geo.cli import main
 from pgpp_geo.geometry.collision import CollisionChecker
+from pgpp_geo.planning.registry import PlannerSpec
 
 pytestmark = pytest.mark.slow  # 1,200 commands: `make test` runs them, `make test-fast` not
 
@@ -369,25 +370,26 @@ def counted():
     """Count the command's work: every CollisionChecker it builds, every planner result."""
     work = Work([], [])
     build = CollisionChecker.__init__
-    lookup = cli_plan.get_planner
+    lookup = PlannerSpec.load
 
     def init(self, *args, **kwargs) -> None:
         build(self, *args, **kwargs)
         work.checkers.append(self)
 
-    def get_planner(name: str):
-        planner = lookup(name)
+    def load(spec: PlannerSpec):
+        planner = lookup(spec)
 
+        @functools.wraps(planner)  # its signature: the spec checks options against it
         def planned(*args, **kwargs):
             result = planner(*args, **kwargs)
-            work.plans.append((name, result))
+            work.plans.append((spec.name, result))
             return result
 
         return planned
 
     with (
         mock.patch.object(CollisionChecker, "__init__", init),
-        mock.patch.object(cli_plan, "get_planner", get_planner),
+        mock.patch.object(PlannerSpec, "load", load),
     ):
         yield work
 

@@ -1,4 +1,7 @@
-"""``pgpp world check|show``: validate world files and print a summary of one."""
+"""``pgpp world check|show``: validate world files and print a summary of one.
+
+And the parsers of ``world random`` and ``world import``, whose modules hold them.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +11,7 @@ from pathlib import Path
 
 import shapely
 
+from pgpp_geo.cli.world_import import register_import
 from pgpp_geo.cli.world_random import register_random
 from pgpp_geo.errors import WorldFileError
 from pgpp_geo.geometry.shapes import Circle
@@ -37,6 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             help="accept a start or goal inside an obstacle",
         )
     register_random(sub)  # `world random`: pgpp_geo/cli/world_random.py
+    register_import(sub)  # `world import`: pgpp_geo/cli/world_import.py
 
 
 # What `world check` reads; anything else a shell glob brings along (a README) is skipped.

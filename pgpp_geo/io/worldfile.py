@@ -38,7 +38,7 @@ from typing import Any
 from pgpp_geo.errors import GeometryError, WorldFileError
 from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
 from pgpp_geo.geometry.world import World, obstacle_range_problem
-from pgpp_geo.io.files import NotARegularFile, read_regular_file
+from pgpp_geo.io.files import NotARegularFile, atomic_write_text, read_regular_file
 from pgpp_geo.limits import bounds_problem, world_size
 from pgpp_geo.text import SHOWN_LIMIT, printable
 
@@ -516,6 +516,10 @@ def dumps_world(world: World, fmt: str = "toml") -> str:
 
 
 def save_world(world: World, path: str | Path) -> None:
-    """Write ``world`` to ``path``: JSON for a ``.json`` extension, TOML otherwise (UTF-8)."""
+    """Write ``world`` to ``path``: JSON for a ``.json`` extension, TOML otherwise (UTF-8).
+
+    Atomically (:func:`~pgpp_geo.io.files.atomic_write_text`): an interrupt leaves the old
+    file or the new one, never part of it.
+    """
     p = Path(path)
-    p.write_text(dumps_world(world, _format_of(p)), encoding="utf-8")
+    atomic_write_text(p, dumps_world(world, _format_of(p)))
