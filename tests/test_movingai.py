@@ -142,7 +142,7 @@ def test_scenarios_are_read_with_their_fields() -> None:
         ("0\tt.map\t6\t4\t0\t3\t5\t0\t6\n", "version", "missing"),
         ("version 1\n0\tt.map\t6\t4\t0\t3\t5\t0\n", "problem", "8 fields, expected 9"),
         ("version 1\n0\tt.map\t6\t4\tx\t3\t5\t0\t6\n", "start column", "must be an int"),
-        ("version 1\n0\tt.map\t6\t4\t0\t3\t5\t0\t-1\n", "optimal", "finite number >= 0"),
+        ("version 1\n0\tt.map\t6\t4\t0\t3\t5\t0\t-1\n", "optimal length", "finite number >= 0"),
     ],
 )
 def test_a_bad_scenario_file_is_an_error_naming_the_field(text: str, key: str, says: str) -> None:

@@ -302,7 +302,7 @@ def parse_scenarios(text: str, source: str = "<scen>") -> list[Scenario]:
         raise WorldFileError(source, "version", "missing: the first line is 'version 1'", 1)
     problems = []
     names = ("bucket", "map", "width", "height", "start column", "start row", "goal column",
-             "goal row", "optimal")  # fmt: skip
+             "goal row", "optimal length")  # fmt: skip
     for k, line in enumerate(lines[first + 1 :], start=first + 2):
         if not line.strip():
             continue
@@ -322,7 +322,7 @@ def parse_scenarios(text: str, source: str = "<scen>") -> list[Scenario]:
             optimal = math.nan
         if not (math.isfinite(optimal) and optimal >= 0):
             raise WorldFileError(
-                source, "optimal", f"must be a finite number >= 0, got {shown(fields[8])}", k
+                source, "optimal length", f"must be a finite number >= 0, got {shown(fields[8])}", k
             )
         bucket, width, height, sc, sr, gc, gr = ints
         problems.append(Scenario(bucket, fields[1], width, height, (sc, sr), (gc, gr), optimal))
