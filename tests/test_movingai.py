@@ -231,3 +231,23 @@ def test_any_text_is_a_scenario_file_or_a_precise_error(text: str) -> None:
         assert exc.file == "fuzz.scen" and exc.key and exc.message
         return
     assert all(p.optimal >= 0 for p in problems)
+
+
+def test_world_import_writes_a_world_per_problem_into_a_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "t.map").write_text(MAP)
+    (tmp_path / "t.scen").write_text(SCEN)
+    folder = tmp_path / "worlds"
+    argv = ["world", "import", str(tmp_path / "t.map"), "--out", str(folder)]
+    assert main([*argv, "--scen", str(tmp_path / "t.scen")]) == 0
+    assert "wrote 2 worlds" in capsys.readouterr().out
+    assert sorted(p.name for p in folder.iterdir()) == ["t-0.toml", "t-1.toml"]
+    assert load_world(folder / "t-1.toml").start == (5.5, 0.5)
+    assert main([*argv, "--scen", str(tmp_path / "t.scen"), "--bucket", "1"]) == 0
+    assert main([*argv, "--scen", str(tmp_path / "t.scen"), "--problems", "5-9"]) == 2
+    assert "no problem is selected" in capsys.readouterr().err
+    assert main([*argv, "--start", "0,3", "--goal", "5,0"]) == 2
+    assert "a folder takes a world per --scen problem" in capsys.readouterr().err
+    # The folder is a sweep's worlds.
+    assert main(["world", "check", *map(str, sorted(folder.iterdir()))]) == 0

@@ -10,11 +10,11 @@ import argparse
 from pathlib import Path
 
 from pgpp_geo.errors import ParameterError, WorldFileError
-from pgpp_geo.io.movingai import map_world, read_map, read_scenarios
+from pgpp_geo.io.movingai import MapGrid, map_world, read_map, read_scenarios
 from pgpp_geo.io.worldfile import save_world
 from pgpp_geo.text import printable
 
-__all__ = ["parse_cell", "register_import"]
+__all__ = ["parse_cell", "parse_range", "register_import"]
 
 
 def register_import(sub: argparse._SubParsersAction) -> None:
@@ -32,13 +32,27 @@ def register_import(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("file", type=Path, metavar="MAP", help="a MovingAI .map file")
     p.add_argument(
-        "--out", type=Path, required=True, metavar="FILE", help="the world file (.toml or .json)"
+        "--out",
+        type=Path,
+        required=True,
+        metavar="PATH",
+        help="the world file (.toml or .json); with --scen, a folder for a world per problem",
     )
     p.add_argument("--start", type=parse_cell, metavar="COL,ROW", help="the start cell")
     p.add_argument("--goal", type=parse_cell, metavar="COL,ROW", help="the goal cell")
     p.add_argument("--scen", type=Path, metavar="FILE", help="a .scen file of the map")
     p.add_argument(
         "--problem", type=int, default=0, metavar="N", help="the .scen problem (default 0)"
+    )
+    p.add_argument(
+        "--problems",
+        type=parse_range,
+        default=None,
+        metavar="A-B",
+        help="into a folder --out: problems A..B of --scen (default all)",
+    )
+    p.add_argument(
+        "--bucket", type=int, default=None, metavar="B", help="into a folder: only bucket B"
     )
     p.add_argument("--name", metavar="NAME", help="the world's name (default: the map's)")
     p.set_defaults(func=_import)
@@ -60,11 +74,27 @@ def parse_cell(text: str) -> tuple[int, int]:
     return column, row
 
 
+def parse_range(text: str) -> tuple[int, int]:
+    """``"3-9"`` -> ``(3, 9)``, ``"4"`` -> ``(4, 4)``: ints >= 0, the first <= the last."""
+    first, _, last = text.partition("-")
+    try:
+        a, b = int(first), int(last or first)
+        if a < 0 or b < a:
+            raise ValueError
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected A-B (ints, 0 <= A <= B) or one int, got {text!r}"
+        ) from None
+    return a, b
+
+
 def _import(args: argparse.Namespace) -> int:
     out: Path = args.out
-    if out.suffix.lower() not in (".toml", ".json"):
-        raise ParameterError(f"--out: a .toml or .json file, got {printable(str(out))}")
     grid = read_map(args.file)
+    if out.suffix.lower() not in (".toml", ".json"):
+        return _import_all(args, grid, out)
+    if args.problems is not None or args.bucket is not None:
+        raise ParameterError("--problems/--bucket: for a folder --out (a world per problem)")
     if args.scen is not None:
         if args.start is not None or args.goal is not None:
             raise ParameterError("--scen gives the start and goal: drop --start and --goal")
@@ -92,5 +122,42 @@ def _import(args: argparse.Namespace) -> int:
     print(
         f"wrote {printable(str(out))}: {grid.width} x {grid.height} map, {blocked} blocked "
         f"cells as {len(world.obstacles)} rectangles, start {world.start}, goal {world.goal}"
+    )
+    return 0
+
+
+def _import_all(args: argparse.Namespace, grid: MapGrid, folder: Path) -> int:
+    """Every selected problem of ``--scen`` as ``folder/<map>-<index>.toml``."""
+    if args.scen is None:
+        raise ParameterError(
+            f"--out {printable(str(folder))}: a folder takes a world per --scen problem; "
+            "give --scen, or a .toml or .json file"
+        )
+    if args.start is not None or args.goal is not None:
+        raise ParameterError("--scen gives the start and goal: drop --start and --goal")
+    problems = list(enumerate(read_scenarios(args.scen)))
+    if args.problems is not None:
+        first, last = args.problems
+        problems = [(k, p) for k, p in problems if first <= k <= last]
+    if args.bucket is not None:
+        problems = [(k, p) for k, p in problems if p.bucket == args.bucket]
+    if not problems:
+        raise ParameterError(f"{printable(str(args.scen))}: no problem is selected")
+    for k, p in problems:
+        if (p.width, p.height) != (grid.width, grid.height):
+            raise WorldFileError(
+                str(args.scen), "problem",
+                f"{k} is for a {p.width} x {p.height} map ({printable(p.map)}), "
+                f"{args.file} is {grid.width} x {grid.height}",
+            )  # fmt: skip
+    folder.mkdir(parents=True, exist_ok=True)
+    name = args.name or grid.name
+    for k, p in problems:
+        save_world(
+            map_world(grid, p.start, p.goal, name=f"{name}-{k}"), folder / f"{name}-{k}.toml"
+        )
+    print(
+        f"wrote {len(problems)} worlds to {printable(str(folder))}/ ({name}-<problem>.toml): "
+        f"{grid.width} x {grid.height} map, {int(grid.blocked.sum())} blocked cells"
     )
     return 0
