@@ -29,6 +29,7 @@ import numpy as np
 import shapely
 
 from pgpp_geo.errors import ParameterError
+from pgpp_geo.geometry import raster_kernel
 from pgpp_geo.geometry.shapes import Circle, Rectangle
 from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import to_float
@@ -172,6 +173,8 @@ class Raster:
         self._half = size / 2 if mode == "conservative" else 0.0
         self._tiles_shape = (-(-nx // self.tile_size), -(-ny // self.tile_size))
         self._tiles_computed = 0
+        # Cells rasterised by the numpy path (none once raster_kernel's module is loaded).
+        self.numpy_cells = 0
         self._prepare_obstacles()
         padded = self._tiles_shape[0] * self._tiles_shape[1] * self.tile_size**2
         if padded <= dense_limit:
@@ -428,6 +431,15 @@ class Raster:
         s, h = self.cell_size, self._half
         ox, oy = self._origin
         out = np.zeros((ni, nj), dtype=bool)
+        fill = raster_kernel.compiled_filler()
+        if fill is not None:
+            fill(
+                out, i0, j0, np.array([ox, oy, s, h], dtype=np.float64), self._circ_center,
+                self._circ_r2, self._circ_bounds, self._rect_bounds, self._rect_start,
+                self._rect_edge, self._rect_reach,
+            )  # fmt: skip
+            return out
+        self.numpy_cells += ni * nj
         for is_circle, bounds in ((True, self._circ_bounds), (False, self._rect_bounds)):
             lo_i, hi_i = self._cell_span(bounds[:, 0], bounds[:, 2], ox, i0, ni)
             lo_j, hi_j = self._cell_span(bounds[:, 1], bounds[:, 3], oy, j0, nj)
@@ -477,6 +489,10 @@ class Raster:
     def _compute_tile(self, ti: int, tj: int) -> np.ndarray:
         """Rasterise tile ``(ti, tj)``: (t, t) bool (cells past the grid edge are never read)."""
         t, s, h = self.tile_size, self.cell_size, self._half
+        if raster_kernel.compiled_filler() is not None:
+            self._tiles_computed += 1
+            return self._compute_block(ti * t, tj * t, t, t)  # the same bits, compiled
+        self.numpy_cells += t * t
         i = ti * t + np.arange(t)
         j = tj * t + np.arange(t)
         xs = self._origin[0] + i * s

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry import bucket_kernel
+from pgpp_geo.geometry import bucket_kernel, raster_kernel
 from pgpp_geo.geometry.bucket_grid import bucket_checks_for
 from pgpp_geo.geometry.raster import auto_cell_size, check_grid_size, raster_for
 from pgpp_geo.geometry.world import World
@@ -136,6 +136,7 @@ def load_kernels() -> None:
     swallowed, and the run went on as if nothing had happened.
     """
     bucket_kernel.load_checks()
+    raster_kernel.load_filler()
     with kernel.building_ahead():
         plan_pgpp(World((0.0, 0.0, 4.0, 4.0), (0.5, 0.5), (3.5, 3.5)), seed=0, max_iterations=2)
 

@@ -318,6 +318,8 @@ class PlannerSpec:
 _OMPL = "pgpp_geo.baselines.ompl_peers"
 # The compiled bucket checks the OMPL peers call (PGPP's kernels load them too).
 _CHECKS = "pgpp_geo.geometry.bucket_kernel:load_checks"
+# The compiled raster tiles A* reads its grid from (PGPP's kernels load them too).
+_RASTER = "pgpp_geo.geometry.raster_kernel:load_filler"
 
 # The built-in planners, in the order the command lists them.
 SPECS: dict[str, PlannerSpec] = {
@@ -339,9 +341,9 @@ SPECS: dict[str, PlannerSpec] = {
         PlannerSpec("de", "pgpp_geo.baselines.de:plan_de", bench=True,
                     colour="tab:blue", line=":"),
         PlannerSpec("astar", "pgpp_geo.baselines.astar:plan_astar", deterministic=True,
-                    bench=True, colour="tab:green", line="-."),
+                    preload=_RASTER, bench=True, colour="tab:green", line="-."),
         PlannerSpec("astar8", "pgpp_geo.baselines.astar:plan_astar8", deterministic=True,
-                    bench=True, colour="tab:olive", line="-."),
+                    preload=_RASTER, bench=True, colour="tab:olive", line="-."),
         PlannerSpec("optimal", "pgpp_geo.baselines.optimum:plan_optimal", deterministic=True,
                     bench=True, colour="tab:purple"),
         # OMPL peers: registered always; without the `ompl` package they say so.
