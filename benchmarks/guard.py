@@ -232,7 +232,9 @@ def run_raster_check(check: Check, world: World, repeats: int = REPEATS) -> dict
     return {
         "status": "dense",
         "valid": True,
-        "counts": {"tiles": raster.tiles_computed},
+        # Cells rasterised by numpy rather than the compiled tiles (raster_kernel): all of
+        # them when its module is not loaded, which costs 5-7x.
+        "counts": {"tiles": raster.tiles_computed, "raster_numpy_cells": raster.numpy_cells},
         "time_ratio": min(times) / min(cal_times),
     }
 
