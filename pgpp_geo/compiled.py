@@ -69,6 +69,9 @@ class Kernels:
         # (numba's intrinsics, which cannot be made before numba is imported).
         self.on_jit: list[Callable[[], dict[str, Any]]] = []
         self._jitted: dict[str, Any] | None = None
+        # Modules found by prebuilt(), by label; None: not found (looked for again inside
+        # building_ahead).
+        self._prebuilt: dict[str, ModuleType | None] = {}
 
     def kernel(
         self, *, prebuilt: bool = False, **options: Any
@@ -143,6 +146,21 @@ class Kernels:
             spec.loader.exec_module(module)
         except ImportError:
             return None  # not a module of this Python (a torn copy): the fallback then
+        return module
+
+    def prebuilt(self, label: str, exports: dict[str, tuple]) -> ModuleType | None:
+        """The prebuilt module of the kernels ``exports``, loaded once; None without one.
+
+        ``exports``: name -> arguments of the types to build for. For a caller with its
+        own fallback that never starts numba (the bucket checks, the raster): the module is
+        built first inside :func:`building_ahead` if it can be, and looked for again there
+        when it was not found before.
+        """
+        if label in self._prebuilt and (self._prebuilt[label] is not None or not _building):
+            return self._prebuilt[label]
+        key = tuple((name, type_key(args)) for name, args in exports.items())
+        module = self.load(label, exports, key if None not in dict(key).values() else None)
+        self._prebuilt[label] = module
         return module
 
     def digest(self, key: Any) -> str:

@@ -179,7 +179,7 @@ def test_without_the_module_the_checks_are_plain_python(monkeypatch: pytest.Monk
 
 def test_numba_disabled_loads_no_module(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("NUMBA_DISABLE_JIT", "1")
-    monkeypatch.setattr(bucket_kernel, "_LOADED", [])
+    monkeypatch.setattr(bucket_kernel._KERNELS, "_prebuilt", {})  # nothing loaded yet
     with compiled.building_ahead():
         assert bucket_kernel.compiled_checks() is None
     assert not BucketChecks(_mixed()).compiled

@@ -276,9 +276,8 @@ def pack(
     return buf
 
 
-# The module's functions once loaded (point_check, segment_check); None: not found (looked
-# for again inside building_ahead); empty: not looked for yet.
-_LOADED: list[tuple[Callable[..., int], Callable[..., int]] | None] = []
+# The types the checks are built for: a point or segment's floats, the buffer's address.
+_EXPORTS = {"point_check": (0.0, 0.0, 0), "segment_check": (0.0, 0.0, 0.0, 0.0, 0)}
 
 
 def compiled_checks() -> tuple[Callable[..., int], Callable[..., int]] | None:
@@ -286,16 +285,8 @@ def compiled_checks() -> tuple[Callable[..., int], Callable[..., int]] | None:
 
     The module is built first inside :func:`~pgpp_geo.compiled.building_ahead` if it can be.
     """
-    if _LOADED and (_LOADED[0] is not None or not compiled._building):
-        return _LOADED[0]
-    exports = {"point_check": (0.0, 0.0, 0), "segment_check": (0.0, 0.0, 0.0, 0.0, 0)}
-    key = tuple((name, compiled.type_key(args)) for name, args in exports.items())
-    module = _KERNELS.load("checks", exports, key if None not in dict(key).values() else None)
-    found = None
-    if module is not None:
-        found = (module.point_check, module.segment_check)
-    _LOADED[:] = [found]
-    return found
+    module = _KERNELS.prebuilt("checks", _EXPORTS)
+    return None if module is None else (module.point_check, module.segment_check)
 
 
 def load_checks() -> bool:

@@ -96,22 +96,14 @@ _EXPORTS = {
     )
 }  # fmt: skip
 
-# The module's fill_block once loaded; None: not found (looked for again inside
-# building_ahead); empty: not looked for yet.
-_LOADED: list[Callable[..., int] | None] = []
-
 
 def compiled_filler() -> Callable[..., Any] | None:
     """``fill_block`` from the module built ahead of time, None without one.
 
     The module is built first inside :func:`~pgpp_geo.compiled.building_ahead` if it can be.
     """
-    if _LOADED and (_LOADED[0] is not None or not compiled._building):
-        return _LOADED[0]
-    key = tuple((name, compiled.type_key(args)) for name, args in _EXPORTS.items())
-    module = _KERNELS.load("tiles", _EXPORTS, key if None not in dict(key).values() else None)
-    _LOADED[:] = [None if module is None else module.fill_block]
-    return _LOADED[0]
+    module = _KERNELS.prebuilt("tiles", _EXPORTS)
+    return None if module is None else module.fill_block
 
 
 def load_filler() -> bool:
