@@ -48,7 +48,7 @@ import numpy as np
 
 from pgpp_geo.geometry import bucket_kernel
 from pgpp_geo.geometry.bucket_kernel import FREE, IN_DOUBT
-from pgpp_geo.geometry.exact import box_slack, box_span_at, circle_entry, rectangle_entry
+from pgpp_geo.geometry.exact import box_meets_at, box_slack, circle_entry, rectangle_entry
 from pgpp_geo.geometry.shapes import Circle, Obstacle
 from pgpp_geo.geometry.world import BoxGrid, World
 
@@ -280,7 +280,7 @@ class BucketChecks:
                             if (
                                 hx > margin
                                 and hy > margin
-                                and _meets_box(px, py, qx, qy, hx - margin, hy - margin)
+                                and box_meets_at(px, py, qx, qy, hx - margin, hy - margin)
                             ) or exact_hit(ax, ay, dx, dy, o):
                                 return False
                 return True
@@ -344,12 +344,6 @@ def _compiled(
 
     point_free.buffer = segment_free.buffer = buffer  # type: ignore[attr-defined]
     return point_free, segment_free
-
-
-def _meets_box(px: float, py: float, qx: float, qy: float, hx: float, hy: float) -> bool:
-    """Whether ``p + t q``, t in [0, 1], meets the closed box: :func:`box_span_at`'s verdict."""
-    t0, t1 = box_span_at(px, py, qx, qy, hx, hy)
-    return t0 <= t1
 
 
 def bucket_checks_for(world: World) -> BucketChecks:

@@ -143,13 +143,7 @@ def _point(x, y, f, i, circ, rect, cst, cit, rst, rit):
 
 # The box slabs are geometry.exact's, compiled here (bucket_grid's filter uses them too).
 box_span_at = _kernel(inline="always")(exact.box_span_at)
-
-
-@_kernel(inline="always")
-def _slabs(px, py, qx, qy, hx, hy):
-    """Whether ``p + t q``, t in [0, 1], meets the closed box: :func:`box_span_at`'s verdict."""
-    t0, t1 = box_span_at(px, py, qx, qy, hx, hy)
-    return t0 <= t1
+box_meets_at = _kernel(inline="always")(exact.box_meets_at)
 
 
 @_kernel()
@@ -226,9 +220,13 @@ def segment_check(ax, ay, bx, by, address):
                 py = fy * cs - fx * sn
                 qx = dx * cs + dy * sn
                 qy = dy * cs - dx * sn
-                if not _slabs(px, py, qx, qy, hx + margin, hy + margin):
+                if not box_meets_at(px, py, qx, qy, hx + margin, hy + margin):
                     continue
-                if hx > margin and hy > margin and _slabs(px, py, qx, qy, hx - margin, hy - margin):
+                if (
+                    hx > margin
+                    and hy > margin
+                    and box_meets_at(px, py, qx, qy, hx - margin, hy - margin)
+                ):
                     return BLOCKED
                 in_doubt = True
     return IN_DOUBT if in_doubt else FREE

@@ -47,6 +47,7 @@ import numpy as np
 __all__ = [
     "TOUCH_FRACTION",
     "box_local",
+    "box_meets_at",
     "box_slack",
     "box_span_at",
     "circle_entries",
@@ -205,6 +206,12 @@ def box_span_at(
         if t0 > t1:
             return t0, t1  # the first slab leaves no t: the second need not be tried
     return t0, t1
+
+
+def box_meets_at(px: float, py: float, qx: float, qy: float, hx: float, hy: float) -> bool:
+    """Whether ``p + t q``, t in [0, 1], meets the closed box: :func:`box_span_at`'s verdict."""
+    t0, t1 = box_span_at(px, py, qx, qy, hx, hy)
+    return t0 <= t1
 
 
 def rectangle_span_at(

@@ -139,6 +139,7 @@ def _sector(theta: float) -> tuple[int, int, float]:
 circle_meets_at = _kernel(inline="always")(exact.circle_meets_at)
 rectangle_span_at = _kernel(inline="always")(exact.rectangle_span_at)
 box_span_at = _kernel(inline="always")(exact.box_span_at)
+box_meets_at = _kernel(inline="always")(exact.box_meets_at)
 
 
 @_kernel()
@@ -510,13 +511,6 @@ def _room(state, fparams, iparams, scratch, need, n_live):
 # -- step 6 in the kernel: the path read back, its chords and its shortcuts ------------------
 
 
-@_kernel(inline="always")
-def _slabs_hit(px, py, qx, qy, hx, hy) -> bool:
-    """Whether ``p + t q``, t in [0, 1], meets the closed box: exact.box_span_at's verdict."""
-    t0, t1 = box_span_at(px, py, qx, qy, hx, hy)
-    return t0 <= t1
-
-
 @_kernel()
 def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
     """FREE, BLOCKED or IN_DOUBT for the closed segment a -> b against the exact shapes.
@@ -592,9 +586,9 @@ def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
                     px, py = u[0] * fx + u[1] * fy, v[0] * fx + v[1] * fy
                     qx, qy = u[0] * dx + u[1] * dy, v[0] * dx + v[1] * dy
                     hx, hy = rect_half[j, 0], rect_half[j, 1]
-                    if not _slabs_hit(px, py, qx, qy, hx + m, hy + m):
+                    if not box_meets_at(px, py, qx, qy, hx + m, hy + m):
                         continue
-                    if hx > m and hy > m and _slabs_hit(px, py, qx, qy, hx - m, hy - m):
+                    if hx > m and hy > m and box_meets_at(px, py, qx, qy, hx - m, hy - m):
                         return BLOCKED
                     verdict = IN_DOUBT
     return verdict
