@@ -44,11 +44,10 @@ def fill_block(
     ``f`` = (origin x, origin y, cell size, half test square); per circle its centre (k, 2),
     squared radius (k,) and bounding box (k, 4); per rectangle its bounding box (m, 4), its
     edges' starts and vectors (m, 4, 2) and their reaches (m, 4). Each shape meets the cells
-    of its bounding box in the block (``Raster._cell_span``'s). Returns the cells tested.
+    of its bounding box in the block (``Raster._cell_span``'s).
     """
     ox, oy, s, h = f[0], f[1], f[2], f[3]
     ni, nj = out.shape
-    tested = 0
     for k in range(len(circ_r2)):
         i_lo, i_hi = _span(circ_bounds[k, 0], circ_bounds[k, 2], ox, s, h, i0, ni)
         j_lo, j_hi = _span(circ_bounds[k, 1], circ_bounds[k, 3], oy, s, h, j0, nj)
@@ -59,7 +58,6 @@ def fill_block(
             for j in range(j_lo, j_hi + 1):
                 y = oy + j * s
                 dy = min(max(cy, y - h), y + h) - cy
-                tested += 1
                 if dx * dx + dy * dy <= r2:
                     out[i - i0, j - j0] = True
     for k in range(len(rect_reach)):
@@ -72,7 +70,6 @@ def fill_block(
                 continue
             for j in range(j_lo, j_hi + 1):
                 y = oy + j * s
-                tested += 1
                 if not (y + h >= b1 and y - h <= b3):
                     continue
                 inside = True
@@ -84,7 +81,6 @@ def fill_block(
                         break
                 if inside:
                     out[i - i0, j - j0] = True
-    return tested
 
 
 # Arguments of the types fill_block is built for (C-contiguous arrays).
