@@ -191,9 +191,16 @@ def test_world_import_refuses_what_it_cannot_use(
     assert not (tmp_path / "w.toml").exists()
 
 
-def test_read_map_names_a_missing_file(tmp_path: Path) -> None:
-    with pytest.raises(WorldFileError, match="cannot be read"):
+def test_read_map_names_a_file_it_cannot_read(tmp_path: Path) -> None:
+    with pytest.raises(WorldFileError, match="no such file"):
         read_map(tmp_path / "none.map")
+    with pytest.raises(WorldFileError, match="is a directory, not a map file"):
+        read_map(tmp_path)
+    (tmp_path / "latin.map").write_bytes(b"height 1\nwidth 1\nmap\n\xe9\n")
+    with pytest.raises(
+        WorldFileError, match=r"latin.map:4: not UTF-8 text \(byte 0xe9 at offset 21\)"
+    ):
+        read_map(tmp_path / "latin.map")
 
 
 def test_a_map_grid_reports_its_size() -> None:

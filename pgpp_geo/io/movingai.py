@@ -36,7 +36,7 @@ import numpy as np
 from pgpp_geo.errors import WorldFileError
 from pgpp_geo.geometry.shapes import Rectangle
 from pgpp_geo.geometry.world import World
-from pgpp_geo.io.files import NotARegularFile, read_regular_file
+from pgpp_geo.io.worldfile import read_text_file
 from pgpp_geo.text import shown
 
 __all__ = [
@@ -115,21 +115,6 @@ class Scenario:
     start: tuple[int, int]
     goal: tuple[int, int]
     optimal: float
-
-
-def _text(path: str | Path) -> str:
-    """The file's text (UTF-8, or Latin-1 for a stray byte); errors name the file."""
-    source = str(path)
-    try:
-        data = read_regular_file(path)
-    except NotARegularFile as exc:
-        raise WorldFileError(source, "", f"is {exc.kind}, not a regular file") from exc
-    except OSError as exc:
-        raise WorldFileError(source, "", f"cannot be read: {exc.strerror or exc}") from exc
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError:
-        return data.decode("latin-1")
 
 
 def _int_field(source: str, key: str, word: str, line: int, low: int, high: int) -> int:
@@ -214,7 +199,7 @@ def parse_map(text: str, source: str = "<map>") -> MapGrid:
 
 def read_map(path: str | Path) -> MapGrid:
     """:func:`parse_map` of the file at ``path``."""
-    return parse_map(_text(path), str(path))
+    return parse_map(read_text_file(path, "a map file"), str(path))
 
 
 def blocked_rectangles(blocked: np.ndarray) -> list[tuple[int, int, int, int]]:
@@ -331,4 +316,4 @@ def parse_scenarios(text: str, source: str = "<scen>") -> list[Scenario]:
 
 def read_scenarios(path: str | Path) -> list[Scenario]:
     """:func:`parse_scenarios` of the file at ``path``."""
-    return parse_scenarios(_text(path), str(path))
+    return parse_scenarios(read_text_file(path, "a scenario file"), str(path))

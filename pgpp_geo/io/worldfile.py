@@ -42,7 +42,14 @@ from pgpp_geo.io.files import NotARegularFile, atomic_write_text, read_regular_f
 from pgpp_geo.limits import bounds_problem, world_size
 from pgpp_geo.text import SHOWN_LIMIT, printable
 
-__all__ = ["dumps_world", "load_world", "loads_world", "no_duplicate_keys", "save_world"]
+__all__ = [
+    "dumps_world",
+    "load_world",
+    "loads_world",
+    "no_duplicate_keys",
+    "read_text_file",
+    "save_world",
+]
 
 TOP_KEYS = ("name", "bounds", "start", "goal", "obstacles")
 REQUIRED_TOP_KEYS = ("bounds", "start", "goal")
@@ -410,20 +417,37 @@ def load_world(path: str | Path, *, require_free_endpoints: bool = True) -> Worl
     WorldFileError
         For a missing, unreadable or non-UTF-8 file and every syntax or schema problem.
     """
-    source = str(path)
     p = Path(path)
+    text = read_text_file(p, "a world file")
+    return loads_world(
+        text, source=str(path), fmt=_format_of(p), require_free_endpoints=require_free_endpoints
+    )
+
+
+def read_text_file(path: str | Path, what: str) -> str:
+    """The UTF-8 text of the regular file at ``path``.
+
+    ``what`` names the file's kind in the message for a folder (``"a world file"``).
+
+    Raises
+    ------
+    WorldFileError
+        Naming the file: missing, a folder, not a regular file (a FIFO would block),
+        unreadable, or not UTF-8 (with the byte, its offset and line).
+    """
+    source = str(path)
     try:
-        raw = read_regular_file(p)
+        raw = read_regular_file(path)
     except FileNotFoundError as exc:
         raise WorldFileError(source, "", "no such file") from exc
     except IsADirectoryError as exc:
-        raise WorldFileError(source, "", "is a directory, not a world file") from exc
+        raise WorldFileError(source, "", f"is a directory, not {what}") from exc
     except NotARegularFile as exc:
         raise WorldFileError(source, "", f"is {exc.kind}, not a regular file") from exc
     except OSError as exc:
         raise WorldFileError(source, "", f"cannot read: {exc.strerror or exc}") from exc
     try:
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = raw.count(b"\n", 0, exc.start) + 1
         raise WorldFileError(
@@ -432,9 +456,6 @@ def load_world(path: str | Path, *, require_free_endpoints: bool = True) -> Worl
             f"not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})",
             line=line,
         ) from exc
-    return loads_world(
-        text, source=source, fmt=_format_of(p), require_free_endpoints=require_free_endpoints
-    )
 
 
 def _number_out(x: float) -> int | float:
