@@ -7,10 +7,12 @@ merged into axis-aligned rectangles, start and goal at their cells' centres.
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Callable
 from pathlib import Path
 
 from pgpp_geo.errors import ParameterError, WorldFileError
-from pgpp_geo.io.movingai import MapGrid, map_world, read_map, read_scenarios
+from pgpp_geo.io.movingai import MapGrid, Scenario, map_world, read_map, read_scenarios
 from pgpp_geo.io.worldfile import save_world
 from pgpp_geo.text import printable
 
@@ -88,6 +90,32 @@ def parse_range(text: str) -> tuple[int, int]:
     return a, b
 
 
+def _problems(
+    args: argparse.Namespace, grid: MapGrid, chosen: Callable[[int, Scenario], bool]
+) -> list[tuple[int, Scenario]]:
+    """The problems of ``--scen`` that ``chosen`` keeps, with their indices.
+
+    Each must be for a map of ``grid``'s size; none kept is an error saying which there are.
+    """
+    if args.start is not None or args.goal is not None:
+        raise ParameterError("--scen gives the start and goal: drop --start and --goal")
+    every = read_scenarios(args.scen)
+    problems = [(k, p) for k, p in enumerate(every) if chosen(k, p)]
+    if not problems:
+        raise ParameterError(
+            f"{printable(str(args.scen))}: no problem is selected (it holds problems "
+            f"0..{len(every) - 1})"
+        )
+    for k, p in problems:
+        if (p.width, p.height) != (grid.width, grid.height):
+            raise WorldFileError(
+                str(args.scen), "problem",
+                f"{k} is for a {p.width} x {p.height} map ({printable(p.map)}), "
+                f"{args.file} is {grid.width} x {grid.height}",
+            )  # fmt: skip
+    return problems
+
+
 def _import(args: argparse.Namespace) -> int:
     out: Path = args.out
     grid = read_map(args.file)
@@ -96,20 +124,7 @@ def _import(args: argparse.Namespace) -> int:
     if args.problems is not None or args.bucket is not None:
         raise ParameterError("--problems/--bucket: for a folder --out (a world per problem)")
     if args.scen is not None:
-        if args.start is not None or args.goal is not None:
-            raise ParameterError("--scen gives the start and goal: drop --start and --goal")
-        problems = read_scenarios(args.scen)
-        if not 0 <= args.problem < len(problems):
-            raise ParameterError(
-                f"--problem: {args.scen} holds problems 0..{len(problems) - 1}, got {args.problem}"
-            )
-        problem = problems[args.problem]
-        if (problem.width, problem.height) != (grid.width, grid.height):
-            raise WorldFileError(
-                str(args.scen), "problem",
-                f"is for a {problem.width} x {problem.height} map ({printable(problem.map)}), "
-                f"{args.file} is {grid.width} x {grid.height}",
-            )  # fmt: skip
+        ((_, problem),) = _problems(args, grid, lambda k, _: k == args.problem)
         start, goal = problem.start, problem.goal
     elif args.start is None or args.goal is None:
         raise ParameterError("world import: give --start and --goal (COL,ROW), or --scen FILE")
@@ -133,23 +148,11 @@ def _import_all(args: argparse.Namespace, grid: MapGrid, folder: Path) -> int:
             f"--out {printable(str(folder))}: a folder takes a world per --scen problem; "
             "give --scen, or a .toml or .json file"
         )
-    if args.start is not None or args.goal is not None:
-        raise ParameterError("--scen gives the start and goal: drop --start and --goal")
-    problems = list(enumerate(read_scenarios(args.scen)))
-    if args.problems is not None:
-        first, last = args.problems
-        problems = [(k, p) for k, p in problems if first <= k <= last]
-    if args.bucket is not None:
-        problems = [(k, p) for k, p in problems if p.bucket == args.bucket]
-    if not problems:
-        raise ParameterError(f"{printable(str(args.scen))}: no problem is selected")
-    for k, p in problems:
-        if (p.width, p.height) != (grid.width, grid.height):
-            raise WorldFileError(
-                str(args.scen), "problem",
-                f"{k} is for a {p.width} x {p.height} map ({printable(p.map)}), "
-                f"{args.file} is {grid.width} x {grid.height}",
-            )  # fmt: skip
+    first, last = args.problems if args.problems is not None else (0, math.inf)
+    problems = _problems(
+        args, grid,
+        lambda k, p: first <= k <= last and args.bucket in (None, p.bucket),
+    )  # fmt: skip
     folder.mkdir(parents=True, exist_ok=True)
     name = args.name or grid.name
     for k, p in problems:

@@ -27,6 +27,7 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,6 +86,17 @@ class MapGrid:
     def width(self) -> int:
         """Columns of the map."""
         return int(self.blocked.shape[1])
+
+    @functools.cached_property
+    def obstacles(self) -> tuple[Rectangle, ...]:
+        """The blocked cells as rectangles (:func:`blocked_rectangles`), ``b0``, ``b1``, ...
+
+        Made once a map: every world of its problems holds the same ones.
+        """
+        return tuple(
+            Rectangle(((x0 + x1) / 2, (y0 + y1) / 2), (x1 - x0, y1 - y0), 0.0, id=f"b{k}")
+            for k, (x0, y0, x1, y1) in enumerate(blocked_rectangles(self.blocked))
+        )
 
     def cell_centre(self, column: int, row: int) -> tuple[float, float]:
         """The world point at the centre of the cell in ``column``, ``row`` (from the top)."""
@@ -260,15 +272,11 @@ def map_world(
         if grid.blocked[row, column]:
             raise WorldFileError(grid.name, key, f"cell (column {column}, row {row}) is blocked")
         ends.append(grid.cell_centre(column, row))
-    obstacles = tuple(
-        Rectangle(((x0 + x1) / 2, (y0 + y1) / 2), (x1 - x0, y1 - y0), 0.0, id=f"b{k}")
-        for k, (x0, y0, x1, y1) in enumerate(blocked_rectangles(grid.blocked))
-    )
     return World(
         (0.0, 0.0, float(grid.width), float(grid.height)),
         ends[0],
         ends[1],
-        obstacles,
+        grid.obstacles,
         name=name or grid.name,
     )
 
