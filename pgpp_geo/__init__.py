@@ -22,7 +22,7 @@ if TYPE_CHECKING:
         WorldFileError,
     )
     from pgpp_geo.geometry.collision import PathValidation, SegmentHit, validate_path
-    from pgpp_geo.geometry.shapes import Circle, Rectangle
+    from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle
     from pgpp_geo.geometry.world import World
     from pgpp_geo.io.worldfile import load_world, save_world
     from pgpp_geo.pgpp import PGPPParams, plan_pgpp
@@ -41,6 +41,7 @@ _SOURCES = {
     "RecordingError": "errors",
     "WorldFileError": "errors",
     "Circle": "geometry.shapes",
+    "Polygon": "geometry.shapes",
     "Rectangle": "geometry.shapes",
     "PGPPParams": "pgpp",
     "plan_pgpp": "pgpp",
@@ -65,6 +66,7 @@ __all__ = [
     "PathValidation",
     "PlanResult",
     "PlanStatus",
+    "Polygon",
     "RecordingError",
     "Rectangle",
     "SegmentHit",

@@ -55,7 +55,7 @@ BROKEN_EXPECTED = {
     "json_syntax_error.json": ("", "JSON syntax: Expecting property name"),
     "missing_goal.toml": ("goal", "missing (required)"),
     "missing_radius.toml": ("obstacles[0].radius", "missing (required for a circle)"),
-    "missing_type.toml": ("obstacles[0].type", 'missing (expected "circle" or "rectangle")'),
+    "missing_type.toml": ("obstacles[0].type", 'missing (expected "circle", "rectangle" or "polygon")'),
     "nan_radius.json": ("obstacles[0].radius", "must be a finite number, got nan"),
     "negative_radius.toml": ("obstacles[1].radius", "must be > 0, got -3"),
     "not_utf8.toml": ("", "not UTF-8 text (byte 0xe9 at offset 11)"),
@@ -84,7 +84,7 @@ BROKEN_EXPECTED = {
         "obstacles[0].radious",
         "unknown key for a circle; did you mean 'radius'?",
     ),
-    "unknown_type.toml": ("obstacles[0].type", 'unknown obstacle type "polygon"'),
+    "unknown_type.toml": ("obstacles[0].type", 'unknown obstacle type "hexagon"'),
     "zero_size.toml": ("obstacles[0].size[1]", "must be > 0, got 0"),
 }
 

@@ -1,4 +1,4 @@
-"""Exact closed-form kernels: points, segments and distances against circles and rotated rectangles.
+"""Exact closed-form kernels: points, segments and distances against circles, rectangles, polygons.
 
 Every exact test of the package is computed here: membership of points (the shapes' own
 tests, the world's point index, the optimum's grown shapes), where a segment first enters a
@@ -28,6 +28,14 @@ its pieces, an index and every obstacle at once, before and after a change):
   the boundary can round off it); the pairwise forms ask from the start, for the optimum
   (whose shapes are shrunk by its touch tolerance, so a touch within rounding decides
   nothing) and the light's reference (the light kernel's verdicts).
+- Polygons (simple, convex or not) are tested on their edges, never on convex pieces
+  (a point or segment on a diagonal between two pieces could round out of both): membership
+  by one cross product an edge (on the edge when it is 0, else the crossing rule of a ray to
+  +x), the same products in the scalar (:func:`polygon_contains_at`) and the numpy
+  (:func:`in_polygon`) form; a segment by its crossings of the edges and its passes through
+  the vertices (:func:`polygon_span_at`), a vertex within :data:`VERTEX_ULPS` ulps of the
+  segment counting as met, because both edges at a vertex can round their crossing out of
+  [0, 1] and a segment through two vertices (a diagonal) would be missed.
 - :func:`segment_gaps` computes every segment against every shape in one go; its products
   take numpy's matrix kernels, whose rounding depends on the shapes of the operands (see
   there).
@@ -46,6 +54,7 @@ import numpy as np
 
 __all__ = [
     "TOUCH_FRACTION",
+    "VERTEX_ULPS",
     "box_local",
     "box_meets_at",
     "box_slack",
@@ -56,8 +65,13 @@ __all__ = [
     "circle_span_at",
     "in_box",
     "in_disk",
+    "in_polygon",
     "pair_local",
     "point_gaps",
+    "polygon_contains_at",
+    "polygon_entry",
+    "polygon_gap_at",
+    "polygon_span_at",
     "rectangle_entries",
     "rectangle_entry",
     "rectangle_span_at",
@@ -68,6 +82,11 @@ __all__ = [
 # absorbs the rounding of tangent constructions (about 1e-14 of the world size) while staying
 # far below the growth.
 TOUCH_FRACTION = 1e-3
+
+# A segment passing within this many ulps (of its and the vertex's coordinates) of a polygon's
+# vertex meets the polygon there: far below any geometry, far above the rounding of the test.
+VERTEX_ULPS = 16.0
+_EPS = 2.220446049250313e-16
 
 # A coordinate of the point kernels: a float (one scalar query, no array overhead) or an
 # array; mypy cannot type the comparisons of that union, hence Any.
@@ -110,6 +129,29 @@ def in_box(lx: Real, ly: Real, hx: Real, hy: Real, strict: bool = False) -> Any:
     if strict:
         return (abs(lx) < hx) & (abs(ly) < hy)
     return (abs(lx) <= hx) & (abs(ly) <= hy)
+
+
+def in_polygon(x: np.ndarray, y: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Whether points ``(x[i], y[i])`` lie in the closed polygon of vertices ``points`` (m, 2).
+
+    ``x``, ``y`` (n,) float. :func:`polygon_contains_at`'s products, edge by edge over all
+    points at once: the same verdict for each point. Returns (n,) bool.
+    """
+    inside = np.zeros(np.shape(x), dtype=bool)
+    on_edge = np.zeros(np.shape(x), dtype=bool)
+    ring = points.tolist()
+    for k, (x0, y0) in enumerate(ring):
+        x1, y1 = ring[k + 1] if k + 1 < len(ring) else ring[0]
+        cross = (x1 - x0) * (y - y0) - (y1 - y0) * (x - x0)
+        on_edge |= (
+            (cross == 0.0)
+            & (min(x0, x1) <= x)
+            & (x <= max(x0, x1))
+            & (min(y0, y1) <= y)
+            & (y <= max(y0, y1))
+        )
+        inside ^= ((y0 <= y) != (y1 <= y)) & ((cross > 0.0) == (y1 > y0))
+    return inside | on_edge
 
 
 def box_local(points: np.ndarray, center: np.ndarray, axes: np.ndarray) -> np.ndarray:
@@ -238,6 +280,105 @@ def rectangle_span_at(
     return box_span_at(px, py, qx, qy, hx, hy)
 
 
+def polygon_contains_at(x: float, y: float, xs: Any, ys: Any, start: int, stop: int) -> bool:
+    """Whether ``(x, y)`` lies in the closed polygon of vertices ``xs[start:stop]``, ``ys[...]``.
+
+    ``xs``, ``ys``: lists or float arrays (numba compiles it for arrays). Per edge one cross
+    product: 0 with the point inside the edge's box puts it on the edge (inside); otherwise
+    an edge that straddles the point's height (half-open) and has the point on its left
+    going up, or its right going down, is crossed by the ray to +x.
+    """
+    inside = False
+    for k in range(start, stop):
+        j = k + 1 if k + 1 < stop else start
+        x0, y0, x1, y1 = xs[k], ys[k], xs[j], ys[j]
+        cross = (x1 - x0) * (y - y0) - (y1 - y0) * (x - x0)
+        if cross == 0.0 and min(x0, x1) <= x <= max(x0, x1) and min(y0, y1) <= y <= max(y0, y1):
+            return True
+        if ((y0 <= y) != (y1 <= y)) and ((cross > 0.0) == (y1 > y0)):
+            inside = not inside
+    return inside
+
+
+def polygon_span_at(
+    px: float, py: float, dx: float, dy: float, xs: Any, ys: Any, start: int, stop: int
+) -> tuple[float, float]:
+    """The first and last ``t`` in [0, 1] with ``p + t d`` in a closed simple polygon.
+
+    ``(t0, t1)``, ``t0 > t1`` when the segment misses it; between them it may leave and
+    re-enter (a polygon need not be convex). The polygon's vertices are ``xs[start:stop]``,
+    ``ys[start:stop]`` (lists or float arrays; numba compiles it). The segment's points in
+    the polygon begin and end at its ends (when inside) or on the boundary: where it crosses
+    an edge at an angle above rounding, or passes through a vertex (within
+    :data:`VERTEX_ULPS` ulps).
+    """
+    lo, hi = math.inf, -math.inf
+    if polygon_contains_at(px, py, xs, ys, start, stop):
+        lo = 0.0
+    if polygon_contains_at(px + dx, py + dy, xs, ys, start, stop):
+        hi = 1.0
+    if lo == 0.0 and hi == 1.0:
+        return 0.0, 1.0
+    dd = dx * dx + dy * dy
+    reach = VERTEX_ULPS * _EPS * (abs(px) + abs(py) + abs(dx) + abs(dy))
+    for k in range(start, stop):
+        j = k + 1 if k + 1 < stop else start
+        x0, y0 = xs[k], ys[k]
+        ex, ey = xs[j] - x0, ys[j] - y0
+        wx, wy = x0 - px, y0 - py
+        denom = dx * ey - dy * ex
+        # Parallel within rounding: the quotients would be noise. An overlap along the edge
+        # has a vertex or an end of the segment on it, found below or above.
+        if abs(denom) > VERTEX_ULPS * _EPS * (abs(dx) + abs(dy)) * (abs(ex) + abs(ey)):
+            t = (wx * ey - wy * ex) / denom
+            u = (wx * dy - wy * dx) / denom
+            if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
+                lo, hi = min(lo, t), max(hi, t)
+        s = min(1.0, max(0.0, (wx * dx + wy * dy) / dd)) if dd > 0.0 else 0.0
+        gx, gy = s * dx - wx, s * dy - wy
+        tol = reach + VERTEX_ULPS * _EPS * (abs(x0) + abs(y0))
+        if gx * gx + gy * gy <= tol * tol:
+            lo, hi = min(lo, s), max(hi, s)
+    if lo > hi:
+        if lo == math.inf and hi == -math.inf:
+            return 1.0, 0.0
+        # One end inside and no crossing found (it can only be rounding): the end alone.
+        return (hi, hi) if lo == math.inf else (lo, lo)
+    return lo, hi
+
+
+def polygon_gap_at(
+    px: float, py: float, dx: float, dy: float, xs: Any, ys: Any, start: int, stop: int
+) -> tuple[float, float]:
+    """Distance from the segment ``p + t d`` to a closed polygon, and the ``t`` where it is.
+
+    0 at the entry when the segment meets it (:func:`polygon_span_at`). Otherwise two
+    disjoint segments are nearest at an end of one of them: each vertex against the segment,
+    the segment's ends against each edge.
+    """
+    t0, t1 = polygon_span_at(px, py, dx, dy, xs, ys, start, stop)
+    if t0 <= t1:
+        return 0.0, t0
+    dd = dx * dx + dy * dy
+    best, best_t = math.inf, 0.0
+    for k in range(start, stop):
+        j = k + 1 if k + 1 < stop else start
+        x0, y0 = xs[k], ys[k]
+        ex, ey = xs[j] - x0, ys[j] - y0
+        s = min(1.0, max(0.0, ((x0 - px) * dx + (y0 - py) * dy) / dd)) if dd > 0.0 else 0.0
+        gap = math.hypot(px + s * dx - x0, py + s * dy - y0)
+        if gap < best:
+            best, best_t = gap, s
+        ee = ex * ex + ey * ey
+        for end in range(2):
+            qx, qy = (px, py) if end == 0 else (px + dx, py + dy)
+            u = min(1.0, max(0.0, ((qx - x0) * ex + (qy - y0) * ey) / ee))
+            gap = math.hypot(x0 + u * ex - qx, y0 + u * ey - qy)
+            if gap < best:
+                best, best_t = gap, float(end)
+    return best, best_t
+
+
 # Validation asks about a segment from both of its ends: ``a - centre`` rounds, and can move
 # an end that lies on the boundary just off it (a start ``(1e-17, 0)`` against a side at
 # x = 0 becomes exactly ``-half``, and the segment then seems to leave along it); from the
@@ -282,6 +423,22 @@ def rectangle_entry(
     if t0 <= t1:
         return t0
     s0, s1 = rectangle_span_at(ax + dx - cx, ay + dy - cy, -dx, -dy, ux, uy, vx, vy, hx, hy)
+    return 1.0 - s1 if s0 <= s1 else None
+
+
+def polygon_entry(
+    a: np.ndarray, d: np.ndarray, xs: Any, ys: Any, start: int = 0, stop: int | None = None
+) -> float | None:
+    """Smallest t in [0, 1] with ``a + t d`` in the closed polygon ``xs[start:stop]``, or None.
+
+    ``a``, ``d`` (2,) float: :func:`polygon_span_at` from ``a``, and from ``a + d`` back.
+    """
+    stop = len(xs) if stop is None else stop
+    ax, ay, dx, dy = float(a[0]), float(a[1]), float(d[0]), float(d[1])
+    t0, t1 = polygon_span_at(ax, ay, dx, dy, xs, ys, start, stop)
+    if t0 <= t1:
+        return t0
+    s0, s1 = polygon_span_at(ax + dx, ay + dy, -dx, -dy, xs, ys, start, stop)
     return 1.0 - s1 if s0 <= s1 else None
 
 

@@ -1,4 +1,4 @@
-"""Exact 2-D obstacle shapes: circles and rotated rectangles."""
+"""Exact 2-D obstacle shapes: circles, rotated rectangles and simple polygons."""
 
 from __future__ import annotations
 
@@ -8,14 +8,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import Polygon as ShapelyPolygon
 
 from pgpp_geo.errors import GeometryError
-from pgpp_geo.geometry.exact import box_local, in_box, in_disk
+from pgpp_geo.geometry.exact import box_local, in_box, in_disk, in_polygon
 from pgpp_geo.limits import to_float
 from pgpp_geo.text import shown
 
-__all__ = ["Circle", "Obstacle", "Rectangle"]
+__all__ = ["Circle", "Obstacle", "Polygon", "Rectangle"]
 
 # Polygon resolution for circles where a polygon is unavoidable (shadows, plots); exact
 # tests (points, segments, raster cells) use the true circle instead.
@@ -73,7 +73,7 @@ class Circle:
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         return in_disk(p[:, 0] - self.center[0], p[:, 1] - self.center[1], self.radius**2)
 
-    def to_shapely(self, quad_segs: int = CIRCLE_QUAD_SEGS) -> Polygon:
+    def to_shapely(self, quad_segs: int = CIRCLE_QUAD_SEGS) -> ShapelyPolygon:
         """Polygon approximation inscribed in the circle (for shadows and plots)."""
         return shapely.Point(self.center).buffer(self.radius, quad_segs=quad_segs)
 
@@ -145,10 +145,112 @@ class Rectangle:
         local = box_local(p, np.asarray(self.center), self.axes)
         return in_box(local[:, 0], local[:, 1], self.size[0] / 2, self.size[1] / 2)
 
-    def to_shapely(self, quad_segs: int = CIRCLE_QUAD_SEGS) -> Polygon:
+    def to_shapely(self, quad_segs: int = CIRCLE_QUAD_SEGS) -> ShapelyPolygon:
         """The exact polygon (``quad_segs`` is accepted for a common signature)."""
         del quad_segs
-        return Polygon(self.corners)
+        return ShapelyPolygon(self.corners)
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A closed simple polygon, convex or not.
+
+    Parameters
+    ----------
+    vertices : sequence of (2,) float
+        At least three corners in order, either way round. Normalised: a last vertex equal
+        to the first (a closed ring) and repeated consecutive vertices are dropped, and the
+        order made counter-clockwise. The ring must not cross or touch itself and must
+        enclose an area.
+    id : str, optional
+        Name used in reports; the world's index names it otherwise.
+
+    Raises
+    ------
+    GeometryError
+        A vertex that is not two finite numbers, fewer than three distinct vertices, a ring
+        that crosses or touches itself (with where), or one of zero area.
+    """
+
+    vertices: tuple[tuple[float, float], ...]
+    id: str | None = None
+
+    def __post_init__(self) -> None:
+        try:
+            raw = list(self.vertices)
+        except TypeError:
+            raise GeometryError(
+                f"vertices: must be a list of [x, y] pairs, got {shown(repr(self.vertices))}"
+            ) from None
+        points = [_finite_pair(f"vertices[{k}]", v) for k, v in enumerate(raw)]
+        ring = [p for k, p in enumerate(points) if k == 0 or p != points[k - 1]]
+        while len(ring) > 1 and ring[-1] == ring[0]:
+            ring.pop()
+        if len(ring) < 3:
+            raise GeometryError(
+                f"vertices: a polygon needs at least 3 distinct vertices, got {len(ring)}"
+            )
+        (x0, y0), (x1, y1) = ring[0], ring[1]
+        if all((x1 - x0) * (y - y0) == (y1 - y0) * (x - x0) for x, y in ring[2:]):
+            raise GeometryError("vertices: the ring encloses no area (its vertices are collinear)")
+        shape = ShapelyPolygon(ring)
+        if not shape.exterior.is_simple:
+            reason = shapely.is_valid_reason(shape)
+            where = reason[reason.find("[") :] if "[" in reason else ""
+            raise GeometryError(
+                f"vertices: the ring crosses or touches itself{' near ' + where if where else ''}"
+            )
+        if _signed_area(ring) < 0:
+            ring.reverse()
+        object.__setattr__(self, "vertices", tuple(ring))
+
+    @property
+    def kind(self) -> str:
+        """``"polygon"``, the obstacle's ``type`` in a world file."""
+        return "polygon"
+
+    @functools.cached_property
+    def points(self) -> np.ndarray:
+        """The vertices counter-clockwise, (n, 2) float, read-only."""
+        return _read_only(np.array(self.vertices, dtype=float))
+
+    @functools.cached_property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """Axis-aligned bounding box (xmin, ymin, xmax, ymax)."""
+        xs = [v[0] for v in self.vertices]
+        ys = [v[1] for v in self.vertices]
+        return (min(xs), min(ys), max(xs), max(ys))
+
+    @property
+    def center(self) -> tuple[float, float]:
+        """Centre of the bounding box (where reports and labels place the polygon)."""
+        x0, y0, x1, y1 = self.bounds
+        return ((x0 + x1) / 2, (y0 + y1) / 2)
+
+    @functools.cached_property
+    def convex(self) -> bool:
+        """Whether no vertex turns clockwise (collinear vertices allowed)."""
+        p = self.points
+        e = np.roll(p, -1, axis=0) - p
+        turn = e[:, 0] * np.roll(e[:, 1], -1) - e[:, 1] * np.roll(e[:, 0], -1)
+        return bool((turn >= 0).all())
+
+    def contains_points(self, points: np.ndarray) -> np.ndarray:
+        """Closed-polygon membership of ``points`` (n, 2) float; returns (n,) bool."""
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        return in_polygon(p[:, 0], p[:, 1], self.points)
+
+    def to_shapely(self, quad_segs: int = CIRCLE_QUAD_SEGS) -> ShapelyPolygon:
+        """The exact polygon (``quad_segs`` is accepted for a common signature)."""
+        del quad_segs
+        return ShapelyPolygon(self.vertices)
+
+
+def _signed_area(ring: list[tuple[float, float]]) -> float:
+    """Twice the signed area of ``ring`` (> 0 counter-clockwise), by the shoelace sum."""
+    return math.fsum(
+        ring[k - 1][0] * ring[k][1] - ring[k][0] * ring[k - 1][1] for k in range(len(ring))
+    )
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -156,4 +258,4 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-Obstacle = Circle | Rectangle
+Obstacle = Circle | Rectangle | Polygon

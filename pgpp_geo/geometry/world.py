@@ -17,8 +17,8 @@ from shapely import STRtree
 from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
-from pgpp_geo.geometry.exact import box_local, box_slack, in_box, in_disk
-from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.exact import box_local, box_slack, in_box, in_disk, polygon_contains_at
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Polygon, Rectangle
 from pgpp_geo.limits import (
     bounds_problem,
     coordinate_problem,
@@ -43,8 +43,17 @@ def obstacle_range_problem(o: Obstacle, size: float) -> tuple[str, str] | None:
     """``(field, message)`` when obstacle ``o`` lies outside the supported numeric range, else None.
 
     The range of a world of size ``size`` (:mod:`pgpp_geo.limits`); ``field`` is a key path
-    inside the obstacle such as ``center[0]`` or ``size[1]``.
+    inside the obstacle such as ``center[0]``, ``size[1]`` or ``vertices[3][0]``.
     """
+    if isinstance(o, Polygon):
+        for k, vertex in enumerate(o.vertices):
+            for axis, v in enumerate(vertex):
+                problem = coordinate_problem(v, size)
+                if problem:
+                    return f"vertices[{k}][{axis}]", problem
+        x0, y0, x1, y1 = o.bounds
+        problem = extent_problem(max(x1 - x0, y1 - y0), size)
+        return ("vertices", f"the polygon's extent {problem}") if problem else None
     for k, v in enumerate(o.center):
         problem = coordinate_problem(v, size)
         if problem:
@@ -232,8 +241,8 @@ def _expand_ranges(
 class _Membership:
     """Exact point-in-obstacle tests through a :class:`BoxGrid` over the obstacles' boxes.
 
-    The per-candidate tests are the kernels of :meth:`Circle.contains_points` and
-    :meth:`Rectangle.contains_points` (:mod:`pgpp_geo.geometry.exact`) on the same operands, so the
+    The per-candidate tests are the kernels of the shapes' ``contains_points``
+    (:mod:`pgpp_geo.geometry.exact`) on the same operands, so the
     answers are those of testing every obstacle; only obstacles whose box cannot hold the
     point are skipped.
     """
@@ -248,11 +257,16 @@ class _Membership:
         self.box_list = [tuple(b) for b in self.grid.boxes.tolist()]
         self.circle_flags = tuple(isinstance(o, Circle) for o in obstacles)
         self.is_circle = np.array(self.circle_flags, dtype=bool).reshape(-1)
-        # Per obstacle: circles (cx, cy, r^2), rectangles (centre (2,), axes (2, 2), hx, hy).
+        # Per obstacle: circles (cx, cy, r^2), rectangles (centre (2,), axes (2, 2), hx, hy),
+        # polygons (xs, ys) as lists (polygon_contains_at indexes them one by one).
         self.params: list[tuple] = []
+        self.polygon_flags = tuple(isinstance(o, Polygon) for o in obstacles)
         for o in obstacles:
             if isinstance(o, Circle):
                 self.params.append((o.center[0], o.center[1], o.radius**2))
+            elif isinstance(o, Polygon):
+                xs, ys = o.points.T.tolist()
+                self.params.append((xs, ys))
             else:
                 half = (o.size[0] / 2, o.size[1] / 2)
                 self.params.append((np.asarray(o.center), o.axes, *half))
@@ -274,6 +288,8 @@ class _Membership:
             return False  # outside the padded box: cheaper than the exact test, same answer
         if self.circle_flags[k]:
             return bool(in_disk(x - par[0], y - par[1], par[2]))
+        if self.polygon_flags[k]:
+            return polygon_contains_at(x, y, par[0], par[1], 0, len(par[0]))
         # A (1, 2) batch, as contains_points on one point (see exact.box_local).
         local = box_local(np.array([[x, y]]), par[0], par[1])
         return bool(in_box(local[0, 0], local[0, 1], par[2], par[3]))
@@ -305,8 +321,11 @@ class _Membership:
             return pt[hit], ob[hit]
         keys, first = np.unique(ob[order], return_index=True)
         for k, chunk in zip(keys.tolist(), np.split(order, first[1:]), strict=True):
-            centre, axes, hx, hy = self.params[k]
             sub = p[pt[chunk]]
+            if self.polygon_flags[k]:
+                hit[chunk] = self.obstacles[k].contains_points(sub)
+                continue
+            centre, axes, hx, hy = self.params[k]
             if len(sub) == 1:
                 # A batch of n >= 2 points went through the (n, 2) @ (2, 2) kernel: keep it.
                 sub = np.vstack([sub, sub])
@@ -377,7 +396,7 @@ class World:
         Where the seed germinates.
     goal : (2,) float
         The light source the plant grows to.
-    obstacles : tuple of Circle or Rectangle
+    obstacles : tuple of Circle, Rectangle or Polygon
         Closed shapes; touching one counts as a collision.
     name : str
         Free-form name shown in reports.
@@ -419,9 +438,10 @@ class World:
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         size = world_size(b)
         for k, o in enumerate(self.obstacles):
-            if not isinstance(o, Circle | Rectangle):
+            if not isinstance(o, Circle | Rectangle | Polygon):
                 raise GeometryError(
-                    f"obstacles[{k}]: must be a Circle or a Rectangle, got {shown(repr(o))}"
+                    f"obstacles[{k}]: must be a Circle, a Rectangle or a Polygon, "
+                    f"got {shown(repr(o))}"
                 )
             found = obstacle_range_problem(o, size)
             if found:

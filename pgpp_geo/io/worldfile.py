@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from pgpp_geo.errors import GeometryError, WorldFileError
-from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Polygon, Rectangle
 from pgpp_geo.geometry.world import World, obstacle_range_problem
 from pgpp_geo.io.files import NotARegularFile, atomic_write_text, read_regular_file
 from pgpp_geo.limits import bounds_problem, world_size
@@ -56,8 +56,14 @@ REQUIRED_TOP_KEYS = ("bounds", "start", "goal")
 OBSTACLE_KEYS = {
     "circle": ("type", "id", "center", "radius"),
     "rectangle": ("type", "id", "center", "size", "angle"),
+    "polygon": ("type", "id", "vertices"),
 }
-REQUIRED_OBSTACLE_KEYS = {"circle": ("center", "radius"), "rectangle": ("center", "size")}
+REQUIRED_OBSTACLE_KEYS = {
+    "circle": ("center", "radius"),
+    "rectangle": ("center", "size"),
+    "polygon": ("vertices",),
+}
+_TYPES = '"circle", "rectangle" or "polygon"'
 
 # tomllib (Python 3.11) puts the position only in the message text.
 _TOML_POSITION = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\)\s*$")
@@ -193,13 +199,13 @@ class _Reader:
         if not isinstance(value, dict):
             raise self.fail(key, f"must be a table, got {_describe(value)}")
         if "type" not in value:
-            raise self.fail(f"{key}.type", 'missing (expected "circle" or "rectangle")')
+            raise self.fail(f"{key}.type", f"missing (expected {_TYPES})")
         kind = self.text(value["type"], f"{key}.type")
         if kind not in OBSTACLE_KEYS:
             hint = _did_you_mean(kind, tuple(OBSTACLE_KEYS))
             raise self.fail(
                 f"{key}.type",
-                f'unknown obstacle type {_quoted(kind)}{hint} (expected "circle" or "rectangle")',
+                f"unknown obstacle type {_quoted(kind)}{hint} (expected {_TYPES})",
             )
         self.check_keys(value, OBSTACLE_KEYS[kind], key, f" for a {kind}")
         for required in REQUIRED_OBSTACLE_KEYS[kind]:
@@ -210,8 +216,10 @@ class _Reader:
             oid = self.text(value["id"], f"{key}.id")
             if not oid.strip():
                 raise self.fail(f"{key}.id", "must be a non-empty string")
-        center = self.numbers(value["center"], f"{key}.center", ("x", "y"))
         try:
+            if kind == "polygon":
+                return Polygon(self.vertices(value["vertices"], f"{key}.vertices"), id=oid)
+            center = self.numbers(value["center"], f"{key}.center", ("x", "y"))
             if kind == "circle":
                 radius = self.positive(value["radius"], f"{key}.radius")
                 return Circle(center, radius, id=oid)  # type: ignore[arg-type]
@@ -222,9 +230,24 @@ class _Reader:
             angle = self.number(value.get("angle", 0.0), f"{key}.angle")
             return Rectangle(center, size, angle, id=oid)  # type: ignore[arg-type]
         except GeometryError as exc:
-            # The checks above should catch everything the shapes reject; keep the key path
-            # if the shapes ever grow a rule the loader does not know.
+            # A polygon's ring is checked by the shape (crossings, no area, repeats); its
+            # message leads with the field, which joins the key path. For the other shapes the
+            # checks above catch everything; the key path is kept for a rule they do not know.
+            field, _, message = str(exc).partition(": ")
+            if kind == "polygon" and field.startswith("vertices") and message:
+                raise self.fail(f"{key}.{field}", message) from exc
             raise self.fail(key, str(exc)) from exc
+
+    def vertices(self, value: Any, key: str) -> list[tuple[float, ...]]:
+        if not isinstance(value, list):
+            raise self.fail(key, f"must be an array of [x, y] vertices, got {_describe(value)}")
+        if len(value) < 3:
+            raise self.fail(
+                key,
+                f"must be an array of at least 3 [x, y] vertices, got {len(value)} "
+                f"item{'s' if len(value) != 1 else ''}",
+            )
+        return [self.numbers(v, f"{key}[{k}]", ("x", "y")) for k, v in enumerate(value)]
 
     def world(self, data: Any, default_name: str, require_free_endpoints: bool) -> World:
         if not isinstance(data, dict):
@@ -475,6 +498,10 @@ def _to_document(world: World) -> dict[str, Any]:
         entry: dict[str, Any] = {"type": o.kind}
         if o.id is not None:
             entry["id"] = o.id
+        if isinstance(o, Polygon):
+            entry["vertices"] = [pair(v) for v in o.vertices]
+            obstacles.append(entry)
+            continue
         entry["center"] = pair(o.center)
         if isinstance(o, Circle):
             entry["radius"] = _number_out(o.radius)
