@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +16,7 @@ from pgpp_geo.geometry.exact import box_local, in_box, in_disk, in_polygon
 from pgpp_geo.limits import to_float
 from pgpp_geo.text import shown
 
-__all__ = ["Circle", "Obstacle", "Polygon", "Rectangle"]
+__all__ = ["Circle", "Obstacle", "Polygon", "Rectangle", "polygon_rings"]
 
 # Polygon resolution for circles where a polygon is unavoidable (shadows, plots); exact
 # tests (points, segments, raster cells) use the true circle instead.
@@ -244,6 +245,24 @@ class Polygon:
         """The exact polygon (``quad_segs`` is accepted for a common signature)."""
         del quad_segs
         return ShapelyPolygon(self.vertices)
+
+
+def polygon_rings(polygons: Sequence[Polygon]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The vertices of ``polygons`` end to end, as the polygon kernels read them.
+
+    Returns
+    -------
+    xs, ys : (V,) float
+        Every polygon's vertices, counter-clockwise, one polygon after another.
+    start : (P + 1,) int64
+        Polygon ``k``'s vertices are ``xs[start[k]:start[k + 1]]`` (the ``start``, ``stop``
+        of :func:`pgpp_geo.geometry.exact.polygon_span_at` and its kin).
+    """
+    counts = [len(p.vertices) for p in polygons]
+    start = np.zeros(len(counts) + 1, dtype=np.int64)
+    start[1:] = np.cumsum(counts)
+    points = np.concatenate([p.points for p in polygons]) if polygons else np.zeros((0, 2))
+    return points[:, 0].copy(), points[:, 1].copy(), start
 
 
 def _signed_area(ring: list[tuple[float, float]]) -> float:
