@@ -161,8 +161,8 @@ class Polygon:
     vertices : sequence of (2,) float
         At least three corners in order, either way round. Normalised: a last vertex equal
         to the first (a closed ring) and repeated consecutive vertices are dropped, and the
-        order made counter-clockwise. The ring must not cross or touch itself and must
-        enclose an area.
+        order made counter-clockwise from the same first vertex. The ring must not cross or
+        touch itself and must enclose an area.
     id : str, optional
         Name used in reports; the world's index names it otherwise.
 
@@ -202,7 +202,7 @@ class Polygon:
                 f"vertices: the ring crosses or touches itself{' near ' + where if where else ''}"
             )
         if _signed_area(ring) < 0:
-            ring.reverse()
+            ring = [ring[0], *ring[:0:-1]]  # the same first vertex, the other way round
         object.__setattr__(self, "vertices", tuple(ring))
 
     @property
