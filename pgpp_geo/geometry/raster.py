@@ -30,7 +30,8 @@ import shapely
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import raster_kernel
-from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.exact import box_slack, in_polygon
+from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle, polygon_rings
 from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import to_float
 
@@ -188,9 +189,10 @@ class Raster:
             self._tiles = {}
 
     def _prepare_obstacles(self) -> None:
-        """Arrays of circle and rectangle parameters, for tests broadcast over cells."""
+        """Arrays of circle, rectangle and polygon parameters, for tests broadcast over cells."""
         circles = [o for o in self.world.obstacles if isinstance(o, Circle)]
         rects = [o for o in self.world.obstacles if isinstance(o, Rectangle)]
+        polygons = [o for o in self.world.obstacles if isinstance(o, Polygon)]
         self._circ_center = np.array([c.center for c in circles], dtype=np.float64).reshape(-1, 2)
         self._circ_r2 = np.array([c.radius**2 for c in circles], dtype=np.float64)
         self._circ_bounds = np.array([c.bounds for c in circles], dtype=np.float64).reshape(-1, 4)
@@ -202,6 +204,15 @@ class Raster:
         # Largest growth of the edge cross product over a square of half side 1.
         self._rect_reach = np.abs(self._rect_edge).sum(axis=2)
         self._rect_bounds = np.concatenate([corners.min(axis=1), corners.max(axis=1)], axis=1)
+        # A polygon's edges are tested against the cell's square grown by the rounding slack
+        # of its coordinates and the grid's (box_slack), so that rounding never frees a cell
+        # touching it (cells within the slack of one are blocked); its bounding box is grown
+        # by the same slack.
+        self._poly_x, self._poly_y, self._poly_start = polygon_rings(polygons)
+        slack = np.array([box_slack(*self.world.bounds, *p.bounds) for p in polygons])
+        bounds = np.array([p.bounds for p in polygons], dtype=np.float64).reshape(-1, 4)
+        self._poly_bounds = bounds + np.outer(slack, [-1.0, -1.0, 1.0, 1.0])
+        self._poly_half = self._half + slack
 
     # ----------------------------------------------------------------- coordinates
 
@@ -436,7 +447,8 @@ class Raster:
             fill(
                 out, i0, j0, np.array([ox, oy, s, h], dtype=np.float64), self._circ_center,
                 self._circ_r2, self._circ_bounds, self._rect_bounds, self._rect_start,
-                self._rect_edge, self._rect_reach,
+                self._rect_edge, self._rect_reach, self._poly_bounds, self._poly_half,
+                self._poly_start, self._poly_x, self._poly_y,
             )  # fmt: skip
             return out
         self.numpy_cells += ni * nj
@@ -484,6 +496,16 @@ class Raster:
                 k, a, c = np.nonzero(hit & valid)
                 out[ii[k, a] - i0, jj[k, c] - j0] = True
                 start = stop
+        # Polygons one by one (each has its own edges), in strips of rows within the budget.
+        lo_i, hi_i = self._cell_span(self._poly_bounds[:, 0], self._poly_bounds[:, 2], ox, i0, ni)
+        lo_j, hi_j = self._cell_span(self._poly_bounds[:, 1], self._poly_bounds[:, 3], oy, j0, nj)
+        for k in np.flatnonzero((lo_i <= hi_i) & (lo_j <= hi_j)).tolist():
+            ys = oy + np.arange(lo_j[k], hi_j[k] + 1) * s
+            rows = max(1, _BLOCK_CELLS // len(ys))
+            for a in range(lo_i[k], hi_i[k] + 1, rows):
+                ii = np.arange(a, min(a + rows, hi_i[k] + 1))
+                hit = self._polygon_hits(k, ox + ii * s, ys)
+                out[ii[0] - i0 : ii[-1] - i0 + 1, lo_j[k] - j0 : hi_j[k] - j0 + 1] |= hit
         return out
 
     def _compute_tile(self, ti: int, tj: int) -> np.ndarray:
@@ -521,6 +543,8 @@ class Raster:
         for k in range(0, len(rects), _OBSTACLE_CHUNK):
             sel = rects[k : k + _OBSTACLE_CHUNK]
             tile |= self._rect_hits(sel, x_lo, x_hi, y_lo, y_hi, x_mid, y_mid).any(axis=0)
+        for k in near(self._poly_bounds).tolist():
+            tile |= self._polygon_hits(k, xs, ys)
         self._tiles_computed += 1
         return tile
 
@@ -562,6 +586,56 @@ class Raster:
             hit &= ex * (y_mid - ay) - ey * (x_mid - ax) + reach >= 0
         return hit
 
+    def _polygon_hits(self, k: int, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """Whether each cell's test square meets polygon ``k``: (a, b) bool.
+
+        The cells centred on ``(xs[a], ys[b])``, xs (a,), ys (b,) float. The square, of half
+        side ``_poly_half[k]``, meets the closed polygon iff it meets an edge (separating
+        axes: the square's own, then the edge's normal) or lies inside it (its centre by
+        :func:`~pgpp_geo.geometry.exact.in_polygon`); only cells whose unpadded square meets
+        the grown bounding box count.
+        """
+        h, hp = self._half, self._poly_half[k]
+        b0, b1, b2, b3 = self._poly_bounds[k].tolist()
+        near_x = (xs + h >= b0) & (xs - h <= b2)
+        near_y = (ys + h >= b1) & (ys - h <= b3)
+        hit = np.zeros((len(xs), len(ys)), dtype=bool)
+        if not (near_x.any() and near_y.any()):
+            return hit
+        a, c = np.flatnonzero(near_x), np.flatnonzero(near_y)
+        x, y = xs[a, None], ys[None, c]
+        first, stop = self._poly_start[k], self._poly_start[k + 1]
+        x0, y0 = self._poly_x[first:stop], self._poly_y[first:stop]
+        x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+        ex, ey = x1 - x0, y1 - y0
+        reach = hp * (np.abs(ex) + np.abs(ey))
+        lo_x, hi_x, lo_y, hi_y = (
+            np.minimum(x0, x1),
+            np.maximum(x0, x1),
+            np.minimum(y0, y1),
+            np.maximum(y0, y1),
+        )
+        met = np.zeros((len(a), len(c)), dtype=bool)
+        # Edges in chunks: at most about _BLOCK_CELLS (edge, cell) pairs at once.
+        chunk = max(1, _BLOCK_CELLS // met.size)
+        for e0 in range(0, len(ex), chunk):
+            e = slice(e0, e0 + chunk)
+            box = (
+                (x + hp >= lo_x[e, None, None]) & (x - hp <= hi_x[e, None, None])
+                & (y + hp >= lo_y[e, None, None]) & (y - hp <= hi_y[e, None, None])
+            )  # fmt: skip
+            cross = ex[e, None, None] * (y - y0[e, None, None]) - ey[e, None, None] * (
+                x - x0[e, None, None]
+            )
+            met |= (box & (np.abs(cross) <= reach[e, None, None])).any(axis=0)
+        rest = np.flatnonzero(~met.ravel())
+        if len(rest):
+            gx, gy = np.broadcast_arrays(x, y)
+            points = np.stack([x0, y0], axis=1)
+            met.ravel()[rest] = in_polygon(gx.ravel()[rest], gy.ravel()[rest], points)
+        hit[np.ix_(a, c)] = met
+        return hit
+
 
 def _nice(x: float, up: bool) -> float:
     """The nearest of 1, 2, 5 x 10^k above (``up``) or below ``x`` > 0."""
@@ -580,7 +654,9 @@ def obstacle_gaps(world: World) -> np.ndarray:
     Overlapping or touching obstacles (gap 0) form one barrier and are left out; obstacles
     wholly outside the bounds shape no path (100,000 of them beside 100 inside took 13 s
     and set a grid 20 times too fine). Circles are measured as 16-gons (gaps up to 2 % of
-    the radius too wide), ample for choosing a grid and fast for thousands of obstacles.
+    the radius too wide), ample for choosing a grid and fast for thousands of obstacles;
+    rectangles and polygons as themselves (a concave polygon's gap is its exact distance,
+    not its bounding box's).
 
     Returns
     -------
@@ -595,14 +671,17 @@ def obstacle_gaps(world: World) -> np.ndarray:
     if len(near) < 2:
         return np.empty(0)
     is_circle = np.array([isinstance(o, Circle) for o in near])
+    is_rect = np.array([isinstance(o, Rectangle) for o in near])
     shapes = np.empty(len(near), dtype=object)
     circles = [o for o in near if isinstance(o, Circle)]
-    rects = [o for o in near if not isinstance(o, Circle)]
+    rects = [o for o in near if isinstance(o, Rectangle)]
     if circles:
         centres = shapely.points([o.center for o in circles])
         shapes[is_circle] = shapely.buffer(centres, [o.radius for o in circles], quad_segs=4)
     if rects:
-        shapes[~is_circle] = shapely.polygons(np.array([o.corners for o in rects]))
+        shapes[is_rect] = shapely.polygons(np.array([o.corners for o in rects]))
+    for k in np.flatnonzero(~is_circle & ~is_rect).tolist():
+        shapes[k] = near[k].to_shapely()
     # Each obstacle's nearest other one as STRtree.query_nearest(exclusive=True) gives it,
     # ties repeated (tested equal): from the pairs whose boxes come within `reach`, where
     # most nearest neighbours are, and from the tree's nearest query only for the obstacles

@@ -4,7 +4,9 @@
 of its bounding box, in numpy batches; :func:`fill_block` makes the same tests cell by cell in
 one compiled loop, written with the same operations in the same order (a cell's closed test
 square against a circle's centre, clamped per axis; against a rectangle's bounding box, then
-its four edges as separating axes), so every cell gets the same bit. The numpy path stays
+its four edges as separating axes; against a polygon's grown bounding box, then each edge as a
+segment by separating axes, then the centre by :func:`~pgpp_geo.geometry.exact.polygon_contains_at`,
+compiled here), so every cell gets the same bit. The numpy path stays
 where the prebuilt module is not found (:func:`compiled_filler` is None): numba is never
 started for the raster.
 """
@@ -16,14 +18,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from pgpp_geo import compiled
+from pgpp_geo.geometry import exact
 
 if TYPE_CHECKING:
     from collections.abc import Callable
 
 __all__ = ["compiled_filler", "fill_block", "load_filler"]
 
-_KERNELS = compiled.Kernels(__name__, "raster")
+_KERNELS = compiled.Kernels(__name__, "raster", depends=("pgpp_geo.geometry.exact",))
 _kernel = _KERNELS.kernel
+
+polygon_contains_at = _kernel()(exact.polygon_contains_at)
 
 
 @_kernel(inline="always")
@@ -37,14 +42,16 @@ def _span(low, high, origin, s, h, start, n):
 @_kernel()
 def fill_block(
     out, i0, j0, f, circ_center, circ_r2, circ_bounds, rect_bounds, rect_start, rect_edge,
-    rect_reach,
+    rect_reach, poly_bounds, poly_half, poly_start, poly_x, poly_y,
 ):  # fmt: skip
     """Mark in ``out`` (ni, nj) bool the cells ``(i0 + a, j0 + b)`` a shape's test meets.
 
     ``f`` = (origin x, origin y, cell size, half test square); per circle its centre (k, 2),
     squared radius (k,) and bounding box (k, 4); per rectangle its bounding box (m, 4), its
-    edges' starts and vectors (m, 4, 2) and their reaches (m, 4). Each shape meets the cells
-    of its bounding box in the block (``Raster._cell_span``'s).
+    edges' starts and vectors (m, 4, 2) and their reaches (m, 4); per polygon its bounding
+    box grown by its slack (p, 4), its test square's half side (p,) and its vertices
+    ``poly_x[poly_start[k]:poly_start[k + 1]]``, ``poly_y[...]`` (``shapes.polygon_rings``).
+    Each shape meets the cells of its bounding box in the block (``Raster._cell_span``'s).
     """
     ox, oy, s, h = f[0], f[1], f[2], f[3]
     ni, nj = out.shape
@@ -81,6 +88,36 @@ def fill_block(
                         break
                 if inside:
                     out[i - i0, j - j0] = True
+    for k in range(len(poly_half)):
+        b0, b1, b2, b3 = poly_bounds[k, 0], poly_bounds[k, 1], poly_bounds[k, 2], poly_bounds[k, 3]
+        hp, first, stop = poly_half[k], poly_start[k], poly_start[k + 1]
+        i_lo, i_hi = _span(b0, b2, ox, s, h, i0, ni)
+        j_lo, j_hi = _span(b1, b3, oy, s, h, j0, nj)
+        for i in range(i_lo, i_hi + 1):
+            x = ox + i * s
+            if not (x + h >= b0 and x - h <= b2):
+                continue
+            for j in range(j_lo, j_hi + 1):
+                y = oy + j * s
+                if out[i - i0, j - j0] or not (y + h >= b1 and y - h <= b3):
+                    continue  # set already: the bits are an "or"
+                met = False
+                for e in range(first, stop):
+                    n = e + 1 if e + 1 < stop else first
+                    x0, y0, x1, y1 = poly_x[e], poly_y[e], poly_x[n], poly_y[n]
+                    ex, ey = x1 - x0, y1 - y0
+                    # The edge as a segment, by separating axes: the square's two, then the
+                    # edge's normal (the square's farthest corner gains hp (|ex| + |ey|)).
+                    if (
+                        x + hp >= min(x0, x1) and x - hp <= max(x0, x1)
+                        and y + hp >= min(y0, y1) and y - hp <= max(y0, y1)
+                        and abs(ex * (y - y0) - ey * (x - x0)) <= hp * (abs(ex) + abs(ey))
+                    ):  # fmt: skip
+                        met = True
+                        break
+                # No edge meets the square: it lies wholly inside or wholly outside.
+                if met or polygon_contains_at(x, y, poly_x, poly_y, first, stop):
+                    out[i - i0, j - j0] = True
 
 
 # Arguments of the types fill_block is built for (C-contiguous arrays).
@@ -88,7 +125,8 @@ _EXPORTS = {
     "fill_block": (
         np.zeros((1, 1), dtype=bool), 0, 0, np.zeros(4), np.zeros((1, 2)), np.zeros(1),
         np.zeros((1, 4)), np.zeros((1, 4)), np.zeros((1, 4, 2)), np.zeros((1, 4, 2)),
-        np.zeros((1, 4)),
+        np.zeros((1, 4)), np.zeros((1, 4)), np.zeros(1), np.zeros(2, dtype=np.int64),
+        np.zeros(3), np.zeros(3),
     )
 }  # fmt: skip
 
