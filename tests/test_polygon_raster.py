@@ -231,3 +231,19 @@ def test_a_gap_between_polygon_walls_opens_at_the_automatic_size() -> None:
     assert connects(Raster(world, 0.1), world.start, world.goal)
     for mode in MODES:
         shapely_check(Raster(world, 0.1, mode))
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_the_slack_blocks_touches_within_rounding_only(compiled: bool, monkeypatch) -> None:
+    # A vertex 1e-13 right of cell (0, 5)'s square (x <= 0.5) or cell (2, 5)'s centre, within
+    # the slack (1e-9 of the coordinates): blocked, in either path; 1e-6 away: free.
+    if not compiled:
+        monkeypatch.setattr(raster_kernel, "compiled_filler", lambda: None)
+    for d, blocked in ((1e-13, True), (1e-6, False)):
+        for mode, tip in (("conservative", 0.5), ("center", 2.0)):
+            wedge = Polygon([(tip + d, 5.0), (tip + 3, 4.2), (tip + 3, 5.8)])
+            world = World((0, 0, 10, 10), (9, 0), (9, 9), (wedge,))
+            raster = Raster(world, mode=mode)
+            cell = np.array([[0 if mode == "conservative" else 2, 5]])
+            assert raster.blocked(cell).tolist() == [blocked], (d, mode)
+            assert shapely_check(raster)[1] == int(blocked)
