@@ -1,4 +1,5 @@
-"""Grid A* (step 4 and 8-connected): paper worlds, grid optimality, failures, recording."""
+"""Grid A* (step 4 and 8-connected): paper worlds, polygon worlds, grid optimality, failures,
+recording."""
 
 from __future__ import annotations
 
@@ -7,13 +8,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from pgpp_geo.baselines.astar import plan_astar, plan_astar8
-from pgpp_geo.errors import ParameterError
+from pgpp_geo.errors import GeometryError, ParameterError
+from pgpp_geo.geometry import collision
 from pgpp_geo.geometry.raster import Raster
-from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle
 from pgpp_geo.geometry.world import World
 from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.planning.recorder import MemoryRecorder
@@ -202,3 +205,129 @@ def test_recording_in_batches() -> None:
     assert {c.name for c in points} == {"astar8/expanded"}  # accumulating, each node once
     assert "astar8/expanded" in recorder.layout.accumulating
     assert recorder.of("scalars")[-1].data["expanded"] == result.iterations
+
+
+# -- polygon worlds ------------------------------------------------------------------------
+
+
+def shapely_clearance(world: World, path: np.ndarray) -> float:
+    """Distance from ``path`` (n, 2) to the nearest obstacle by shapely (0: it touches one),
+    -1 when it leaves the closed bounds."""
+    line = shapely.LineString(path) if len(path) > 1 else shapely.Point(path[0])
+    if not shapely.covers(shapely.box(*world.bounds), line):
+        return -1.0
+    gaps = [
+        shapely.distance(line, shapely.Point(o.center)) - o.radius
+        if isinstance(o, Circle)
+        else shapely.distance(line, o.to_shapely())
+        for o in world.obstacles
+    ]
+    return max(0.0, min(gaps, default=math.inf))
+
+
+class ShapelyChecker:
+    """A stand-in for collision.checker_for's ``segment_free``, by shapely's predicates."""
+
+    def __init__(self, world: World) -> None:
+        self.bounds = shapely.box(*world.bounds)
+        circles = [o for o in world.obstacles if isinstance(o, Circle)]
+        self.centres = shapely.points(np.array([o.center for o in circles]).reshape(-1, 2))
+        self.radii = np.array([o.radius for o in circles])
+        self.tree = shapely.STRtree([o.to_shapely() for o in world.obstacles
+                                     if not isinstance(o, Circle)])  # fmt: skip
+
+    def segment_free(self, a, b) -> bool:
+        line = shapely.LineString([a, b])
+        return bool(
+            shapely.covers(self.bounds, line)
+            and len(self.tree.query(line, predicate="intersects")) == 0
+            and (shapely.distance(line, self.centres) > self.radii).all()
+        )
+
+
+@pytest.fixture
+def polygon_checks(monkeypatch):
+    """collision.py's checks where they know polygons, shapely's stand-ins where not yet."""
+    probe = World((0, 0, 4, 4), (0, 0), (4, 4), (Polygon([(1, 1), (2, 1), (1, 2)]),))
+    try:
+        knows = not collision.checker_for(probe).segment_free((0, 1.5), (3, 1.5))
+    except (AttributeError, TypeError):
+        knows = False
+    if knows:
+        return
+    monkeypatch.setattr("pgpp_geo.baselines.astar.checker_for", ShapelyChecker)
+
+    def validate(world: World, path: np.ndarray, clearance: float = 0.0):
+        gap = shapely_clearance(world, path)
+        return collision.PathValidation(
+            gap > clearance, (), max(gap, 0.0), clearance, len(path) - 1
+        )
+
+    monkeypatch.setattr(collision, "validate_path", validate)
+
+
+def u_trap() -> World:
+    """A U open towards the start, which lies inside it; the goal is behind its floor."""
+    u = Polygon([(20, 5), (40, 5), (40, 35), (20, 35), (20, 31), (36, 31), (36, 9), (20, 9)])
+    return World((0, 0, 60, 40), (28, 20), (50, 20), (u,))
+
+
+def star(rng: np.random.Generator, cx: float, cy: float, size: float) -> Polygon:
+    """A star-shaped ring: sorted random angles, random radii (convex one time in three)."""
+    while True:
+        n = int(rng.integers(3, 12))
+        angles = np.sort(rng.uniform(0, 2 * np.pi, n))
+        radii = size * (np.full(n, 0.5) if rng.random() < 1 / 3 else rng.uniform(0.2, 0.5, n))
+        points = np.stack([cx + radii * np.cos(angles), cy + radii * np.sin(angles)], axis=1)
+        try:
+            return Polygon(points.tolist())
+        except GeometryError:
+            continue
+
+
+def polygon_world(seed: int) -> World:
+    """60 x 40 with 4-7 star polygons, an integer L, a circle and a rectangle; ends clear."""
+    rng = np.random.default_rng(seed)
+    obstacles: list = [star(rng, *rng.uniform((12, 3), (48, 37)), rng.uniform(4, 12))
+                       for _ in range(int(rng.integers(4, 8)))]  # fmt: skip
+    x, y = (int(v) for v in rng.integers((15, 5), (40, 25)))
+    obstacles.append(Polygon([(x, y), (x + 8, y), (x + 8, y + 2), (x + 2, y + 2), (x + 2, y + 10),
+                              (x, y + 10)]))  # fmt: skip
+    obstacles.append(Circle(tuple(rng.uniform((15, 5), (45, 35))), float(rng.uniform(1, 4))))
+    obstacles.append(Rectangle(tuple(rng.uniform((15, 5), (45, 35))), (3.0, 8.0), 30.0))
+    start, goal = (3.0, float(rng.integers(5, 35))), (57.0, float(rng.integers(5, 35)))
+    return World((0, 0, 60, 40), start, goal, tuple(obstacles))
+
+
+@pytest.mark.parametrize("plan", [plan_astar, plan_astar8])
+def test_astar_leaves_the_u_trap(plan, polygon_checks) -> None:
+    world = u_trap()
+    result = plan(world, cell_size="unit")
+    assert result.status is PlanStatus.SOLVED, result.extra
+    assert shapely_clearance(world, result.path) > 0
+    # Out of the mouth at x = 20 and round a corner: at least 8 + 2 * 15 + 30 ... far
+    # longer than the 22 straight through the floor.
+    assert result.path[:, 0].min() < 20 and result.length > 50
+
+
+@pytest.mark.parametrize(("plan", "cell_size"), [(plan_astar, 0.5), (plan_astar8, "auto")])
+def test_astar_on_random_polygon_worlds(plan, cell_size, polygon_checks) -> None:
+    # auto_cell_size picks 0.05 to 0.5 here (step 4 checks each move, at 0.5 for speed).
+    solved = 0
+    for seed in range(12):
+        world = polygon_world(seed)
+        result = plan(world, cell_size=cell_size)
+        assert result.status in (PlanStatus.SOLVED, PlanStatus.NO_PATH), (seed, result.status)
+        if result.status is PlanStatus.SOLVED:
+            assert shapely_clearance(world, result.path) > 0, seed
+            solved += 1
+    assert solved == 12
+
+
+@pytest.mark.parametrize("corner_cutting", [True, False])
+def test_astar8_on_polygons_matches_independent_dijkstra(corner_cutting: bool, polygon_checks):
+    for world in (u_trap(), polygon_world(3)):
+        result = plan_astar8(world, cell_size="unit", corner_cutting=corner_cutting)
+        assert result.status is PlanStatus.SOLVED
+        want = grid_dijkstra(world, corner_cutting)
+        assert result.extra["cost"] == pytest.approx(want, abs=1e-9)
