@@ -209,6 +209,10 @@ class Raster:
         # touching it (cells within the slack of one are blocked); its bounding box is grown
         # by the same slack.
         self._poly_x, self._poly_y, self._poly_start = polygon_rings(polygons)
+        # Each vertex's successor on its ring: the other end of the edge it starts.
+        after = np.arange(1, len(self._poly_x) + 1)
+        after[self._poly_start[1:] - 1] = self._poly_start[:-1]
+        self._poly_next = after
         slack = np.array([box_slack(*self.world.bounds, *p.bounds) for p in polygons])
         bounds = np.array([p.bounds for p in polygons], dtype=np.float64).reshape(-1, 4)
         self._poly_bounds = bounds + np.outer(slack, [-1.0, -1.0, 1.0, 1.0])
@@ -606,7 +610,10 @@ class Raster:
         x, y = xs[a, None], ys[None, c]
         first, stop = self._poly_start[k], self._poly_start[k + 1]
         x0, y0 = self._poly_x[first:stop], self._poly_y[first:stop]
-        x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+        x1, y1 = (
+            self._poly_x[self._poly_next[first:stop]],
+            self._poly_y[self._poly_next[first:stop]],
+        )
         ex, ey = x1 - x0, y1 - y0
         reach = hp * (np.abs(ex) + np.abs(ey))
         lo_x, hi_x, lo_y, hi_y = (

@@ -89,35 +89,65 @@ def fill_block(
                 if inside:
                     out[i - i0, j - j0] = True
     for k in range(len(poly_half)):
-        b0, b1, b2, b3 = poly_bounds[k, 0], poly_bounds[k, 1], poly_bounds[k, 2], poly_bounds[k, 3]
-        hp, first, stop = poly_half[k], poly_start[k], poly_start[k + 1]
-        i_lo, i_hi = _span(b0, b2, ox, s, h, i0, ni)
-        j_lo, j_hi = _span(b1, b3, oy, s, h, j0, nj)
-        for i in range(i_lo, i_hi + 1):
-            x = ox + i * s
-            if not (x + h >= b0 and x - h <= b2):
+        _fill_polygon(out, i0, j0, f, poly_bounds[k], poly_half[k], poly_start[k],
+                      poly_start[k + 1], poly_x, poly_y)  # fmt: skip
+
+
+@_kernel()
+def _fill_polygon(out, i0, j0, f, bounds, hp, first, stop, poly_x, poly_y):
+    """fill_block's cells of one polygon: its vertices ``first .. stop - 1``, ``bounds`` grown.
+
+    A cell meets it when its square (half side ``hp``) meets an edge, by separating axes:
+    the square's two axes, then the edge's normal (the square's farthest corner gains
+    ``hp (|ex| + |ey|)``); else when its centre lies inside (no edge meeting the square, the
+    square lies wholly inside or wholly outside). Raster._polygon_hits makes the same tests.
+    Two shortcuts give the same bits: a column tests only the edges whose x range meets its
+    squares' (the first separating axis), and in conservative mode (``h > 0``) a run of cells
+    down a column that meet no edge is inside or outside as a whole (their squares, grown by
+    the slack, overlap, and no edge comes near them), so its first cell's centre decides.
+    """
+    ox, oy, s, h = f[0], f[1], f[2], f[3]
+    ni, nj = out.shape
+    b0, b1, b2, b3 = bounds[0], bounds[1], bounds[2], bounds[3]
+    i_lo, i_hi = _span(b0, b2, ox, s, h, i0, ni)
+    j_lo, j_hi = _span(b1, b3, oy, s, h, j0, nj)
+    near = np.empty(stop - first, dtype=np.int64)
+    for i in range(i_lo, i_hi + 1):
+        x = ox + i * s
+        if not (x + h >= b0 and x - h <= b2):
+            continue
+        m = 0
+        for e in range(first, stop):
+            n = e + 1 if e + 1 < stop else first
+            if x + hp >= min(poly_x[e], poly_x[n]) and x - hp <= max(poly_x[e], poly_x[n]):
+                near[m] = e
+                m += 1
+        run = -1  # the inside verdict of the run of cells meeting no edge (-1: no run)
+        for j in range(j_lo, j_hi + 1):
+            y = oy + j * s
+            if out[i - i0, j - j0] or not (y + h >= b1 and y - h <= b3):
+                run = -1  # set already (the bits are an "or"), or outside the box
                 continue
-            for j in range(j_lo, j_hi + 1):
-                y = oy + j * s
-                if out[i - i0, j - j0] or not (y + h >= b1 and y - h <= b3):
-                    continue  # set already: the bits are an "or"
-                met = False
-                for e in range(first, stop):
-                    n = e + 1 if e + 1 < stop else first
-                    x0, y0, x1, y1 = poly_x[e], poly_y[e], poly_x[n], poly_y[n]
-                    ex, ey = x1 - x0, y1 - y0
-                    # The edge as a segment, by separating axes: the square's two, then the
-                    # edge's normal (the square's farthest corner gains hp (|ex| + |ey|)).
-                    if (
-                        x + hp >= min(x0, x1) and x - hp <= max(x0, x1)
-                        and y + hp >= min(y0, y1) and y - hp <= max(y0, y1)
-                        and abs(ex * (y - y0) - ey * (x - x0)) <= hp * (abs(ex) + abs(ey))
-                    ):  # fmt: skip
-                        met = True
-                        break
-                # No edge meets the square: it lies wholly inside or wholly outside.
-                if met or polygon_contains_at(x, y, poly_x, poly_y, first, stop):
-                    out[i - i0, j - j0] = True
+            met = False
+            for c in range(m):
+                e = near[c]
+                n = e + 1 if e + 1 < stop else first
+                x0, y0, x1, y1 = poly_x[e], poly_y[e], poly_x[n], poly_y[n]
+                ex, ey = x1 - x0, y1 - y0
+                if (
+                    y + hp >= min(y0, y1) and y - hp <= max(y0, y1)
+                    and abs(ex * (y - y0) - ey * (x - x0)) <= hp * (abs(ex) + abs(ey))
+                ):  # fmt: skip
+                    met = True
+                    break
+            if met:
+                out[i - i0, j - j0] = True
+                run = -1
+                continue
+            if run < 0 or h == 0.0:  # centre mode: the centres' points do not touch
+                run = 1 if polygon_contains_at(x, y, poly_x, poly_y, first, stop) else 0
+            if run == 1:
+                out[i - i0, j - j0] = True
 
 
 # Arguments of the types fill_block is built for (C-contiguous arrays).
