@@ -133,6 +133,9 @@ def shapely_check(raster: Raster) -> tuple[int, int, float]:
 
 
 def test_random_polygon_worlds_match_shapely_cell_for_cell() -> None:
+    # By the compiled tiles where they can be built (else numpy's, which the next test holds
+    # to them bit for bit).
+    raster_kernel.load_filler()
     cells = blocked = touches = 0
     for seed in range(40):
         world, cell = random_polygon_world(seed)
