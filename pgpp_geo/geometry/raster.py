@@ -4,8 +4,12 @@ Cell ``(i, j)`` is centred on ``(xmin + i * cell_size, ymin + j * cell_size)``, 
 paper's unit grid its integer start and goal points are cell centres. A cell is blocked in
 ``"center"`` mode when its centre lies in a closed obstacle, and in ``"conservative"`` mode
 when its closed square touches a closed obstacle at all (only this mode makes moves between
-free cells collision-free). Cells whose centre is outside the closed bounds are outside the
-grid and always blocked; the part of a border cell's square beyond the bounds does not block.
+free cells collision-free). Circles and rectangles are tested exactly; a polygon's edges are
+tested against the square (or the centre) grown by the rounding slack of the coordinates
+(:func:`~pgpp_geo.geometry.exact.box_slack`, 1e-9 of them), so rounding never frees a cell
+that touches one, and a cell within the slack of a polygon is blocked too. Cells whose
+centre is outside the closed bounds are outside the grid and always blocked; the part of a
+border cell's square beyond the bounds does not block.
 
 Examples
 --------
@@ -125,7 +129,8 @@ class Raster:
         Side of a cell in world units, > 0; 1.0 is the paper's grid.
     mode : {"conservative", "center"}
         ``"conservative"``: a cell is blocked iff its closed square touches a closed
-        obstacle. ``"center"``: iff its centre lies in a closed obstacle.
+        obstacle. ``"center"``: iff its centre lies in a closed obstacle. A polygon also
+        blocks the cells within its rounding slack (the module's docstring).
     tile_size : int
         Side of a tile in cells, >= 1; a tile is rasterised the first time any of its cells
         is queried.
@@ -210,9 +215,8 @@ class Raster:
         # by the same slack.
         self._poly_x, self._poly_y, self._poly_start = polygon_rings(polygons)
         # Each vertex's successor on its ring: the other end of the edge it starts.
-        after = np.arange(1, len(self._poly_x) + 1)
-        after[self._poly_start[1:] - 1] = self._poly_start[:-1]
-        self._poly_next = after
+        self._poly_next = np.arange(1, len(self._poly_x) + 1)
+        self._poly_next[self._poly_start[1:] - 1] = self._poly_start[:-1]
         slack = np.array([box_slack(*self.world.bounds, *p.bounds) for p in polygons])
         bounds = np.array([p.bounds for p in polygons], dtype=np.float64).reshape(-1, 4)
         self._poly_bounds = bounds + np.outer(slack, [-1.0, -1.0, 1.0, 1.0])
@@ -501,15 +505,20 @@ class Raster:
                 out[ii[k, a] - i0, jj[k, c] - j0] = True
                 start = stop
         # Polygons one by one (each has its own edges), in strips of rows within the budget.
-        lo_i, hi_i = self._cell_span(self._poly_bounds[:, 0], self._poly_bounds[:, 2], ox, i0, ni)
-        lo_j, hi_j = self._cell_span(self._poly_bounds[:, 1], self._poly_bounds[:, 3], oy, j0, nj)
-        for k in np.flatnonzero((lo_i <= hi_i) & (lo_j <= hi_j)).tolist():
-            ys = oy + np.arange(lo_j[k], hi_j[k] + 1) * s
+        spans = zip(
+            *self._cell_span(self._poly_bounds[:, 0], self._poly_bounds[:, 2], ox, i0, ni),
+            *self._cell_span(self._poly_bounds[:, 1], self._poly_bounds[:, 3], oy, j0, nj),
+            strict=True,
+        )
+        for poly, (first_i, last_i, first_j, last_j) in enumerate(spans):
+            if first_i > last_i or first_j > last_j:
+                continue
+            ys = oy + np.arange(first_j, last_j + 1) * s
             rows = max(1, _BLOCK_CELLS // len(ys))
-            for a in range(lo_i[k], hi_i[k] + 1, rows):
-                ii = np.arange(a, min(a + rows, hi_i[k] + 1))
-                hit = self._polygon_hits(k, ox + ii * s, ys)
-                out[ii[0] - i0 : ii[-1] - i0 + 1, lo_j[k] - j0 : hi_j[k] - j0 + 1] |= hit
+            for row in range(first_i, last_i + 1, rows):
+                strip = np.arange(row, min(row + rows, last_i + 1))
+                hit = self._polygon_hits(poly, ox + strip * s, ys)
+                out[strip[0] - i0 : strip[-1] - i0 + 1, first_j - j0 : last_j - j0 + 1] |= hit
         return out
 
     def _compute_tile(self, ti: int, tj: int) -> np.ndarray:
@@ -610,18 +619,12 @@ class Raster:
         x, y = xs[a, None], ys[None, c]
         first, stop = self._poly_start[k], self._poly_start[k + 1]
         x0, y0 = self._poly_x[first:stop], self._poly_y[first:stop]
-        x1, y1 = (
-            self._poly_x[self._poly_next[first:stop]],
-            self._poly_y[self._poly_next[first:stop]],
-        )
+        after = self._poly_next[first:stop]
+        x1, y1 = self._poly_x[after], self._poly_y[after]
         ex, ey = x1 - x0, y1 - y0
         reach = hp * (np.abs(ex) + np.abs(ey))
-        lo_x, hi_x, lo_y, hi_y = (
-            np.minimum(x0, x1),
-            np.maximum(x0, x1),
-            np.minimum(y0, y1),
-            np.maximum(y0, y1),
-        )
+        lo_x, hi_x = np.minimum(x0, x1), np.maximum(x0, x1)
+        lo_y, hi_y = np.minimum(y0, y1), np.maximum(y0, y1)
         met = np.zeros((len(a), len(c)), dtype=bool)
         # Edges in chunks: at most about _BLOCK_CELLS (edge, cell) pairs at once.
         chunk = max(1, _BLOCK_CELLS // met.size)
@@ -635,11 +638,10 @@ class Raster:
                 x - x0[e, None, None]
             )
             met |= (box & (np.abs(cross) <= reach[e, None, None])).any(axis=0)
-        rest = np.flatnonzero(~met.ravel())
-        if len(rest):
+        rest = ~met  # squares meeting no edge: wholly inside or wholly outside
+        if rest.any():
             gx, gy = np.broadcast_arrays(x, y)
-            points = np.stack([x0, y0], axis=1)
-            met.ravel()[rest] = in_polygon(gx.ravel()[rest], gy.ravel()[rest], points)
+            met[rest] = in_polygon(gx[rest], gy[rest], np.stack([x0, y0], axis=1))
         hit[np.ix_(a, c)] = met
         return hit
 
