@@ -250,3 +250,22 @@ def test_the_slack_blocks_touches_within_rounding_only(compiled: bool, monkeypat
             cell = np.array([[0 if mode == "conservative" else 2, 5]])
             assert raster.blocked(cell).tolist() == [blocked], (d, mode)
             assert shapely_check(raster)[1] == int(blocked)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_a_rectangle_as_a_polygon_blocks_the_same_cells(mode: str) -> None:
+    # The rectangle's exact test and the polygon's edges on its corners: the same cells but
+    # for touches within the polygon's slack, which it blocks besides.
+    rng = np.random.default_rng(11)
+    extra = 0
+    for _ in range(60):
+        rect = Rectangle(tuple(rng.uniform(2, 18, 2)), tuple(rng.uniform(0.2, 9, 2)),
+                         float(rng.choice([0.0, 90.0, rng.uniform(0, 360)])))  # fmt: skip
+        cell = float(rng.choice([0.25, 0.5, 1.0, 1.7]))
+        grids = [
+            Raster(World((0, 0, 20, 20), (0, 0), (20, 20), (o,)), cell, mode).dense()
+            for o in (rect, Polygon(rect.corners.tolist()))
+        ]
+        assert not (grids[0] & ~grids[1]).any()
+        extra += int((grids[1] & ~grids[0]).sum())
+    assert extra <= 5
