@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 
+from pgpp_geo.errors import GeometryError
 from pgpp_geo.geometry import raster_kernel
 from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.geometry.shapes import Circle, Polygon
@@ -46,7 +47,7 @@ def worlds(side: float, n: int, size: float, vertices: int, seed: int) -> tuple[
         try:
             ring = np.stack([cx + radii * np.cos(angles), cy + radii * np.sin(angles)], axis=1)
             polygons.append(Polygon(ring.tolist()))
-        except ValueError:  # GeometryError: two angles too close to tell apart
+        except GeometryError:  # two angles too close to tell apart
             continue
         circles.append(Circle((float(cx), float(cy)), float(radii.max())))
     bounds = (0.0, 0.0, side, side)
