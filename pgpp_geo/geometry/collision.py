@@ -44,8 +44,15 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from pgpp_geo.errors import GeometryError
-from pgpp_geo.geometry.exact import box_slack, circle_entry, rectangle_entry, segment_gaps
-from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.exact import (
+    box_slack,
+    circle_entry,
+    polygon_entry,
+    polygon_gaps,
+    rectangle_entry,
+    segment_gaps,
+)
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Polygon, Rectangle, polygon_rings
 from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import MAX_SPAN, coordinate_problem, to_float, world_size
 
@@ -254,16 +261,6 @@ def _all_contacts(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: Any) 
         return True
 
 
-def _entry(a: np.ndarray, d: np.ndarray, o: Obstacle) -> float | None:
-    """Smallest t in [0, 1] with ``a + t d`` in the closed obstacle ``o``, or None.
-
-    By the exact kernels of :mod:`pgpp_geo.geometry.exact`.
-    """
-    if isinstance(o, Circle):
-        return circle_entry(a, d, o.center, o.radius)
-    return rectangle_entry(a, d, o.center, o.axes, (o.size[0] / 2, o.size[1] / 2))
-
-
 class CollisionChecker:
     """Exact point and segment checks against one world, on one fcl broad-phase tree.
 
@@ -333,6 +330,19 @@ class CollisionChecker:
         self._kind_pos = np.zeros(len(self._obstacles), dtype=np.int64)
         self._kind_pos[self._circle_idx] = np.arange(len(circles))
         self._kind_pos[self._rect_idx] = np.arange(len(rects))
+        # Polygons: each one's vertices as lists for the scalar entry test, all of them end to
+        # end for the numpy distances; an obstacle costs its sites (a polygon its vertices) in
+        # the distance blocks.
+        polys = [k for k, o in enumerate(self._obstacles) if isinstance(o, Polygon)]
+        self._is_polygon = np.zeros(len(self._obstacles), dtype=bool)
+        self._is_polygon[polys] = True
+        poly_obs = [self._obstacles[k] for k in polys]
+        self._rings = {k: tuple(o.points.T.tolist()) for k, o in zip(polys, poly_obs, strict=True)}
+        self._ring_xs, self._ring_ys, self._ring_start = polygon_rings(poly_obs)
+        self._kind_pos[polys] = np.arange(len(polys))
+        self._obstacle_sites = np.where(self._is_circle, 1, 4)
+        self._obstacle_sites[polys] = np.diff(self._ring_start)
+        self._site_count = len(self._sites) + len(self._ring_xs)
         # Candidate obstacles of a segment come from an STRtree over the obstacles' bounding
         # boxes, padded for rounding (see _candidates).
         boxes = np.array([o.bounds for o in self._obstacles], dtype=float).reshape(-1, 4)
@@ -348,12 +358,21 @@ class CollisionChecker:
     def _geometry(self, o: Obstacle) -> fcl.CollisionGeometry:
         if isinstance(o, Circle):
             return fcl.Sphere(o.radius)
+        if isinstance(o, Polygon):
+            # Its bounding box, padded for the rounding of its centre and size: fcl's box-box
+            # verdicts are the trusted ones, and every hit is confirmed by the exact test. The
+            # convex hull as an fcl.Convex prism would pass fewer false hits, but GJK missed
+            # true ones (3 in 10,000 segments against random hulls, 0 for the box;
+            # tests/test_polygon_validate.py checks the box).
+            x0, y0, x1, y1 = o.bounds
+            pad = box_slack(x0, y0, x1, y1)
+            return fcl.Box(x1 - x0 + 2 * pad, y1 - y0 + 2 * pad, self._height)
         return fcl.Box(o.size[0], o.size[1], self._height)
 
     @staticmethod
     def _placement(o: Obstacle) -> fcl.Transform:
         centre = np.array([o.center[0], o.center[1], 0.0])
-        if isinstance(o, Circle):
+        if isinstance(o, Circle | Polygon):
             return fcl.Transform(centre)
         half = math.radians(o.angle) / 2
         return fcl.Transform(np.array([math.cos(half), 0.0, 0.0, math.sin(half)]), centre)
@@ -411,13 +430,27 @@ class CollisionChecker:
             return True
         return not self._segment_touches(a, b)
 
+    def _entry(self, k: int, a: np.ndarray, d: np.ndarray) -> float | None:
+        """Smallest t in [0, 1] with ``a + t d`` in the closed obstacle ``k``, or None.
+
+        By the exact kernels of :mod:`pgpp_geo.geometry.exact`.
+        """
+        o = self._obstacles[k]
+        if isinstance(o, Circle):
+            return circle_entry(a, d, o.center, o.radius)
+        if isinstance(o, Rectangle):
+            return rectangle_entry(a, d, o.center, o.axes, (o.size[0] / 2, o.size[1] / 2))
+        xs, ys = self._rings[k]
+        return polygon_entry(a, d, xs, ys)
+
     def _touches(self, k: int, a: np.ndarray, d: np.ndarray) -> bool:
         """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets ``k``.
 
-        ``k`` is a closed obstacle; closed form: ray-circle, or slabs in the rectangle's frame.
+        ``k`` is a closed obstacle; closed form: ray-circle, slabs in the rectangle's frame,
+        or a polygon's edge crossings and vertex passes.
         """
         self.counts.exact += 1
-        return _entry(a, d, self._obstacles[k]) is not None
+        return self._entry(k, a, d) is not None
 
     def _segment_touches(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether the segment ``a -> b`` (``a != b``) meets any obstacle.
@@ -460,7 +493,7 @@ class CollisionChecker:
         """Exact distance from each segment ``a + t d`` to each of ``obstacles``, and where.
 
         By :func:`pgpp_geo.geometry.exact.segment_gaps`, whose notes on rounding
-        :meth:`_gap_blocks` follows.
+        :meth:`_gap_blocks` follows, and :func:`~pgpp_geo.geometry.exact.polygon_gaps`.
 
         Parameters
         ----------
@@ -472,11 +505,37 @@ class CollisionChecker:
         Returns
         -------
         gaps, ts : (n, k) float
-            Distance to each listed obstacle (may be > 0 for a rectangle the segment crosses,
-            so the caller takes the colliding ones from fcl) and the parameter in [0, 1] of
-            the segment point at that distance.
+            Distance to each listed obstacle (may be > 0 for a rectangle or a polygon the
+            segment crosses, so the caller takes the colliding ones from fcl) and the
+            parameter in [0, 1] of the segment point at that distance.
         """
         obs = np.arange(len(self._obstacles)) if obstacles is None else obstacles
+        if not self._rings:
+            return self._circle_rectangle_gaps(starts, steps, obs)
+        on_polygon = self._is_polygon[obs]
+        flat_col, poly_col = np.flatnonzero(~on_polygon), np.flatnonzero(on_polygon)
+        gaps = np.empty((len(starts), len(obs)))
+        ts = np.empty_like(gaps)
+        if flat_col.size:
+            gaps[:, flat_col], ts[:, flat_col] = self._circle_rectangle_gaps(
+                starts, steps, obs[flat_col]
+            )
+        if poly_col.size:
+            # Only the listed polygons' rings, end to end.
+            pos = self._kind_pos[obs[poly_col]]
+            first, stop = self._ring_start[pos], self._ring_start[pos + 1]
+            counts = stop - first
+            vertex = np.repeat(first - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+            start = np.concatenate([[0], np.cumsum(counts)])
+            gaps[:, poly_col], ts[:, poly_col] = polygon_gaps(
+                starts, steps, self._ring_xs[vertex], self._ring_ys[vertex], start
+            )
+        return gaps, ts
+
+    def _circle_rectangle_gaps(
+        self, starts: np.ndarray, steps: np.ndarray, obs: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_gaps` over circles and rectangles ``obs`` (k,) int, ascending."""
         on_circle = self._is_circle[obs]
         circ_col, rect_col = np.flatnonzero(on_circle), np.flatnonzero(~on_circle)
         circ = self._kind_pos[obs[circ_col]]
@@ -578,7 +637,7 @@ class CollisionChecker:
         each when there are two or more, two rectangles or more when the world has two or
         more, and never a single circle alone in a world of several obstacles.
         """
-        sites = np.where(self._is_circle, 1, 4)
+        sites = self._obstacle_sites
         if all(c is candidates[0] for c in candidates) and len(candidates[0]) == len(sites):
             # Every segment takes every obstacle (a small world): rows only.
             rows = max(2, GAP_BLOCK_PAIRS // int(sites.sum()))
@@ -609,14 +668,15 @@ class CollisionChecker:
         """``obstacles`` as a sorted array, with one more added where needed.
 
         One more where a lone rectangle or a lone circle would change numpy's kernel (see
-        :meth:`_gaps`).
+        :meth:`_gaps`; polygons take no matrix product, and do not count).
         """
         chosen = set(obstacles)
-        rects = [k for k in chosen if not self._is_circle[k]]
+        flat = ~self._is_polygon  # the shapes of segment_gaps
+        rects = [k for k in chosen if not self._is_circle[k] and flat[k]]
         if len(rects) == 1 and len(self._rect_idx) >= 2:
             chosen.add(int(next(k for k in self._rect_idx.tolist() if k not in chosen)))
-        if len(chosen) == 1 and len(self._obstacles) >= 2:
-            chosen.add(0 if 0 not in chosen else 1)
+        if sum(1 for k in chosen if flat[k]) == 1 and len(self._obstacles) - len(self._rings) >= 2:
+            chosen.add(next(k for k in range(len(flat)) if flat[k] and k not in chosen))
         return np.array(sorted(chosen), dtype=np.int64)
 
     def segment_clearance(
@@ -639,7 +699,7 @@ class CollisionChecker:
             return math.inf
         if not (a[0] == b[0] and a[1] == b[1]) and self._segment_touches(a, b):
             return 0.0
-        if len(self._sites) < INDEX_MIN_SITES:
+        if self._site_count < INDEX_MIN_SITES:
             return float(self._gaps(a[None], (b - a)[None])[0].min())
         (near,) = self._candidates(a[None], b[None], 0.0, [[]])
         return float(self._gaps(a[None], (b - a)[None], self._padded(set(near.tolist())))[0].min())
@@ -689,7 +749,7 @@ class CollisionChecker:
             entries = []
             for k in colliding:
                 # not None: colliding holds confirmed hits only
-                entry = _entry(a, d, self._obstacles[k])
+                entry = self._entry(k, a, d)
                 entries.append(ts[np.searchsorted(columns, k)] if entry is None else entry)
             ids = tuple(self._ids[k] for k in colliding)
             hits.append(SegmentHit(i, ids, _xy(a + min(entries) * d)))
@@ -761,7 +821,7 @@ class CollisionChecker:
                 else self._colliding(a, b)
                 for a, b in zip(starts, ends, strict=True)
             ]
-            if len(self._sites) < INDEX_MIN_SITES or n * len(self._sites) <= INDEX_MIN_PAIRS:
+            if self._site_count < INDEX_MIN_SITES or n * self._site_count <= INDEX_MIN_PAIRS:
                 candidates = [np.arange(len(self._obstacles))] * n
             else:
                 candidates = self._candidates(starts, ends, clearance, colliding)

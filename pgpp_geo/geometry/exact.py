@@ -71,6 +71,7 @@ __all__ = [
     "polygon_contains_at",
     "polygon_entry",
     "polygon_gap_at",
+    "polygon_gaps",
     "polygon_span_at",
     "rectangle_entries",
     "rectangle_entry",
@@ -618,4 +619,64 @@ def segment_gaps(
         use_end = best_end <= best_corner
         gaps[:, n_circles:] = np.where(use_end, best_end, best_corner)
         ts[:, n_circles:] = np.where(use_end, (gap_b < gap_a).astype(float), corner_t)
+    return gaps, ts
+
+
+def polygon_gaps(
+    starts: np.ndarray, steps: np.ndarray, xs: np.ndarray, ys: np.ndarray, start: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`polygon_gap_at`'s distances from every segment to every polygon, in numpy.
+
+    Parameters
+    ----------
+    starts, steps : (n, 2) float
+        Segment starts ``a`` and direction vectors ``d = b - a`` (zero for a point).
+    xs, ys : (V,) float
+        The polygons' vertices end to end (:func:`pgpp_geo.geometry.shapes.polygon_rings`).
+    start : (P + 1,) int
+        Polygon ``k``'s vertices are ``xs[start[k]:start[k + 1]]``.
+
+    Returns
+    -------
+    gaps : (n, P) float
+        Distance to each polygon: :func:`polygon_gap_at`'s, elementwise by the same formulas
+        in the same order (each vertex against the segment, then the segment's start and
+        end against the edge from it; the first smallest wins), hence the same value for any
+        batch (no matrix product) and the same as the scalar form up to the last bit of
+        ``hypot``. Exact for a polygon the segment does not meet and for a point (0 inside);
+        may be > 0 for a polygon a segment crosses, so the caller takes the colliding ones
+        from its own test (:func:`polygon_entry`), as with :func:`segment_gaps`.
+    ts : (n, P) float
+        Parameter in [0, 1] of the segment point at that distance.
+    """
+    n, counts = len(starts), np.diff(start)
+    nxt = np.arange(len(xs)) + 1
+    nxt[start[1:] - 1] = start[:-1]  # each polygon's last vertex closes its ring
+    x0, y0 = xs[None], ys[None]  # (1, V)
+    ex, ey = xs[nxt][None] - x0, ys[nxt][None] - y0
+    px, py = starts[:, :1], starts[:, 1:]  # (n, 1)
+    dx, dy = steps[:, :1], steps[:, 1:]
+    dd = dx * dx + dy * dy
+    proj = (x0 - px) * dx + (y0 - py) * dy
+    s = np.divide(proj, dd, out=np.zeros_like(proj), where=dd > 0.0).clip(0.0, 1.0)
+    candidates = [np.hypot(px + s * dx - x0, py + s * dy - y0)]
+    ee = ex * ex + ey * ey
+    for qx, qy in ((px, py), (px + dx, py + dy)):
+        u = (((qx - x0) * ex + (qy - y0) * ey) / ee).clip(0.0, 1.0)
+        candidates.append(np.hypot(x0 + u * ex - qx, y0 + u * ey - qy))
+    # (n, 3 V): vertex k, start on edge k, end on edge k, vertex k + 1, ...: the scalar order.
+    gap = np.stack(candidates, axis=2).reshape(n, -1)
+    t = np.stack([s, np.zeros_like(s), np.ones_like(s)], axis=2).reshape(n, -1)
+    offsets = 3 * start[:-1]
+    gaps = np.minimum.reduceat(gap, offsets, axis=1)
+    column = np.broadcast_to(np.arange(gap.shape[1]), gap.shape)
+    first = np.where(gap == np.repeat(gaps, 3 * counts, axis=1), column, gap.shape[1])
+    best = np.minimum.reduceat(first, offsets, axis=1)
+    ts = np.take_along_axis(t, best, axis=1)
+    point = np.flatnonzero(dd[:, 0] == 0.0)
+    if point.size:
+        for k in range(len(counts)):
+            ring = np.column_stack([xs[start[k] : start[k + 1]], ys[start[k] : start[k + 1]]])
+            inside = in_polygon(starts[point, 0], starts[point, 1], ring)
+            gaps[point[inside], k] = ts[point[inside], k] = 0.0
     return gaps, ts
