@@ -22,6 +22,7 @@ from pgpp_geo.geometry.collision import (
     checker_for,
     validate_path,
 )
+from pgpp_geo.geometry.shapes import Polygon as PolygonObstacle
 from pgpp_geo.planning.result import PlanStatus, validated_result
 
 # shapely warns on distances to segments of subnormal length, which hypothesis finds.
@@ -685,12 +686,22 @@ def brute_validate(checker: CollisionChecker, path, clearance: float = 0.0) -> P
     )
 
 
-def random_scene(rng: np.random.Generator, n: int, size: float = 10.0) -> World:
-    """``n`` small circles and rotated rectangles (some axis-aligned) over a square world."""
+def random_scene(
+    rng: np.random.Generator, n: int, size: float = 10.0, polygons: bool = False
+) -> World:
+    """``n`` small circles and rotated rectangles (some axis-aligned) over a square world;
+    with ``polygons``, every third obstacle a star-shaped polygon instead."""
     obstacles = []
     for k in range(n):
         centre = tuple(rng.uniform(0, size, 2))
-        if k % 2:
+        if polygons and k % 3 == 2:
+            m = int(rng.integers(3, 10))
+            # One vertex a sector, less than half a turn apart: the ring is simple.
+            angles = (np.arange(m) + rng.uniform(0.3, 0.7, m)) * (2 * math.pi / m)
+            radii = rng.uniform(0.02, 0.1, m) * size
+            ring = np.asarray(centre) + radii[:, None] * np.c_[np.cos(angles), np.sin(angles)]
+            obstacles.append(PolygonObstacle(ring.tolist()))
+        elif k % 2:
             obstacles.append(Circle(centre, rng.uniform(0.02, 0.06) * size))
         else:
             angle = rng.choice([0.0, 90.0, 45.0, rng.uniform(-180, 180)])
@@ -705,18 +716,23 @@ def random_scene(rng: np.random.Generator, n: int, size: float = 10.0) -> World:
     steps=st.integers(1, 40),
     clearance=st.sampled_from([0.0, 0.05, 0.3, 2.0]),
     block=st.sampled_from([4, 64, 2**18]),
+    polygons=st.booleans(),
 )
-def test_indexed_validate_equals_every_obstacle_at_once(seed, n, steps, clearance, block):
+def test_indexed_validate_equals_every_obstacle_at_once(seed, n, steps, clearance, block, polygons):
     """Same verdicts, hits, contacts and clearances, to the last bit: the candidates hold the
     nearest obstacle and all within the clearance, and blocks of any size (here down to a
     handful of pairs) round exactly as the single call over everything."""
     rng = np.random.default_rng(seed)
-    world = random_scene(rng, n)
+    world = random_scene(rng, n, polygons=polygons)
     walk = np.cumsum(np.vstack([rng.uniform(0, 10, 2), rng.normal(0, 1.5, (steps, 2))]), 0)
     walk[rng.random(len(walk)) < 0.1] = walk[0]  # some zero-length segments
     if rng.random() < 0.3 and n:
-        o = world.obstacles[0]  # through a corner or a circle's pole exactly
-        walk[len(walk) // 2] = o.corners[0] if isinstance(o, Rectangle) else o.center
+        # Through a corner, a polygon's vertex or a circle's pole exactly.
+        o = world.obstacles[2 if polygons and n > 2 else 0]
+        if isinstance(o, Rectangle):
+            walk[len(walk) // 2] = o.corners[0]
+        else:
+            walk[len(walk) // 2] = o.points[0] if isinstance(o, PolygonObstacle) else o.center
     checker = CollisionChecker(world)
     import pgpp_geo.geometry.collision as collision
 
