@@ -375,7 +375,7 @@ def test_broad_phase_box_holds_the_polygon() -> None:
         lo, hi = offset, offset + SIZE * scale
         world = World((lo, lo, hi, hi), (lo, lo), (hi, hi), polygons)
         checker = CollisionChecker(world)
-        checker._touches = lambda k, a, d: True  # fcl's candidates, unconfirmed
+        checker._touches = lambda k, a, b, d: True  # fcl's candidates, unconfirmed
         shapes = [ShapelyPolygon(o.vertices) for o in polygons]
         path, _ = touching_cases(rng, world)
         random = [(rng.uniform(lo, hi, 2), rng.uniform(lo, hi, 2)) for _ in range(300)]
@@ -447,3 +447,26 @@ def test_tangent_through_a_rounded_vertex_is_a_collision() -> None:
         (hit,) = report.hits
         assert hit.contact == pytest.approx(tuple(v), abs=1e-9 * 100)
         assert validate_path(world, np.array([a, b]) + 1e-7 * out).valid
+
+
+def test_ending_on_a_sloping_edge_is_a_collision() -> None:
+    """An end exactly on an edge between vertices (integer edge, representable points): in
+    about one segment in ten ``a + (b - a)`` rounds off ``b``, and the test from ``a`` alone
+    missed 2 % of them; the test from ``b`` itself sees each (exact.polygon_entry's ``b``)."""
+    rng = np.random.default_rng(5)
+    triangle = Polygon([(0.0, 0.0), (400.0, 200.0), (0.0, 300.0)], id="t")
+    world = World((-2000, -2000, 1000, 1000), (-2000, -2000), (1000, 1000), (triangle,))
+    checker = CollisionChecker(world)
+    rounded = 0
+    for _ in range(1000):
+        x = float(rng.integers(1, 400)) + rng.choice([0.0, 0.5])
+        b = np.array([x, x / 2])  # on the edge y = x / 2
+        a = np.array([rng.uniform(-1000, 1000), rng.uniform(-1900.3, -1300.3)])
+        rounded += bool((a + (b - a) != b).any())
+        for path in ([a, b], [b, a]):
+            report = validate_path(world, np.array(path))
+            (hit,) = report.hits
+            assert hit.obstacle_ids == ("t",)
+            assert hit.contact == pytest.approx(tuple(b), abs=1e-12 * 1000)
+            assert not checker.segment_free(*path)
+    assert rounded > 30

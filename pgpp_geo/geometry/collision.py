@@ -211,9 +211,12 @@ class CheckCounts:
 class _FirstExactHit:
     """Broad-phase state: the segment, and whether an fcl hit has been confirmed exactly."""
 
-    def __init__(self, checker: CollisionChecker, a: np.ndarray, d: np.ndarray) -> None:
+    def __init__(
+        self, checker: CollisionChecker, a: np.ndarray, b: np.ndarray, d: np.ndarray
+    ) -> None:
         self.checker = checker
         self.a = a
+        self.b = b
         self.d = d
         self.hit = False
         self.request = fcl.CollisionRequest(num_max_contacts=1)
@@ -231,7 +234,7 @@ def _first_exact_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, state: An
             c = result.contacts[0]
             ids = state.checker._id_of
             k = ids.get(id(c.o1), ids.get(id(c.o2)))
-            if k is not None and state.checker._touches(k, state.a, state.d):
+            if k is not None and state.checker._touches(k, state.a, state.b, state.d):
                 state.hit = True
     except KeyboardInterrupt as exc:
         # fcl's C++ traversal would print and swallow it ("Exception ignored in
@@ -430,10 +433,10 @@ class CollisionChecker:
             return True
         return not self._segment_touches(a, b)
 
-    def _entry(self, k: int, a: np.ndarray, d: np.ndarray) -> float | None:
+    def _entry(self, k: int, a: np.ndarray, b: np.ndarray, d: np.ndarray) -> float | None:
         """Smallest t in [0, 1] with ``a + t d`` in the closed obstacle ``k``, or None.
 
-        By the exact kernels of :mod:`pgpp_geo.geometry.exact`.
+        ``d`` is ``b - a``. By the exact kernels of :mod:`pgpp_geo.geometry.exact`.
         """
         o = self._obstacles[k]
         if isinstance(o, Circle):
@@ -441,16 +444,16 @@ class CollisionChecker:
         if isinstance(o, Rectangle):
             return rectangle_entry(a, d, o.center, o.axes, (o.size[0] / 2, o.size[1] / 2))
         xs, ys = self._rings[k]
-        return polygon_entry(a, d, xs, ys)
+        return polygon_entry(a, d, xs, ys, b=b)
 
-    def _touches(self, k: int, a: np.ndarray, d: np.ndarray) -> bool:
-        """The exact verdict: whether the closed segment ``a + t d``, t in [0, 1], meets ``k``.
+    def _touches(self, k: int, a: np.ndarray, b: np.ndarray, d: np.ndarray) -> bool:
+        """The exact verdict: whether the closed segment ``a -> b`` (``d = b - a``) meets ``k``.
 
         ``k`` is a closed obstacle; closed form: ray-circle, slabs in the rectangle's frame,
         or a polygon's edge crossings and vertex passes.
         """
         self.counts.exact += 1
-        return self._entry(k, a, d) is not None
+        return self._entry(k, a, b, d) is not None
 
     def _segment_touches(self, a: np.ndarray, b: np.ndarray) -> bool:
         """Whether the segment ``a -> b`` (``a != b``) meets any obstacle.
@@ -458,7 +461,7 @@ class CollisionChecker:
         fcl's hits, each confirmed by :meth:`_touches`.
         """
         self.counts.segments += 1
-        state = _FirstExactHit(self, a, b - a)
+        state = _FirstExactHit(self, a, b, b - a)
         self._manager.collide(self._segment_object(a, b), state, _first_exact_hit)
         if state.interrupt is not None:
             raise state.interrupt
@@ -485,7 +488,7 @@ class CollisionChecker:
                 if k is not None:
                     hit.add(k)
         d = b - a
-        return [k for k in sorted(hit) if self._touches(k, a, d)]
+        return [k for k in sorted(hit) if self._touches(k, a, b, d)]
 
     def _gaps(
         self, starts: np.ndarray, steps: np.ndarray, obstacles: np.ndarray | None = None
@@ -749,7 +752,7 @@ class CollisionChecker:
             entries = []
             for k in colliding:
                 # not None: colliding holds confirmed hits only
-                entry = self._entry(k, a, d)
+                entry = self._entry(k, a, b, d)
                 entries.append(ts[np.searchsorted(columns, k)] if entry is None else entry)
             ids = tuple(self._ids[k] for k in colliding)
             hits.append(SegmentHit(i, ids, _xy(a + min(entries) * d)))
