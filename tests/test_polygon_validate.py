@@ -470,3 +470,20 @@ def test_ending_on_a_sloping_edge_is_a_collision() -> None:
             assert hit.contact == pytest.approx(tuple(b), abs=1e-12 * 1000)
             assert not checker.segment_free(*path)
     assert rounded > 30
+
+
+def test_cli_validates_a_polygon_world(capsys, tmp_path) -> None:
+    from pgpp_geo.cli import main
+
+    world = tmp_path / "u.toml"
+    world.write_text(
+        "bounds = [0, 0, 20, 20]\nstart = [1, 1]\ngoal = [19, 19]\n\n[[obstacles]]\n"
+        f'type = "polygon"\nid = "u"\nvertices = {[list(v) for v in U]}\n'
+    )
+    into, onto = tmp_path / "into.csv", tmp_path / "onto.csv"
+    into.write_text("6.5,15\n6.5,6\n")  # down the slot, stopping above its floor
+    onto.write_text("6.5,15\n6.5,5\n")
+    assert main(["validate", str(world), str(into), "--clearance", "0.9"]) == 0
+    assert capsys.readouterr().out.startswith("VALID")
+    assert main(["validate", str(world), str(onto)]) == 1
+    assert "    collides with u, first contact at (6.5, 5)" in capsys.readouterr().out.splitlines()

@@ -2,16 +2,17 @@
 
 Every 2-D shape is modelled as a prism of the same z-extent: circles as ``fcl.Sphere`` (its
 cross-section at z = 0 is the circle, and a prism meets a sphere first at z = 0), rectangles
-as ``fcl.Box`` rotated about z, and a path segment as a thin box lying along it. fcl finds
-the obstacles a segment may meet; the rest is exact closed form (the kernels of
-:mod:`pgpp_geo.geometry.exact`): each fcl hit confirmed or rejected, the first point of contact
-along
-a segment, which fcl does not report (ray-circle, slabs for rectangles); leaving the bounds;
-and the clearance, because fcl's box-box distance is unreliable for a segment parallel to a
-rectangle's side (it can return a corner's distance instead of a face's: axis-parallel
-segments on a 0.1 grid against axis-aligned boxes gave 468 wrong of 707 on the box's
-symmetry axis and 14 of 1,738 off it, errors up to 1.3), while fcl's collision
-verdict held on every one of 16,355 such degenerate cases.
+as ``fcl.Box`` rotated about z, polygons as the box of their bounds (a conservative stand-in,
+see :meth:`CollisionChecker._geometry`), and a path segment as a thin box lying along it.
+fcl finds the obstacles a segment may meet; the rest is exact closed form (the kernels of
+:mod:`pgpp_geo.geometry.exact`): each fcl hit confirmed or rejected, the first point of
+contact along a segment, which fcl does not report (ray-circle, slabs for rectangles, edge
+crossings and vertex passes for polygons); leaving the bounds; and the clearance, because
+fcl's box-box distance is unreliable for a segment parallel to a rectangle's side (it can
+return a corner's distance instead of a face's: axis-parallel segments on a 0.1 grid
+against axis-aligned boxes gave 468 wrong of 707 on the box's symmetry axis and 14 of 1,738
+off it, errors up to 1.3), while fcl's collision verdict held on every one of 16,355 such
+degenerate cases.
 
 Scale: fcl's broad-phase tree finds the obstacles a segment touches; a point is tested
 against the obstacles whose boxes hold it (the world's grid, :meth:`World.point_free`); and
@@ -30,6 +31,16 @@ True
 >>> v = validate_path(world, np.array([[1.0, 5.0], [9.0, 5.0]]))
 >>> v.valid, v.hits[0].obstacle_ids, v.hits[0].contact
 (False, ('c',), (4.0, 5.0))
+
+A polygon need not be convex; touching its boundary is a collision:
+
+>>> from pgpp_geo.geometry.shapes import Polygon
+>>> u = Polygon([(2, 2), (8, 2), (8, 8), (6, 8), (6, 4), (4, 4), (4, 8), (2, 8)], id="u")
+>>> world = World((0, 0, 10, 10), (1, 1), (9, 9), (u,))
+>>> validate_path(world, np.array([[5.0, 9.0], [5.0, 5.0]])).valid  # into the U's slot
+True
+>>> validate_path(world, np.array([[5.0, 9.0], [5.0, 4.0]])).hits[0].contact  # onto its floor
+(5.0, 4.0)
 """
 
 from __future__ import annotations
@@ -581,7 +592,8 @@ class CollisionChecker:
         list of n (k_i,) int
             World indices, ascending: every obstacle closer than ``max(clearance, U)``, where
             ``U`` is the distance to the polygon of the obstacle with the nearest box (circles
-            are inscribed polygons, so ``U`` is at least the true nearest gap). Hence the
+            are inscribed polygons, rectangles and polygons exact, so ``U`` is at least the
+            true nearest gap). Hence the
             nearest obstacle, ties included, and every obstacle within the clearance are among
             them, and :meth:`_gaps` over them gives the same minimum and the same clearance
             hits as over every obstacle.
