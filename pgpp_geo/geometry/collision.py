@@ -338,8 +338,8 @@ class CollisionChecker:
         self._rect_cx = (self._rect_ux * centres).sum(axis=1)
         self._rect_cy = (self._rect_uy * centres).sum(axis=1)
         self._rect_half = np.array([o.size for o in rect_obs]).reshape(-1, 2) / 2
-        # Where each obstacle lives in those arrays: its position among the circles or among
-        # the rectangles (rectangle j owns sites nc + 4 j .. nc + 4 j + 3).
+        # Where each obstacle lives in those arrays: its position among the circles, the
+        # rectangles (rectangle j owns sites nc + 4 j .. nc + 4 j + 3) or, below, the polygons.
         self._is_circle = np.array([isinstance(o, Circle) for o in self._obstacles], dtype=bool)
         self._kind_pos = np.zeros(len(self._obstacles), dtype=np.int64)
         self._kind_pos[self._circle_idx] = np.arange(len(circles))
@@ -350,9 +350,9 @@ class CollisionChecker:
         polys = [k for k, o in enumerate(self._obstacles) if isinstance(o, Polygon)]
         self._is_polygon = np.zeros(len(self._obstacles), dtype=bool)
         self._is_polygon[polys] = True
-        poly_obs = [self._obstacles[k] for k in polys]
-        self._rings = {k: tuple(o.points.T.tolist()) for k, o in zip(polys, poly_obs, strict=True)}
-        self._ring_xs, self._ring_ys, self._ring_start = polygon_rings(poly_obs)
+        self._rings = {k: tuple(self._obstacles[k].points.T.tolist()) for k in polys}
+        rings = polygon_rings([self._obstacles[k] for k in polys])
+        self._ring_xs, self._ring_ys, self._ring_start = rings
         self._kind_pos[polys] = np.arange(len(polys))
         self._obstacle_sites = np.where(self._is_circle, 1, 4)
         self._obstacle_sites[polys] = np.diff(self._ring_start)
@@ -535,7 +535,7 @@ class CollisionChecker:
                 starts, steps, obs[flat_col]
             )
         if poly_col.size:
-            # Only the listed polygons' rings, end to end.
+            # Only the listed polygons' rings, end to end: their vertices' indices in order.
             pos = self._kind_pos[obs[poly_col]]
             first, stop = self._ring_start[pos], self._ring_start[pos + 1]
             counts = stop - first
@@ -593,10 +593,9 @@ class CollisionChecker:
             World indices, ascending: every obstacle closer than ``max(clearance, U)``, where
             ``U`` is the distance to the polygon of the obstacle with the nearest box (circles
             are inscribed polygons, rectangles and polygons exact, so ``U`` is at least the
-            true nearest gap). Hence the
-            nearest obstacle, ties included, and every obstacle within the clearance are among
-            them, and :meth:`_gaps` over them gives the same minimum and the same clearance
-            hits as over every obstacle.
+            true nearest gap). Hence the nearest obstacle, ties included, and every obstacle
+            within the clearance are among them, and :meth:`_gaps` over them gives the same
+            minimum and the same clearance hits as over every obstacle.
         """
         n = len(starts)
         length = np.hypot(*(ends - starts).T)
@@ -686,12 +685,16 @@ class CollisionChecker:
         :meth:`_gaps`; polygons take no matrix product, and do not count).
         """
         chosen = set(obstacles)
-        flat = ~self._is_polygon  # the shapes of segment_gaps
-        rects = [k for k in chosen if not self._is_circle[k] and flat[k]]
+        # The shapes of segment_gaps: the circles and rectangles.
+        flat = {k for k in chosen if not self._is_polygon[k]} if self._rings else chosen
+        rects = [k for k in flat if not self._is_circle[k]]
         if len(rects) == 1 and len(self._rect_idx) >= 2:
-            chosen.add(int(next(k for k in self._rect_idx.tolist() if k not in chosen)))
-        if sum(1 for k in chosen if flat[k]) == 1 and len(self._obstacles) - len(self._rings) >= 2:
-            chosen.add(next(k for k in range(len(flat)) if flat[k] and k not in chosen))
+            k = int(next(k for k in self._rect_idx.tolist() if k not in chosen))
+            chosen.add(k)
+            flat.add(k)
+        if len(flat) == 1 and len(self._obstacles) - len(self._rings) >= 2:
+            polygon = self._is_polygon.tolist()
+            chosen.add(next(k for k in range(len(polygon)) if not polygon[k] and k not in chosen))
         return np.array(sorted(chosen), dtype=np.int64)
 
     def segment_clearance(
