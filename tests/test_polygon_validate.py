@@ -15,6 +15,7 @@ must be collisions, and a segment passing through a vertex within rounding too.
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -487,3 +488,128 @@ def test_cli_validates_a_polygon_world(capsys, tmp_path) -> None:
     assert capsys.readouterr().out.startswith("VALID")
     assert main(["validate", str(world), str(onto)]) == 1
     assert "    collides with u, first contact at (6.5, 5)" in capsys.readouterr().out.splitlines()
+
+
+# -- any scale: exact rational geometry on the very doubles the checker gets -----------------
+
+
+def _orient(p, q, r) -> Fraction:
+    return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+
+def _on_box(p, q, r) -> bool:
+    return min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1])
+
+
+def _segments_meet(a, b, p, q) -> bool:
+    d1, d2, d3, d4 = _orient(p, q, a), _orient(p, q, b), _orient(a, b, p), _orient(a, b, q)
+    if ((d1 > 0) != (d2 > 0) and d1 != 0 and d2 != 0) and (
+        (d3 > 0) != (d4 > 0) and d3 != 0 and d4 != 0
+    ):
+        return True
+    return any(
+        d == 0 and _on_box(s, t, r)
+        for d, (s, t, r) in ((d1, (p, q, a)), (d2, (p, q, b)), (d3, (a, b, p)), (d4, (a, b, q)))
+    )
+
+
+def _point_segment_dist2(p, a, b) -> Fraction:
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    dd = dx * dx + dy * dy
+    t = min(Fraction(1), max(Fraction(0), ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / dd))
+    ex, ey = a[0] + t * dx - p[0], a[1] + t * dy - p[1]
+    return ex * ex + ey * ey
+
+
+def _inside(p, ring) -> bool:
+    """Strictly inside or on the boundary (crossing rule, exact)."""
+    inside = False
+    for k, s in enumerate(ring):
+        t = ring[(k + 1) % len(ring)]
+        if _orient(s, t, p) == 0 and _on_box(s, t, p):
+            return True
+        if (s[1] <= p[1]) != (t[1] <= p[1]) and (_orient(s, t, p) > 0) == (t[1] > s[1]):
+            inside = not inside
+    return inside
+
+
+def _edges(ring):
+    return [(s, ring[(k + 1) % len(ring)]) for k, s in enumerate(ring)]
+
+
+def _exact_gap2(a, b, ring) -> Fraction:
+    """Squared distance from segment a-b to the closed polygon ``ring`` (0 when they meet)."""
+    if _inside(a, ring) or any(_segments_meet(a, b, p, q) for p, q in _edges(ring)):
+        return Fraction(0)
+    return min(
+        min(_point_segment_dist2(v, a, b) for v in ring),
+        min(_point_segment_dist2(e, p, q) for p, q in _edges(ring) for e in (a, b)),
+    )
+
+
+def _depth2(q, ring) -> Fraction:
+    """Squared depth of ``q`` in the polygon (0 outside)."""
+    if not _inside(q, ring):
+        return Fraction(0)
+    return min(_point_segment_dist2(q, p, r) for p, r in _edges(ring))
+
+
+@pytest.mark.slow  # exact-Fraction reference
+def test_polygon_verdicts_agree_with_exact_geometry_at_any_scale() -> None:
+    """A segment 1.5e-9 to 1e-2 world sizes outside a polygon (parallel to an edge, or past a
+    convex vertex) is valid, and as far inside collides, in worlds of size 1e-8 to 1e90
+    offset up to 1e4 sizes: decided in Fractions on the doubles given, with ``delta = 1e-9
+    D`` (docs/worldfile.md, "Tolerances")."""
+    rng = np.random.default_rng(19)
+    free = collide = 0
+    for _ in range(600):
+        size = 10.0 ** rng.uniform(-7.9, 90)
+        offset = float(rng.choice([0.0, 1.0, -30.0, 1e3, -1e4])) * size
+        centre = np.array([offset + size / 2, offset / 3 + size / 2])
+        if rng.random() < 0.5:
+            shape = star(rng, centre, 0.3 * size, int(rng.integers(3, 12)))
+        else:
+            unit = l_or_u(rng, np.array([50.0, 50.0]), 30.0)
+            shape = Polygon(
+                [tuple(centre + (np.array(v) - 50) * size / 100) for v in unit.vertices]
+            )
+        p = shape.points
+        n = len(p)
+        j = int(rng.integers(n))
+        gap = size * 10.0 ** rng.uniform(math.log10(1.5e-9), -2) * rng.choice([1.0, -1.0])
+        v, nxt, prev = p[j], p[(j + 1) % n], p[j - 1]
+        edge = (nxt - v) / np.hypot(*(nxt - v))
+        if rng.random() < 0.5:
+            # Parallel to an edge, about its middle, at the gap outward (the interior is on
+            # the left of a counter-clockwise edge).
+            out = np.array([edge[1], -edge[0]])
+            half = 0.3 * np.hypot(*(nxt - v))
+            mid = (v + nxt) / 2 + gap * out
+            a, b = mid - half * rng.uniform(0.2, 1) * edge, mid + half * rng.uniform(0.2, 1) * edge
+        else:
+            e0 = (v - prev) / np.hypot(*(v - prev))
+            if e0[0] * edge[1] - e0[1] * edge[0] <= 0.05:
+                continue  # reflex or flat: no tangent line past it
+            along = (e0 + edge) / np.hypot(*(e0 + edge))
+            out = np.array([along[1], -along[0]])
+            reach = 0.05 * min(np.hypot(*(v - prev)), np.hypot(*(nxt - v)))
+            a, b = v + gap * out - reach * along, v + gap * out + reach * along
+        world = World((offset, offset / 3, offset + size, offset / 3 + size), (offset, offset / 3),
+                      (offset + size, offset / 3 + size), (shape,))  # fmt: skip
+        ring = [tuple(Fraction(c) for c in w) for w in shape.vertices]
+        fa, fb = tuple(Fraction(c) for c in a), tuple(Fraction(c) for c in b)
+        delta2 = Fraction(1e-9 * size) ** 2
+        checker = CollisionChecker(world)
+        report = validate_path(world, np.array([a, b]))
+        if _exact_gap2(fa, fb, ring) > delta2:
+            assert checker.segment_free(a, b) and report.valid and report.min_clearance > 0
+            free += 1
+        else:
+            # A point of the segment (its midpoint, exactly) at least delta deep.
+            mid = tuple((s + t) / 2 for s, t in zip(fa, fb, strict=True))
+            if _depth2(mid, ring) >= delta2:
+                assert not checker.segment_free(a, b)
+                assert not report.valid and report.min_clearance == 0.0
+                assert report.hits[0].kind == "collision"
+                collide += 1
+    assert free > 200 and collide > 200, (free, collide)
