@@ -49,7 +49,7 @@ def star(rng: np.random.Generator, centre: np.ndarray, radius: float, n: int) ->
     while True:
         angles = np.sort(rng.uniform(0, 2 * math.pi, n))
         radii = radius * rng.uniform(0.25, 1.0, n)
-        ring = np.column_stack([centre + radii[:, None] * np.c_[np.cos(angles), np.sin(angles)]])
+        ring = centre + radii[:, None] * np.c_[np.cos(angles), np.sin(angles)]
         try:
             return Polygon([tuple(v) for v in ring.tolist()])
         except GeometryError:  # two angles within rounding: the ring touched itself
@@ -305,10 +305,8 @@ def check_world(seed: int, n: int) -> int:
             else:
                 off = shapely.distance(Point(hit.contact), ref.shapes[nearest])
             assert off == pytest.approx(hit.distance, abs=TOL)
-        assert checker.segment_clearance(a, b) == pytest.approx(ref.gap[i].min(), abs=TOL), (
-            seed,
-            i,
-        )
+        clear = checker.segment_clearance(a, b)
+        assert clear == pytest.approx(ref.gap[i].min(), abs=TOL), (seed, i)
     assert got.min_clearance == pytest.approx(ref.gap.min(), abs=TOL)
     # A real mix: many segments hit polygons, many are free, many pass within the clearance.
     polygon = np.array([isinstance(o, Polygon) for o in world.obstacles])
