@@ -7,7 +7,8 @@ cost of a query is the cost of a Python call: numpy's per-call overhead (microse
 pair) dominate it. The tests here are plain float arithmetic over a bucket grid of the
 obstacles: a :class:`~pgpp_geo.geometry.world.BoxGrid` over their bounding boxes, padded by
 :func:`~pgpp_geo.geometry.exact.box_slack`, whose cells hold each obstacle's parameters as tuples of
-floats, split into circles and rectangles so the inner loops do not branch on the kind.
+floats, split into circles, rectangles and polygons so the inner loops do not branch on the
+kind.
 
 The verdicts are those of the package's exact tests, not approximations of them:
 
@@ -16,15 +17,19 @@ The verdicts are those of the package's exact tests, not approximations of them:
   <pgpp_geo.geometry.collision.CollisionChecker.segment_free>` and validation say: both ends in the
   bounds, and no obstacle for which the exact kernels :func:`~pgpp_geo.geometry.exact.circle_entry`
   /
-  :func:`~pgpp_geo.geometry.exact.rectangle_entry` find an entry.
+  :func:`~pgpp_geo.geometry.exact.rectangle_entry` /
+  :func:`~pgpp_geo.geometry.exact.polygon_entry` find an entry.
 
 The plain-float test of an obstacle is a filter around those: it decides alone when the
 query is farther than a margin (:func:`~pgpp_geo.geometry.exact.box_slack` of the world's
 coordinates, about 1e-9 of them) from the obstacle's boundary, on either side, since both
 computations are within a few ulps of the truth; a query within the margin goes to the
-package's own test. A segment visits the cells it crosses column by column (the rows of
-its extent within each column's slab, widened by the margin), so its cost grows with its
-length in cells and the obstacles met there, not with the obstacle count.
+package's own test. A polygon's filter is its box grown by the margin, no closer: within it
+the exact kernels (:func:`~pgpp_geo.geometry.exact.polygon_contains_at`,
+:func:`~pgpp_geo.geometry.exact.polygon_entry`) decide every query. A segment visits the
+cells it crosses column by column (the rows of its extent within each column's slab, widened
+by the margin), so its cost grows with its length in cells and the obstacles met there, not
+with the obstacle count.
 
 Examples
 --------
@@ -47,9 +52,16 @@ from typing import Any
 import numpy as np
 
 from pgpp_geo.geometry import bucket_kernel
-from pgpp_geo.geometry.bucket_kernel import FREE, IN_DOUBT
-from pgpp_geo.geometry.exact import box_meets_at, box_slack, circle_entry, rectangle_entry
-from pgpp_geo.geometry.shapes import Circle, Obstacle
+from pgpp_geo.geometry.bucket_kernel import CIRCLE, FREE, IN_DOUBT, POLYGON, RECTANGLE
+from pgpp_geo.geometry.exact import (
+    box_meets_at,
+    box_slack,
+    circle_entry,
+    polygon_contains_at,
+    polygon_entry,
+    rectangle_entry,
+)
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Polygon
 from pgpp_geo.geometry.world import BoxGrid, World
 
 __all__ = ["BucketChecks", "bucket_checks_for"]
@@ -108,19 +120,30 @@ class BucketChecks:
         )
         # Per obstacle, the floats of its plain test and the obstacle itself (for the exact
         # kernel): circles (cx, cy, (r + m)^2, (r - m)^2 or -1, r^2, o), rectangles (cx, cy,
-        # cos, sin, hx, hy, o); each cell's circles and rectangles as two tuples of those, cut
-        # from the grid's CSR arrays kind by kind.
+        # cos, sin, hx, hy, o), polygons (cx, cy, hx, hy, xs, ys, n): their box grown by the
+        # margin, and the vertices as lists (the exact kernels index them one by one); each
+        # cell's circles, rectangles and polygons as three tuples of those, cut from the
+        # grid's CSR arrays kind by kind.
         params: list[tuple[Any, ...]] = []
+        kinds: list[int] = []
         for o in obstacles:
             cx, cy = o.center
             if isinstance(o, Circle):
                 r = o.radius
                 inner2 = (r - margin) ** 2 if r > margin else -1.0
                 params.append((cx, cy, (r + margin) ** 2, inner2, r**2, o))
+                kinds.append(CIRCLE)
+            elif isinstance(o, Polygon):
+                left, bottom, right, top = o.bounds
+                xs, ys = o.points.T.tolist()
+                hx, hy = (right - left) / 2 + margin, (top - bottom) / 2 + margin
+                params.append((cx, cy, hx, hy, xs, ys, len(xs)))
+                kinds.append(POLYGON)
             else:
                 t = math.radians(o.angle)  # Rectangle.axes's own cos and sin
                 params.append((cx, cy, math.cos(t), math.sin(t), o.size[0] / 2, o.size[1] / 2, o))
-        is_circle = np.array([isinstance(o, Circle) for o in obstacles], dtype=bool)
+                kinds.append(RECTANGLE)
+        kind = np.array(kinds, dtype=np.int8)
 
         def plain_closures() -> tuple[Callable[[Point], bool], Callable[[Point, Point], bool]]:
             """The plain-Python closures, built when first asked for.
@@ -128,15 +151,16 @@ class BucketChecks:
             With the compiled kernels, they are asked for only when a query is in doubt.
             """
 
-            def per_cell(kind: np.ndarray) -> list[tuple[tuple[Any, ...], ...]]:
-                chosen = kind[grid.items]
+            def per_cell(of_kind: int) -> list[tuple[tuple[Any, ...], ...]]:
+                chosen = kind[grid.items] == of_kind
                 items = grid.items[chosen].tolist()
                 starts = np.concatenate(([0], np.cumsum(chosen)))[grid.starts].tolist()
                 entries = [params[k] for k in items]
                 return [tuple(entries[s:e]) for s, e in itertools.pairwise(starts)]
 
-            circle_cells = per_cell(is_circle)
-            rect_cells = per_cell(~is_circle)
+            circle_cells = per_cell(CIRCLE)
+            rect_cells = per_cell(RECTANGLE)
+            poly_cells = per_cell(POLYGON)
             x0, y0, cell, nx, ny = grid.x0, grid.y0, grid.cell, grid.nx, grid.ny
             last_x, last_y = nx - 1, ny - 1
             exact_point = world.point_free
@@ -170,6 +194,11 @@ class BucketChecks:
                         return False
                     # Within rounding of the boundary, where World rounds its own way.
                     return bool(exact_point((x, y)))
+                for cx, cy, hx, hy, xs, ys, n in poly_cells[c]:
+                    if abs(x - cx) > hx or abs(y - cy) > hy:
+                        continue
+                    if polygon_contains_at(x, y, xs, ys, 0, n):
+                        return False
                 return True
 
             def exact_hit(ax: float, ay: float, dx: float, dy: float, o: Obstacle) -> bool:
@@ -283,6 +312,11 @@ class BucketChecks:
                                 and box_meets_at(px, py, qx, qy, hx - margin, hy - margin)
                             ) or exact_hit(ax, ay, dx, dy, o):
                                 return False
+                        for cx, cy, hx, hy, xs, ys, n in poly_cells[c]:
+                            if box_meets_at(ax - cx, ay - cy, dx, dy, hx, hy) and (
+                                polygon_entry((ax, ay), (dx, dy), xs, ys, 0, n) is not None
+                            ):
+                                return False
                 return True
 
             return point_free, segment_free
@@ -302,7 +336,7 @@ class BucketChecks:
         if kernels is None:
             self.point_free, self.segment_free = plain_checks()
         else:
-            buffer = bucket_kernel.pack(world.bounds, grid, margin, params, is_circle)
+            buffer = bucket_kernel.pack(world.bounds, grid, margin, params, kind)
             self.point_free, self.segment_free = _compiled(buffer, *kernels, plain_checks)
 
     @property

@@ -18,13 +18,22 @@ time: starting numba costs 0.5-1 s a process, more than most OMPL plans. Without
 ``BucketChecks`` keeps the plain-Python closures. The module's functions are called directly
 (no type dispatch per call) with floats and the buffer's address.
 
+A polygon has no float filter: past its box grown by the margin (where no rounding of the
+exact test reaches), the kernels run :func:`~pgpp_geo.geometry.exact.polygon_contains_at` and
+:func:`~pgpp_geo.geometry.exact.polygon_span_at` themselves, compiled from
+:mod:`pgpp_geo.geometry.exact`'s source as the light kernel compiles the circles' (the same
+operations in the same order: the same floats as the plain-Python closures' calls), so a
+polygon never puts a query in doubt.
+
 The packed buffer (:func:`pack`), one int64 array the kernels read at its address (an int:
 no array to unbox and reference-count a call, ~90 ns less than two arrays on this machine):
-a header ``(nx, ny, circles, rectangles, ints, floats)``, the CSR arrays of the grid's cells
-per kind (the circles' starts and their own indices, then the rectangles'), then ``floats``
-float64 values: ``(xmin, ymin, xmax, ymax, x0, y0, cell, margin)``, the circles' rows
-``(cx, cy, (r + m)^2, (r - m)^2 or -1, r^2)`` and the rectangles' ``(cx, cy, cos, sin, hx,
-hy)``.
+a header ``(nx, ny, circles, rectangles, polygons, vertices, ints, floats)``, the CSR arrays
+of the grid's cells per kind (the circles' starts and their own indices, then the
+rectangles', then the polygons'), the polygons' first vertices (``polygons + 1``: polygon
+``k``'s are ``start[k]:start[k + 1]``), then ``floats`` float64 values: ``(xmin, ymin, xmax,
+ymax, x0, y0, cell, margin)``, the circles' rows ``(cx, cy, (r + m)^2, (r - m)^2 or -1,
+r^2)``, the rectangles' ``(cx, cy, cos, sin, hx, hy)``, the polygons' boxes grown by the
+margin ``(cx, cy, hx, hy)``, then every polygon's vertices' x, then their y.
 """
 
 from __future__ import annotations
@@ -42,10 +51,23 @@ if TYPE_CHECKING:
 
     from pgpp_geo.geometry.world import BoxGrid
 
-__all__ = ["BLOCKED", "FREE", "IN_DOUBT", "compiled_checks", "load_checks", "pack"]
+__all__ = [
+    "BLOCKED",
+    "CIRCLE",
+    "FREE",
+    "IN_DOUBT",
+    "POLYGON",
+    "RECTANGLE",
+    "compiled_checks",
+    "load_checks",
+    "pack",
+]
 
 BLOCKED, FREE, IN_DOUBT = 0, 1, 2
-_HEAD = 6  # the buffer's header: nx, ny, circles, rectangles, ints (with it), floats
+# The obstacles' kinds in :func:`pack` (and bucket_grid's cells).
+CIRCLE, RECTANGLE, POLYGON = 0, 1, 2
+# The buffer's header: nx, ny, circles, rectangles, polygons, vertices, ints (with it), floats.
+_HEAD = 8
 
 _KERNELS = compiled.Kernels(__name__, "bucket", depends=("pgpp_geo.geometry.exact",))
 _kernel = _KERNELS.kernel
@@ -89,15 +111,23 @@ _KERNELS.on_jit.append(_pointers)
 def _unpack(address):
     """Views of the packed buffer at ``address`` (module notes).
 
-    Ints ``i``, floats ``f``, the circles' and rectangles' rows, and the two kinds' CSR arrays.
+    Ints ``i``, floats ``f``, the circles', rectangles' and polygons' rows, the three kinds'
+    CSR arrays, the polygons' first vertices and the vertices' x and y.
     """
-    h = carray(_i64_ptr(address), (6,))
-    nc, nr, ni, nf = h[2], h[3], h[4], h[5]
+    h = carray(_i64_ptr(address), (_HEAD,))
+    nc, nr, npoly, nv, ni, nf = h[2], h[3], h[4], h[5], h[6], h[7]
     ncell = h[0] * h[1]
     i = carray(_i64_ptr(address), (ni,))
     f = carray(_f64_ptr(address + 8 * ni), (nf,))
-    circ = f[8 : 8 + 5 * nc].reshape((nc, 5))
-    rect = f[8 + 5 * nc : 8 + 5 * nc + 6 * nr].reshape((nr, 6))
+    o = 8
+    circ = f[o : o + 5 * nc].reshape((nc, 5))
+    o += 5 * nc
+    rect = f[o : o + 6 * nr].reshape((nr, 6))
+    o += 6 * nr
+    poly = f[o : o + 4 * npoly].reshape((npoly, 4))
+    o += 4 * npoly
+    vx = f[o : o + nv]
+    vy = f[o + nv : o + 2 * nv]
     o = _HEAD
     cst = i[o : o + ncell + 1]
     o += ncell + 1
@@ -106,11 +136,17 @@ def _unpack(address):
     rst = i[o : o + ncell + 1]
     o += ncell + 1
     rit = i[o : o + rst[ncell]]
-    return i, f, circ, rect, cst, cit, rst, rit
+    o += rst[ncell]
+    pst = i[o : o + ncell + 1]
+    o += ncell + 1
+    pit = i[o : o + pst[ncell]]
+    o += pst[ncell]
+    vst = i[o : o + npoly + 1]
+    return i, f, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy
 
 
 @_kernel(inline="always")
-def _point(x, y, f, i, circ, rect, cst, cit, rst, rit):
+def _point(x, y, f, i, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy):
     """bucket_grid's point_free: FREE, BLOCKED, or IN_DOUBT where it asks World.point_free."""
     if not (f[0] <= x <= f[2] and f[1] <= y <= f[3]):
         return BLOCKED
@@ -138,25 +174,46 @@ def _point(x, y, f, i, circ, rect, cst, cit, rst, rit):
         if lx < hx - margin and ly < hy - margin:
             return BLOCKED
         return IN_DOUBT
+    for j in range(pst[c], pst[c + 1]):
+        k = pit[j]
+        if abs(x - poly[k, 0]) > poly[k, 2] or abs(y - poly[k, 1]) > poly[k, 3]:
+            continue
+        if polygon_contains_at(x, y, vx, vy, vst[k], vst[k + 1]):
+            return BLOCKED
     return FREE
 
 
-# The box slabs are geometry.exact's, compiled here (bucket_grid's filter uses them too).
+# The box slabs are geometry.exact's, compiled here (bucket_grid's filter uses them too), and
+# the polygons' exact tests, with the globals they read here (Kernels.jit compiles another
+# module's function with this module's).
 box_span_at = _kernel(inline="always")(exact.box_span_at)
 box_meets_at = _kernel(inline="always")(exact.box_meets_at)
+polygon_contains_at = _kernel()(exact.polygon_contains_at)
+polygon_span_at = _kernel()(exact.polygon_span_at)
+VERTEX_ULPS, _EPS = exact.VERTEX_ULPS, exact._EPS
+
+
+@_kernel()
+def _polygon_meets(ax, ay, dx, dy, vx, vy, start, stop):
+    """Whether ``a + t d`` meets the polygon: exact.polygon_entry's two spans, its operands."""
+    t0, t1 = polygon_span_at(ax, ay, dx, dy, vx, vy, start, stop)
+    if t0 <= t1:
+        return True
+    s0, s1 = polygon_span_at(ax + dx, ay + dy, -dx, -dy, vx, vy, start, stop)
+    return s0 <= s1
 
 
 @_kernel()
 def point_check(x, y, address):
     """The point ``(x, y)``: FREE, BLOCKED or IN_DOUBT (the packed buffer at ``address``)."""
-    i, f, circ, rect, cst, cit, rst, rit = _unpack(address)
-    return _point(x, y, f, i, circ, rect, cst, cit, rst, rit)
+    i, f, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy = _unpack(address)
+    return _point(x, y, f, i, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy)
 
 
 @_kernel()
 def segment_check(ax, ay, bx, by, address):
     """The closed segment ``a -> b``: FREE, BLOCKED or IN_DOUBT (bucket_grid's walk)."""
-    i, f, circ, rect, cst, cit, rst, rit = _unpack(address)
+    i, f, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy = _unpack(address)
     xmin, ymin, xmax, ymax = f[0], f[1], f[2], f[3]
     if not (
         xmin <= ax <= xmax and ymin <= ay <= ymax and xmin <= bx <= xmax and ymin <= by <= ymax
@@ -166,7 +223,7 @@ def segment_check(ax, ay, bx, by, address):
     dy = by - ay
     dd = dx * dx + dy * dy
     if dd == 0.0:
-        return _point(ax, ay, f, i, circ, rect, cst, cit, rst, rit)
+        return _point(ax, ay, f, i, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy)
     x0, y0, cell, margin = f[4], f[5], f[6], f[7]
     last_x, ny = i[0] - 1, i[1]
     last_y = ny - 1
@@ -229,6 +286,14 @@ def segment_check(ax, ay, bx, by, address):
                 ):
                     return BLOCKED
                 in_doubt = True
+            for j in range(pst[c], pst[c + 1]):
+                k = pit[j]
+                px = ax - poly[k, 0]
+                py = ay - poly[k, 1]
+                if box_meets_at(px, py, dx, dy, poly[k, 2], poly[k, 3]) and _polygon_meets(
+                    ax, ay, dx, dy, vx, vy, vst[k], vst[k + 1]
+                ):
+                    return BLOCKED
     return IN_DOUBT if in_doubt else FREE
 
 
@@ -237,36 +302,43 @@ def pack(
     grid: BoxGrid,
     margin: float,
     params: Sequence[tuple[Any, ...]],
-    is_circle: np.ndarray,
+    kind: np.ndarray,
 ) -> np.ndarray:
     """The packed buffer of bucket_grid's per-obstacle ``params`` over its ``grid``.
 
+    ``kind`` (n,) int: each obstacle's, :data:`CIRCLE`, :data:`RECTANGLE` or :data:`POLYGON`.
     See the module notes: int64, its float part viewed as float64; of ``params``, the circles'
-    first five floats and the rectangles' first six. The kernels read it at its address
+    first five floats, the rectangles' first six, the polygons' first four and their vertices'
+    x and y (lists, the fifth and sixth). The kernels read it at its address
     (``buf.ctypes.data``): keep it alive, unchanged, while they may.
     """
-    flags = is_circle.tolist()
-    circles = [p[:5] for p, c in zip(params, flags, strict=True) if c]
-    rects = [p[:6] for p, c in zip(params, flags, strict=True) if not c]
+    kinds = kind.tolist()
+    rows = [[p for p, k in zip(params, kinds, strict=True) if k == kk] for kk in range(3)]
+    circles, rects, polygons = rows
     local = np.empty(len(params), dtype=np.int64)  # each obstacle's index within its kind
-    local[is_circle] = np.arange(len(circles))
-    local[~is_circle] = np.arange(len(rects))
+    for kk, chosen in enumerate(rows):
+        local[kind == kk] = np.arange(len(chosen))
 
-    def csr(kind: np.ndarray) -> list[np.ndarray]:
-        chosen = kind[grid.items]
+    def csr(chosen_kind: int) -> list[np.ndarray]:
+        chosen = kind[grid.items] == chosen_kind
         starts = np.concatenate(([0], np.cumsum(chosen)))[grid.starts]
         return [starts.astype(np.int64), local[grid.items[chosen]].astype(np.int64)]
 
+    xs = [x for p in polygons for x in p[4]]
+    ys = [y for p in polygons for y in p[5]]
     floats = np.concatenate(
         (
             np.array([*bounds, grid.x0, grid.y0, grid.cell, margin], dtype=np.float64),
-            np.array(circles, dtype=np.float64).ravel(),
-            np.array(rects, dtype=np.float64).ravel(),
+            np.array([p[:5] for p in circles], dtype=np.float64).ravel(),
+            np.array([p[:6] for p in rects], dtype=np.float64).ravel(),
+            np.array([p[:4] for p in polygons], dtype=np.float64).ravel(),
+            np.array(xs + ys, dtype=np.float64),
         )
     )
-    ints = np.concatenate((*csr(is_circle), *csr(~is_circle)))
+    first = np.concatenate(([0], np.cumsum([len(p[4]) for p in polygons], dtype=np.int64)))
+    ints = np.concatenate((*csr(CIRCLE), *csr(RECTANGLE), *csr(POLYGON), first))
     ni = _HEAD + len(ints)
-    head = [grid.nx, grid.ny, len(circles), len(rects), ni, len(floats)]
+    head = [grid.nx, grid.ny, len(circles), len(rects), len(polygons), len(xs), ni, len(floats)]
     buf = np.empty(ni + len(floats), dtype=np.int64)
     buf[:_HEAD] = head
     buf[_HEAD:ni] = ints
