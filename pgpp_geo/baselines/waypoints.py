@@ -9,11 +9,11 @@ world bounds; the bounds are convex, so the whole polyline then stays inside the
 
 Objective: ``length + threat_weight * threat``. The threat integrates the penetration depth
 along the path: each segment is sampled at ``samples_per_segment`` midpoints, and each sample
-adds its depth inside every obstacle (circle: ``r - distance to centre``; rectangle: the
-distance to its nearest edge, from inside), times the segment length it stands for. A path
-that only grazes an obstacle therefore costs little threat, which is how the paper explains
-DE's and ABC's invalid paths ("tangent to or slightly intersected with the obstacles
-contribute little to the integral objective function").
+adds its depth inside every obstacle (circle: ``r - distance to centre``; rectangle and
+polygon: the distance to its nearest edge, from inside), times the segment length it stands
+for. A path that only grazes an obstacle therefore costs little threat, which is how the
+paper explains DE's and ABC's invalid paths ("tangent to or slightly intersected with the
+obstacles contribute little to the integral objective function").
 
 The encoding and the objective are vectorised over a population: ``y`` may be ``(N,)`` or
 ``(P, N)``.
@@ -31,7 +31,8 @@ import numpy as np
 
 from pgpp_geo.baselines.common import trivial_outcome
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.exact import in_polygon
+from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle
 from pgpp_geo.geometry.world import BoxGrid, World, box_slack
 from pgpp_geo.limits import (
     MAX_SPAN,
@@ -173,13 +174,15 @@ class WaypointProblem:
 
     def _prepare_obstacles(self) -> None:
         circles = [o for o in self.world.obstacles if isinstance(o, Circle)]
-        rects = [o for o in self.world.obstacles if not isinstance(o, Circle)]
+        rects = [o for o in self.world.obstacles if isinstance(o, Rectangle)]
+        polygons = [o for o in self.world.obstacles if isinstance(o, Polygon)]
+        self._polygons = [o.points for o in polygons]
         self._circle_centers = np.array([c.center for c in circles], dtype=float).reshape(-1, 2)
         self._circle_radii = np.array([c.radius for c in circles], dtype=float)
         self._rect_centers = np.array([r.center for r in rects], dtype=float).reshape(-1, 2)
         self._rect_axes = np.array([r.axes for r in rects], dtype=float).reshape(-1, 2, 2)
         self._rect_half = np.array([r.size for r in rects], dtype=float).reshape(-1, 2) / 2
-        self._grids: tuple[BoxGrid, BoxGrid] | None = None
+        self._grids: tuple[BoxGrid, BoxGrid, BoxGrid] | None = None
         if len(self.world.obstacles) >= INDEX_MIN_OBSTACLES:
             b = self.world.bounds
 
@@ -189,7 +192,7 @@ class WaypointProblem:
                 pad = box_slack(*b, *boxes.ravel().tolist())
                 return BoxGrid(boxes + np.array([-pad, -pad, pad, pad]), b)
 
-            self._grids = (grid(circles), grid(rects))
+            self._grids = (grid(circles), grid(rects), grid(polygons))
 
     def clip(self, y: np.ndarray) -> np.ndarray:
         """``y`` (N,) or (P, N) clipped into :attr:`bounds`."""
@@ -272,7 +275,7 @@ class WaypointProblem:
         assert self._grids is not None
         pts = samples.reshape(-1, 2)
         depth = np.zeros(len(pts))
-        circle_grid, rect_grid = self._grids
+        circle_grid, rect_grid, polygon_grid = self._grids
         if len(self._circle_radii):
             pt, ob = circle_grid.point_pairs(pts)
             d = np.hypot(pts[pt, 0] - self._circle_centers[ob, 0],
@@ -288,6 +291,12 @@ class WaypointProblem:
             in_y = self._rect_half[ob, 1] - np.abs(rx * ax[:, 1, 0] + ry * ax[:, 1, 1])
             inside = np.maximum(np.minimum(in_x, in_y), 0.0)
             depth += np.bincount(pt, weights=inside, minlength=len(pts))
+        if self._polygons:
+            pt, ob = polygon_grid.point_pairs(pts)
+            order = np.argsort(ob, kind="stable")
+            keys, first = np.unique(ob[order], return_index=True)
+            for k, chunk in zip(keys.tolist(), np.split(pt[order], first[1:]), strict=True):
+                depth[chunk] += _polygon_depth(pts[chunk], self._polygons[k])
         return depth.reshape(samples.shape[:3])
 
     def _dense_depth(self, samples: np.ndarray) -> np.ndarray:
@@ -304,6 +313,11 @@ class WaypointProblem:
             in_x = self._rect_half[:, 0] - np.abs(rx * ax[:, 0, 0] + ry * ax[:, 0, 1])
             in_y = self._rect_half[:, 1] - np.abs(rx * ax[:, 1, 0] + ry * ax[:, 1, 1])
             depth += np.maximum(np.minimum(in_x, in_y), 0.0).sum(axis=-1)
+        if self._polygons:
+            pts = samples.reshape(-1, 2)
+            flat = depth.reshape(-1)
+            for ring in self._polygons:
+                flat += _polygon_depth(pts, ring)
         return depth
 
     def cost(self, y: np.ndarray) -> np.ndarray:
@@ -339,6 +353,27 @@ class WaypointProblem:
             **extra,
         }
         return Outcome(self.decode(y), PlanStatus.INVALID_PATH, iterations, {"extra": summary})
+
+
+def _polygon_depth(points: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """Depth of ``points`` (m, 2) in the polygon of vertices ``ring`` (v, 2): (m,) float.
+
+    The distance to the nearest edge for a point inside the closed polygon
+    (:func:`~pgpp_geo.geometry.exact.in_polygon`), 0 outside.
+    """
+    depth = np.zeros(len(points))
+    x, y = points[:, 0], points[:, 1]
+    (x0, y0), (x1, y1) = ring.min(axis=0), ring.max(axis=0)
+    boxed = np.flatnonzero((x0 <= x) & (x <= x1) & (y0 <= y) & (y <= y1))  # in_polygon's cost
+    inside = boxed[in_polygon(x[boxed], y[boxed], ring)]
+    if not len(inside):
+        return depth
+    q = points[inside, None, :]  # (k, 1, 2) against every edge ring[j] + t e[j]
+    e = np.roll(ring, -1, axis=0) - ring
+    t = np.clip(((q - ring) * e).sum(axis=-1) / (e * e).sum(axis=-1), 0.0, 1.0)
+    gap = q - (ring + t[..., None] * e)
+    depth[inside] = np.hypot(gap[..., 0], gap[..., 1]).min(axis=1)
+    return depth
 
 
 def check_batch(name: str, size: int, n_waypoints: object, samples_per_segment: object) -> None:
