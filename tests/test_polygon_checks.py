@@ -247,9 +247,9 @@ def _shapely_verdicts(world: World, geoms: np.ndarray, others_free: list[bool]) 
 def test_polygon_checks_are_the_exact_kernels_and_shapely(kernels: tuple) -> None:
     """>= 20,000 queries over 24 random worlds: bucket verdicts (compiled and plain) equal to
     the exact kernels', to shapely's away from touching; the raw compiled kernel never wrong
-    (a polygon never leaves it in doubt)."""
+    (and in doubt only near circles and rectangles: it decides polygons itself)."""
     point_check, segment_check = kernels
-    totals = {"queries": 0, "shapely": 0, "blocked": 0, "doubts": 0, "polygon_worlds": 0}
+    totals = {"queries": 0, "shapely": 0, "blocked": 0, "doubts": 0}
     for seed in range(WORLDS):
         world = _world(seed)
         checks = BucketChecks(world)
@@ -287,7 +287,8 @@ def test_polygon_checks_are_the_exact_kernels_and_shapely(kernels: tuple) -> Non
     # Shapely decides where no polygon is within 1e-9 of touching: not the queries put on or
     # a float step from the boundaries (about 40 %).
     assert totals["shapely"] >= 20_000, totals
-    assert 0.2 * totals["queries"] < totals["blocked"] < 0.8 * totals["queries"], totals
+    # Both verdicts, many times (most queries are put on the polygons' boundaries).
+    assert 0.5 * totals["queries"] < totals["blocked"] < 0.9 * totals["queries"], totals
     assert totals["doubts"] < 0.1 * totals["queries"], totals  # circles' and rectangles' only
 
 
@@ -435,3 +436,20 @@ def test_waypoint_planners_plan_round_polygons(
             break
     else:
         pytest.fail(f"{planner} crossed or grazed a polygon on {world_name} at every seed")
+
+
+def test_compiled_checks_plan_as_the_plain_ones_round_polygons(
+    kernels: tuple, monkeypatch: pytest.MonkeyPatch, shapely_validation: None
+) -> None:
+    """RRTConnect finds the same path with the same motion checks either way (fresh worlds:
+    the checks are cached on a World)."""
+    pytest.importorskip("ompl")
+    found = bucket_kernel.compiled_checks
+    for name in ("u-inside", "stars"):
+        plans = []
+        for use in (found, lambda: None):
+            monkeypatch.setattr(bucket_kernel, "compiled_checks", use)
+            plans.append(get_planner("ompl-rrtconnect")(PLAN_WORLDS[name](), seed=3))
+        a, b = plans
+        assert np.array_equal(a.path, b.path), name
+        assert a.extra["motion_checks"] == b.extra["motion_checks"], name
