@@ -21,6 +21,7 @@ import shapely
 from shapely.geometry import LineString, Point
 
 from pgpp_geo import Circle, Rectangle, get_planner
+from pgpp_geo.baselines.waypoints import WaypointProblem, _polygon_depth
 from pgpp_geo.errors import GeometryError
 from pgpp_geo.geometry import bucket_kernel, collision
 from pgpp_geo.geometry.bucket_grid import BucketChecks
@@ -453,3 +454,28 @@ def test_compiled_checks_plan_as_the_plain_ones_round_polygons(
         a, b = plans
         assert np.array_equal(a.path, b.path), name
         assert a.extra["motion_checks"] == b.extra["motion_checks"], name
+
+
+def test_waypoint_threat_is_the_depth_in_polygons() -> None:
+    """A sample's depth in a polygon is shapely's distance to its boundary inside, 0 outside;
+    the indexed sum (64 obstacles and more) is the dense one."""
+    world = _world(7)
+    rng = np.random.default_rng(2)
+    x0, y0, x1, y1 = world.bounds
+    points = rng.uniform((x0, y0), (x1, y1), (4000, 2))
+    for o in world.obstacles:
+        if isinstance(o, Polygon):
+            shape = o.to_shapely()
+            inside = shapely.contains_xy(shape, points[:, 0], points[:, 1])
+            to_edge = shapely.distance(shape.boundary, shapely.points(points))
+            expected = np.where(inside, to_edge, 0.0)
+            np.testing.assert_allclose(_polygon_depth(points, o.points), expected, atol=1e-12)
+    stars = tuple(_star(rng, rng.uniform((x0, y0), (x1, y1)), 4) for _ in range(80))
+    many = World(world.bounds, world.start, world.goal, stars)
+    problem = WaypointProblem(many)
+    y = problem.sample(np.random.default_rng(0), 20)
+    indexed = problem.evaluate(y)
+    assert problem._grids is not None and indexed[2].min() > 0  # every path meets a star
+    problem._grids = None
+    for a, b in zip(indexed, problem.evaluate(y), strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-12)
