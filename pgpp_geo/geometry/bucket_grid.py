@@ -161,6 +161,8 @@ class BucketChecks:
             circle_cells = per_cell(CIRCLE)
             rect_cells = per_cell(RECTANGLE)
             poly_cells = per_cell(POLYGON)
+            # Tested before the polygons' loops: an empty cell's loop costs a few % of a query.
+            polygons = POLYGON in kinds
             x0, y0, cell, nx, ny = grid.x0, grid.y0, grid.cell, grid.nx, grid.ny
             last_x, last_y = nx - 1, ny - 1
             exact_point = world.point_free
@@ -194,6 +196,8 @@ class BucketChecks:
                         return False
                     # Within rounding of the boundary, where World rounds its own way.
                     return bool(exact_point((x, y)))
+                if not polygons:
+                    return True
                 for cx, cy, hx, hy, xs, ys, n in poly_cells[c]:
                     if abs(x - cx) > hx or abs(y - cy) > hy:
                         continue
@@ -312,6 +316,8 @@ class BucketChecks:
                                 and box_meets_at(px, py, qx, qy, hx - margin, hy - margin)
                             ) or exact_hit(ax, ay, dx, dy, o):
                                 return False
+                        if not polygons:
+                            continue
                         for cx, cy, hx, hy, xs, ys, n in poly_cells[c]:
                             if box_meets_at(ax - cx, ay - cy, dx, dy, hx, hy) and (
                                 polygon_entry((ax, ay), (dx, dy), xs, ys, 0, n) is not None

@@ -27,7 +27,7 @@ polygon never puts a query in doubt.
 
 The packed buffer (:func:`pack`), one int64 array the kernels read at its address (an int:
 no array to unbox and reference-count a call, ~90 ns less than two arrays on this machine):
-a header ``(nx, ny, circles, rectangles, polygons, vertices, ints, floats)``, the CSR arrays
+a header ``(nx, ny, circles, rectangles, ints, floats, polygons, vertices)``, the CSR arrays
 of the grid's cells per kind (the circles' starts and their own indices, then the
 rectangles', then the polygons'), the polygons' first vertices (``polygons + 1``: polygon
 ``k``'s are ``start[k]:start[k + 1]``), then ``floats`` float64 values: ``(xmin, ymin, xmax,
@@ -66,7 +66,7 @@ __all__ = [
 BLOCKED, FREE, IN_DOUBT = 0, 1, 2
 # The obstacles' kinds in :func:`pack` (and bucket_grid's cells).
 CIRCLE, RECTANGLE, POLYGON = 0, 1, 2
-# The buffer's header: nx, ny, circles, rectangles, polygons, vertices, ints (with it), floats.
+# The buffer's header: nx, ny, circles, rectangles, ints (with it), floats, polygons, vertices.
 _HEAD = 8
 
 _KERNELS = compiled.Kernels(__name__, "bucket", depends=("pgpp_geo.geometry.exact",))
@@ -111,23 +111,15 @@ _KERNELS.on_jit.append(_pointers)
 def _unpack(address):
     """Views of the packed buffer at ``address`` (module notes).
 
-    Ints ``i``, floats ``f``, the circles', rectangles' and polygons' rows, the three kinds'
-    CSR arrays, the polygons' first vertices and the vertices' x and y.
+    Ints ``i``, floats ``f``, the circles' and rectangles' rows, and the two kinds' CSR arrays.
     """
     h = carray(_i64_ptr(address), (_HEAD,))
-    nc, nr, npoly, nv, ni, nf = h[2], h[3], h[4], h[5], h[6], h[7]
+    nc, nr, ni, nf = h[2], h[3], h[4], h[5]
     ncell = h[0] * h[1]
     i = carray(_i64_ptr(address), (ni,))
     f = carray(_f64_ptr(address + 8 * ni), (nf,))
-    o = 8
-    circ = f[o : o + 5 * nc].reshape((nc, 5))
-    o += 5 * nc
-    rect = f[o : o + 6 * nr].reshape((nr, 6))
-    o += 6 * nr
-    poly = f[o : o + 4 * npoly].reshape((npoly, 4))
-    o += 4 * npoly
-    vx = f[o : o + nv]
-    vy = f[o + nv : o + 2 * nv]
+    circ = f[8 : 8 + 5 * nc].reshape((nc, 5))
+    rect = f[8 + 5 * nc : 8 + 5 * nc + 6 * nr].reshape((nr, 6))
     o = _HEAD
     cst = i[o : o + ncell + 1]
     o += ncell + 1
@@ -136,26 +128,48 @@ def _unpack(address):
     rst = i[o : o + ncell + 1]
     o += ncell + 1
     rit = i[o : o + rst[ncell]]
-    o += rst[ncell]
+    return i, f, circ, rect, cst, cit, rst, rit
+
+
+@_kernel(inline="always")
+def _unpack_polygons(i, f, cst, rst):
+    """The polygons' views (module notes), after the circles' and rectangles' in ``i`` and ``f``.
+
+    Their rows, their CSR arrays, their first vertices, and the vertices' x and y.
+    """
+    npoly, nv = i[6], i[7]
+    ncell = i[0] * i[1]
+    o = 8 + 5 * i[2] + 6 * i[3]
+    poly = f[o : o + 4 * npoly].reshape((npoly, 4))
+    o += 4 * npoly
+    vx = f[o : o + nv]
+    vy = f[o + nv : o + 2 * nv]
+    o = _HEAD + 2 * (ncell + 1) + cst[ncell] + rst[ncell]
     pst = i[o : o + ncell + 1]
     o += ncell + 1
     pit = i[o : o + pst[ncell]]
     o += pst[ncell]
     vst = i[o : o + npoly + 1]
-    return i, f, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy
+    return poly, pst, pit, vst, vx, vy
 
 
 @_kernel(inline="always")
-def _point(x, y, f, i, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy):
+def _cell_of(x, y, f, i):
+    """The grid cell of the point ``(x, y)`` in the bounds (BoxGrid.cell_of's)."""
+    last_x, ny = i[0] - 1, i[1]
+    last_y = ny - 1
+    ix = math.floor((x - f[4]) / f[6])
+    iy = math.floor((y - f[5]) / f[6])
+    return (ix if ix < last_x else last_x) * ny + (iy if iy < last_y else last_y)
+
+
+@_kernel(inline="always")
+def _point(x, y, f, i, circ, rect, cst, cit, rst, rit):
     """bucket_grid's point_free: FREE, BLOCKED, or IN_DOUBT where it asks World.point_free."""
     if not (f[0] <= x <= f[2] and f[1] <= y <= f[3]):
         return BLOCKED
-    x0, y0, cell, margin = f[4], f[5], f[6], f[7]
-    last_x, ny = i[0] - 1, i[1]
-    last_y = ny - 1
-    ix = math.floor((x - x0) / cell)
-    iy = math.floor((y - y0) / cell)
-    c = (ix if ix < last_x else last_x) * ny + (iy if iy < last_y else last_y)
+    margin = f[7]
+    c = _cell_of(x, y, f, i)
     for j in range(cst[c], cst[c + 1]):
         k = cit[j]
         dx = x - circ[k, 0]
@@ -174,6 +188,9 @@ def _point(x, y, f, i, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, 
         if lx < hx - margin and ly < hy - margin:
             return BLOCKED
         return IN_DOUBT
+    if i[6] == 0:  # no polygons: the circles' and rectangles' verdict
+        return FREE
+    poly, pst, pit, vst, vx, vy = _unpack_polygons(i, f, cst, rst)
     for j in range(pst[c], pst[c + 1]):
         k = pit[j]
         if abs(x - poly[k, 0]) > poly[k, 2] or abs(y - poly[k, 1]) > poly[k, 3]:
@@ -203,17 +220,67 @@ def _polygon_meets(ax, ay, dx, dy, vx, vy, start, stop):
     return s0 <= s1
 
 
+@_kernel(inline="always")
+def _columns(ax, ay, bx, by, dx, dy, f, i):
+    """The segment's walk: from the end with the smaller x, its step, its first and last column.
+
+    The columns of its x extent widened by the margin, clamped to the grid.
+    """
+    x0, cell, margin = f[4], f[6], f[7]
+    last_x = i[0] - 1
+    if dx >= 0.0:
+        sx, sy, ex, step_x, step_y = ax, ay, bx, dx, dy
+    else:
+        sx, sy, ex, step_x, step_y = bx, by, ax, -dx, -dy
+    first = math.floor((sx - margin - x0) / cell)
+    first = 0 if first < 0 else (last_x if first > last_x else first)
+    last = math.floor((ex + margin - x0) / cell)
+    last = last_x if last > last_x else last
+    return sx, sy, step_x, step_y, first, last
+
+
+@_kernel(inline="always")
+def _column_cells(col, first, last, sx, sy, step_x, step_y, f, i):
+    """The first and last cell of column ``col`` the walk visits.
+
+    The rows of the segment's extent within the column's slab, widened by the margin.
+    """
+    x0, y0, cell, margin = f[4], f[5], f[6], f[7]
+    last_y = i[1] - 1
+    if step_x == 0.0 or first == last:
+        t0, t1 = 0.0, 1.0
+    else:
+        t0 = 0.0 if col == first else (x0 + col * cell - margin - sx) / step_x
+        t1 = 1.0 if col == last else (x0 + (col + 1) * cell + margin - sx) / step_x
+        t0 = 0.0 if t0 < 0.0 else t0
+        t1 = 1.0 if t1 > 1.0 else t1
+    y_lo = sy + t0 * step_y
+    y_hi = sy + t1 * step_y
+    if y_lo > y_hi:
+        y_lo, y_hi = y_hi, y_lo
+    row_lo = math.floor((y_lo - margin - y0) / cell)
+    row_lo = 0 if row_lo < 0 else (last_y if row_lo > last_y else row_lo)
+    row_hi = math.floor((y_hi + margin - y0) / cell)
+    row_hi = last_y if row_hi > last_y else row_hi
+    base = col * i[1]
+    return base + row_lo, base + row_hi
+
+
 @_kernel()
 def point_check(x, y, address):
     """The point ``(x, y)``: FREE, BLOCKED or IN_DOUBT (the packed buffer at ``address``)."""
-    i, f, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy = _unpack(address)
-    return _point(x, y, f, i, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy)
+    i, f, circ, rect, cst, cit, rst, rit = _unpack(address)
+    return _point(x, y, f, i, circ, rect, cst, cit, rst, rit)
 
 
 @_kernel()
 def segment_check(ax, ay, bx, by, address):
-    """The closed segment ``a -> b``: FREE, BLOCKED or IN_DOUBT (bucket_grid's walk)."""
-    i, f, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy = _unpack(address)
+    """The closed segment ``a -> b``: FREE, BLOCKED or IN_DOUBT (bucket_grid's walk).
+
+    The circles and rectangles first, then (in a world with polygons) the polygons on a
+    second walk over the same cells.
+    """
+    i, f, circ, rect, cst, cit, rst, rit = _unpack(address)
     xmin, ymin, xmax, ymax = f[0], f[1], f[2], f[3]
     if not (
         xmin <= ax <= xmax and ymin <= ay <= ymax and xmin <= bx <= xmax and ymin <= by <= ymax
@@ -223,37 +290,13 @@ def segment_check(ax, ay, bx, by, address):
     dy = by - ay
     dd = dx * dx + dy * dy
     if dd == 0.0:
-        return _point(ax, ay, f, i, circ, rect, poly, cst, cit, rst, rit, pst, pit, vst, vx, vy)
-    x0, y0, cell, margin = f[4], f[5], f[6], f[7]
-    last_x, ny = i[0] - 1, i[1]
-    last_y = ny - 1
-    if dx >= 0.0:
-        sx, sy, ex, step_x, step_y = ax, ay, bx, dx, dy
-    else:
-        sx, sy, ex, step_x, step_y = bx, by, ax, -dx, -dy
-    first = math.floor((sx - margin - x0) / cell)
-    first = 0 if first < 0 else (last_x if first > last_x else first)
-    last = math.floor((ex + margin - x0) / cell)
-    last = last_x if last > last_x else last
+        return _point(ax, ay, f, i, circ, rect, cst, cit, rst, rit)
+    margin = f[7]
+    sx, sy, step_x, step_y, first, last = _columns(ax, ay, bx, by, dx, dy, f, i)
     in_doubt = False
     for col in range(first, last + 1):
-        if step_x == 0.0 or first == last:
-            t0, t1 = 0.0, 1.0
-        else:
-            t0 = 0.0 if col == first else (x0 + col * cell - margin - sx) / step_x
-            t1 = 1.0 if col == last else (x0 + (col + 1) * cell + margin - sx) / step_x
-            t0 = 0.0 if t0 < 0.0 else t0
-            t1 = 1.0 if t1 > 1.0 else t1
-        y_lo = sy + t0 * step_y
-        y_hi = sy + t1 * step_y
-        if y_lo > y_hi:
-            y_lo, y_hi = y_hi, y_lo
-        row_lo = math.floor((y_lo - margin - y0) / cell)
-        row_lo = 0 if row_lo < 0 else (last_y if row_lo > last_y else row_lo)
-        row_hi = math.floor((y_hi + margin - y0) / cell)
-        row_hi = last_y if row_hi > last_y else row_hi
-        base = col * ny
-        for c in range(base + row_lo, base + row_hi + 1):
+        c0, c1 = _column_cells(col, first, last, sx, sy, step_x, step_y, f, i)
+        for c in range(c0, c1 + 1):
             for j in range(cst[c], cst[c + 1]):
                 k = cit[j]
                 fx = ax - circ[k, 0]
@@ -286,6 +329,13 @@ def segment_check(ax, ay, bx, by, address):
                 ):
                     return BLOCKED
                 in_doubt = True
+    verdict = IN_DOUBT if in_doubt else FREE
+    if i[6] == 0:  # no polygons
+        return verdict
+    poly, pst, pit, vst, vx, vy = _unpack_polygons(i, f, cst, rst)
+    for col in range(first, last + 1):
+        c0, c1 = _column_cells(col, first, last, sx, sy, step_x, step_y, f, i)
+        for c in range(c0, c1 + 1):
             for j in range(pst[c], pst[c + 1]):
                 k = pit[j]
                 px = ax - poly[k, 0]
@@ -294,7 +344,7 @@ def segment_check(ax, ay, bx, by, address):
                     ax, ay, dx, dy, vx, vy, vst[k], vst[k + 1]
                 ):
                     return BLOCKED
-    return IN_DOUBT if in_doubt else FREE
+    return verdict
 
 
 def pack(
@@ -338,7 +388,7 @@ def pack(
     first = np.concatenate(([0], np.cumsum([len(p[4]) for p in polygons], dtype=np.int64)))
     ints = np.concatenate((*csr(CIRCLE), *csr(RECTANGLE), *csr(POLYGON), first))
     ni = _HEAD + len(ints)
-    head = [grid.nx, grid.ny, len(circles), len(rects), len(polygons), len(xs), ni, len(floats)]
+    head = [grid.nx, grid.ny, len(circles), len(rects), ni, len(floats), len(polygons), len(xs)]
     buf = np.empty(ni + len(floats), dtype=np.int64)
     buf[:_HEAD] = head
     buf[_HEAD:ni] = ints
