@@ -23,7 +23,9 @@ exact test reaches), the kernels run :func:`~pgpp_geo.geometry.exact.polygon_con
 :func:`~pgpp_geo.geometry.exact.polygon_span_at` themselves, compiled from
 :mod:`pgpp_geo.geometry.exact`'s source as the light kernel compiles the circles' (the same
 operations in the same order: the same floats as the plain-Python closures' calls), so a
-polygon never puts a query in doubt.
+polygon never puts a query in doubt. They come after the circles and rectangles (a segment's
+on a second walk over its cells), and only when the header counts polygons: a world without
+any computes what it did before, at the same cost.
 
 The packed buffer (:func:`pack`), one int64 array the kernels read at its address (an int:
 no array to unbox and reference-count a call, ~90 ns less than two arrays on this machine):
@@ -362,12 +364,13 @@ def pack(
     x and y (lists, the fifth and sixth). The kernels read it at its address
     (``buf.ctypes.data``): keep it alive, unchanged, while they may.
     """
+    order = (CIRCLE, RECTANGLE, POLYGON)
     kinds = kind.tolist()
-    rows = [[p for p, k in zip(params, kinds, strict=True) if k == kk] for kk in range(3)]
+    rows = [[p for p, k in zip(params, kinds, strict=True) if k == of] for of in order]
     circles, rects, polygons = rows
     local = np.empty(len(params), dtype=np.int64)  # each obstacle's index within its kind
-    for kk, chosen in enumerate(rows):
-        local[kind == kk] = np.arange(len(chosen))
+    for of, chosen in zip(order, rows, strict=True):
+        local[kind == of] = np.arange(len(chosen))
 
     def csr(chosen_kind: int) -> list[np.ndarray]:
         chosen = kind[grid.items] == chosen_kind
