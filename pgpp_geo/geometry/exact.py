@@ -71,6 +71,7 @@ __all__ = [
     "polygon_contains_at",
     "polygon_entry",
     "polygon_gap_at",
+    "polygon_gaps",
     "polygon_span_at",
     "rectangle_entries",
     "rectangle_entry",
@@ -469,6 +470,77 @@ def circle_entries(
         back = np.sqrt(np.maximum(0.0, (r - p) * (r + p)) / np.where(moving, dd, 1.0))
     entry = np.where(reaches, np.clip(line_t - back, 0.0, 1.0), np.nan)
     return np.where(start_in, 0.0, entry)
+
+
+def polygon_gaps(
+    a: np.ndarray,
+    d: np.ndarray,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    start: np.ndarray,
+    stop: np.ndarray,
+) -> np.ndarray:
+    """:func:`polygon_gap_at`'s distance pair by pair: segment ``a[j] + t d[j]``, polygon ``j``.
+
+    ``a``, ``d`` (k, 2) float; polygon ``j``'s vertices are ``xs[start[j]:stop[j]]``,
+    ``ys[...]`` (``xs``, ``ys`` (V,) float; ``start``, ``stop`` (k,) int, at least three
+    vertices each). Every (pair, edge) is one row of the scalar kernels' products, in their
+    order, reduced per pair: 0 where :func:`polygon_span_at` finds the segment meeting the
+    polygon (an end inside by :func:`polygon_contains_at`, an edge crossed, a vertex passed),
+    else the least vertex-segment and end-edge distance. Returns (k,) float, equal to the
+    scalar's but for numpy's ``hypot``, which rounds differently in the last bit.
+    """
+    if not len(a):
+        return np.empty(0)
+    counts = stop - start
+    first = np.zeros(len(counts), dtype=np.int64)
+    np.cumsum(counts[:-1], out=first[1:])
+    pair = np.repeat(np.arange(len(counts)), counts)
+    k = start[pair] + np.arange(len(pair)) - first[pair]
+    j = np.where(k + 1 < stop[pair], k + 1, start[pair])
+    x0, y0 = xs[k], ys[k]
+    ex, ey = xs[j] - x0, ys[j] - y0
+    px, py, dx, dy = a[pair, 0], a[pair, 1], d[pair, 0], d[pair, 1]
+
+    def contains(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        cross = ex * (y - y0) - ey * (x - x0)
+        x1, y1 = xs[j], ys[j]
+        on_edge = (
+            (cross == 0.0)
+            & (np.minimum(x0, x1) <= x)
+            & (x <= np.maximum(x0, x1))
+            & (np.minimum(y0, y1) <= y)
+            & (y <= np.maximum(y0, y1))
+        )
+        crossed = ((y0 <= y) != (y1 <= y)) & ((cross > 0.0) == (y1 > y0))
+        odd = np.add.reduceat(crossed.astype(np.int64), first) % 2 == 1
+        return np.logical_or.reduceat(on_edge, first) | odd
+
+    wx, wy = x0 - px, y0 - py
+    denom = dx * ey - dy * ex
+    steep = np.abs(denom) > VERTEX_ULPS * _EPS * (np.abs(dx) + np.abs(dy)) * (
+        np.abs(ex) + np.abs(ey)
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (wx * ey - wy * ex) / denom
+        u = (wx * dy - wy * dx) / denom
+    crosses = steep & (0.0 <= t) & (t <= 1.0) & (0.0 <= u) & (u <= 1.0)
+    dd = dx * dx + dy * dy
+    moving = dd > 0.0
+    s = np.where(moving, np.clip((wx * dx + wy * dy) / np.where(moving, dd, 1.0), 0.0, 1.0), 0.0)
+    gx, gy = s * dx - wx, s * dy - wy
+    reach = VERTEX_ULPS * _EPS * (np.abs(px) + np.abs(py) + np.abs(dx) + np.abs(dy))
+    tol = reach + VERTEX_ULPS * _EPS * (np.abs(x0) + np.abs(y0))
+    passes = gx * gx + gy * gy <= tol * tol
+    # (x0 - px) is wx: the vertex-segment distance of polygon_gap_at, from the same s.
+    gap = np.hypot(px + s * dx - x0, py + s * dy - y0)
+    ee = ex * ex + ey * ey
+    for qx, qy in ((px, py), (px + dx, py + dy)):
+        v = np.clip(((qx - x0) * ex + (qy - y0) * ey) / ee, 0.0, 1.0)
+        gap = np.minimum(gap, np.hypot(x0 + v * ex - qx, y0 + v * ey - qy))
+    meets = np.logical_or.reduceat(crosses | passes, first)
+    meets |= contains(a[:, 0][pair], a[:, 1][pair]) | contains(*(a + d)[pair].T)
+    return np.where(meets, 0.0, np.minimum.reduceat(gap, first))
 
 
 def rectangle_entries(
