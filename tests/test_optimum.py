@@ -157,7 +157,10 @@ def test_start_near_obstacle_shrinks_margin() -> None:
     assert result.extra["margin"] == pytest.approx(0.5e-5)
 
 
-@pytest.mark.parametrize("option", [{"margin": 0.0}, {"arc_tolerance": -1.0}])
+@pytest.mark.parametrize(
+    "option",
+    [{"margin": -1e-3}, {"margin": 1e-12}, {"arc_tolerance": 0.0}, {"arc_tolerance": -1.0}],
+)
 def test_bad_options(option: dict) -> None:
     world = World((0, 0, 10, 10), (1, 1), (9, 9))
     with pytest.raises(ParameterError, match=next(iter(option))):

@@ -2,12 +2,30 @@
 
 Obstacles are closed and touching one is a collision, so the true infimum path (which grazes
 circles and corners) is not itself valid. The graph is therefore built over obstacles grown
-by a small ``margin``: circles of radius ``r + margin`` and rectangles of size
+by a small ``margin``: circles of radius ``r + margin``, rectangles of size
 ``(w + 2 margin, h + 2 margin)`` (a rectangle is its own visibility polygon, so the corners
-are exact). On the grown shapes a path may touch but not enter (tested with a tolerance of
-``margin * 1e-3``), which keeps it at least about ``margin`` away from the true shapes.
+are exact) and polygons grown by a disk of radius ``margin`` (each side moved out by it,
+an arc of that radius about each convex corner). On the grown shapes a path may touch but
+not enter (tested with a tolerance of ``margin * 1e-3``), which keeps it at least about
+``margin`` away from the true shapes.
 
-Nodes: start, goal, the grown rectangle corners and the tangent points on each grown circle
+A shortest path bends only at convex corners: a polygon's strictly convex corners are
+circles of radius ``margin`` for the tangents (its reflex and straight corners are no nodes),
+the grown sides are the outer bitangents of consecutive ones, and an arc about a corner
+stays within the corner's cone of outward normals. A segment is blocked by a polygon when
+its exact distance to it (:func:`~pgpp_geo.geometry.exact.polygon_gaps`, on the polygon's
+edges, so a diagonal between two of its corners is blocked) is at most ``margin - tol``.
+
+``margin = 0`` (asked for explicitly) is the infimum itself: the nodes are the true corners
+and tangent points, and every shape is shrunk by the touch tolerance of the smallest margin
+(``1e-13`` world sizes; a polygon's sides moved in, bevelled at reflex corners), so a path
+may run along a side and through a corner but not through an interior. Its path touches
+obstacles, which validation calls a collision. Each obstacle is tested alone: a side two
+obstacles share, or one lying on the bounds, is a passage of width 0 that margin 0 may
+follow and any margin > 0 closes.
+
+Nodes: start, goal, the grown rectangle corners (with margin 0, the polygons' convex corners
+too) and the tangent points on each grown circle
 (point-to-circle tangents and the four bitangents of every circle pair). Edges: straight
 segments between them that enter no grown obstacle, and arcs along each circle between its
 angularly consecutive nodes that leave the bounds nowhere and enter no other obstacle (tested
@@ -45,6 +63,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry.exact import (
@@ -55,11 +74,13 @@ from pgpp_geo.geometry.exact import (
     in_disk,
     pair_local,
     point_gaps,
+    polygon_gap_at,
+    polygon_gaps,
     rectangle_entries,
 )
-from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle, polygon_rings
 from pgpp_geo.geometry.world import BoxGrid, World
-from pgpp_geo.limits import check_int, check_positive, world_size
+from pgpp_geo.limits import check_int, check_nonnegative, check_positive, world_size
 from pgpp_geo.planning.lifecycle import Outcome, run_plan
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult, PlanStatus, endpoint_status
@@ -77,6 +98,11 @@ ARC_TOLERANCE_FRACTION = 1e-6
 MIN_TOLERANCE_FRACTION = 1e-10
 # Angular tolerance (rad) for "a crossing lies strictly inside an arc".
 _ANGLE_TOL = 1e-12
+# How far (rad) an arc round a polygon's corner may run past the corner's cone of outward
+# normals: the rounding of tangent angles on a circle as small as the margin (up to about
+# 1e-6 rad at the smallest margin), while the overrun enters the grown polygon by only
+# margin * (1 - cos) = 5e-7 margins, far inside the touch tolerance.
+_CONE_SLACK = 1e-3
 # Refuse a world with more candidate segments than this (start, goal and free corners
 # pairwise, point-circle tangents, circle-pair bitangents): beyond it the graph takes more
 # than about a minute here (memory stays far lower: the candidates are tested in blocks).
@@ -85,7 +111,8 @@ _ANGLE_TOL = 1e-12
 MAX_CANDIDATE_SEGMENTS = 10_000_000
 # Candidate segments made and tested together: bounds the block's arrays (~100 B each).
 _SEGMENT_BLOCK = 2**16
-# (segment, obstacle) pairs given one exact test together: bounds its temporaries (~400 B).
+# (segment, obstacle) pairs given one exact test together: bounds its temporaries (~400 B);
+# for polygons, (segment, polygon edge) rows.
 _PAIR_BLOCK = 2**16
 
 
@@ -97,17 +124,39 @@ class GraphTooLarge(ParameterError):
 class _Grown:
     """Grown obstacles as arrays, and the tests against their open interiors.
 
-    Items of ``grid``: circles ``0 .. C-1``, then rectangles ``C .. C+R-1``.
+    Items of ``grid``: circles ``0 .. C-1``, then rectangles ``C .. C+R-1``, then polygons
+    ``C+R .. C+R+P-1``. The tangent circles (``centers``, ``radii``) are the ``C`` circles
+    and then, with a margin, one circle of radius margin at each strictly convex polygon
+    corner (the grown polygon's arcs).
+
+    A polygon ``P`` grown by ``m > 0`` is ``P`` plus a disk of radius ``m`` (arcs at the
+    convex corners, each side moved out by ``m``): a point or segment enters it deeper than
+    ``tol`` when its distance to ``P`` is at most ``m - tol`` (``ring`` is ``P``, ``pad``
+    ``m - tol``). With ``m = 0``, ``ring`` is ``P`` shrunk by ``tol`` (sides moved in,
+    mitred at convex corners and bevelled at reflex ones) and ``pad`` is 0: a path may run
+    along a side or through a corner, not through the interior.
     """
 
-    centers: np.ndarray  # (C, 2) circle centres
-    radii: np.ndarray  # (C,) grown radii
+    centers: np.ndarray  # (C + K, 2) tangent circle centres
+    radii: np.ndarray  # (C + K,) grown radii
+    n_circles: int  # C, the circles among them (the rest are polygon corners)
     rect_centers: np.ndarray  # (R, 2)
     rect_axes: np.ndarray  # (R, 2, 2) rows: own x, own y
     rect_half: np.ndarray  # (R, 2) grown half extents
     bounds: tuple[float, float, float, float]
     tol: float
     rect_corners: np.ndarray  # (R, 4, 2) grown corners, counter-clockwise
+    ring_xs: np.ndarray  # (V,) the polygons' tested rings end to end (polygon_rings' CSR)
+    ring_ys: np.ndarray  # (V,)
+    ring_start: np.ndarray  # (P + 1,) int64
+    pad: float  # a polygon blocks where the distance to its ring is at most this
+    poly_corners: np.ndarray  # (k, 2) the polygons' convex corners as point nodes (m = 0)
+    cone: np.ndarray  # (K, 2) each corner circle's outward normals: first angle, width
+    corner_vertex: np.ndarray  # (K,) each corner circle's vertex (a row of piece_centers)
+    piece_centers: np.ndarray  # (W, 2) the grown polygons' boundary: circles of radius pad
+    piece_prev: np.ndarray  # (W,) the vertex before each, in its polygon
+    piece_a: np.ndarray  # (E, 2) ... and segments (with m > 0 edge k starts at vertex k)
+    piece_b: np.ndarray  # (E, 2)
     grid: BoxGrid  # over the grown boxes
     slack: float  # rounding pad of the grid's boxes and of the pieces of a segment
 
@@ -128,16 +177,23 @@ class _Grown:
         """
         blocked = ~self.in_bounds(p)
         pt, item = self.grid.point_pairs(p)
-        nc = len(self.radii)
+        nc = self.n_circles
         on_circle = item < nc
         cp, ck = pt[on_circle], item[on_circle]
         rel = p[cp] - self.centers[ck]
         inner = self.radii[ck] - self.tol
         blocked[cp[in_disk(rel[:, 0], rel[:, 1], inner * inner, strict=True)]] = True
-        rp, rk = pt[~on_circle], item[~on_circle] - nc
+        first_polygon = nc + len(self.rect_half)
+        on_rect = ~on_circle if len(self.ring_start) == 1 else ~on_circle & (item < first_polygon)
+        rp, rk = pt[on_rect], item[on_rect] - nc
         local = pair_local(p[rp] - self.rect_centers[rk], self.rect_axes[rk])  # (k, 2)
         inner = self.rect_half[rk] - self.tol
         blocked[rp[in_box(local[:, 0], local[:, 1], inner[:, 0], inner[:, 1], strict=True)]] = True
+        if len(self.ring_start) > 1:
+            on_polygon = item >= first_polygon
+            pp = pt[on_polygon]
+            hit = self._polygon_pairs_blocked(p[pp], np.zeros((len(pp), 2)), item[on_polygon])
+            blocked[pp[hit]] = True
         return blocked
 
     def segments_blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -184,55 +240,78 @@ class _Grown:
         the index gives the verdicts of testing every segment against every shape.
         """
         out = np.zeros(len(seg), dtype=bool)
-        nc = len(self.radii)
+        nc = self.n_circles
         on_circle = item < nc
         if on_circle.any():
             s, k = seg[on_circle], item[on_circle]
             entry = circle_entries(a[s], b[s] - a[s], self.centers[k], self.radii[k], -self.tol)
             out[on_circle] = ~np.isnan(entry)
-        if not on_circle.all():
-            s, r = seg[~on_circle], item[~on_circle] - nc
+        first_polygon = nc + len(self.rect_half)
+        on_rect = ~on_circle if len(self.ring_start) == 1 else ~on_circle & (item < first_polygon)
+        if on_rect.any():
+            s, r = seg[on_rect], item[on_rect] - nc
             entry = rectangle_entries(
                 a[s], b[s] - a[s], self.rect_centers[r], self.rect_axes[r], self.rect_half[r],
                 -self.tol,
             )  # fmt: skip
-            out[~on_circle] = ~np.isnan(entry)
+            out[on_rect] = ~np.isnan(entry)
+        if len(self.ring_start) > 1:
+            on_polygon = item >= first_polygon
+            s = seg[on_polygon]
+            out[on_polygon] = self._polygon_pairs_blocked(a[s], b[s] - a[s], item[on_polygon])
+        return out
+
+    def _polygon_pairs_blocked(self, a: np.ndarray, d: np.ndarray, item: np.ndarray) -> np.ndarray:
+        """(k,) bool: segment ``a[j] + t d[j]`` comes within ``pad`` of polygon ``item[j]``.
+
+        ``a``, ``d`` (k, 2) float (``d[j]`` 0 for a point); ``item`` (k,) grid items.
+
+        :func:`~pgpp_geo.geometry.exact.polygon_gaps`, in blocks of about ``_PAIR_BLOCK``
+        (segment, edge) rows; each pair's verdict is the same in any block.
+        """
+        out = np.zeros(len(item), dtype=bool)
+        q = item - self.n_circles - len(self.rect_half)
+        start, stop = self.ring_start[q], self.ring_start[q + 1]
+        rows_before = np.cumsum(stop - start) - (stop - start)
+        lo = 0
+        while lo < len(q):
+            hi = int(np.searchsorted(rows_before, rows_before[lo] + _PAIR_BLOCK))
+            sl = slice(lo, max(hi, lo + 1))
+            gaps = polygon_gaps(a[sl], d[sl], self.ring_xs, self.ring_ys, start[sl], stop[sl])
+            out[sl] = gaps <= self.pad
+            lo = sl.stop
         return out
 
     def circle_crossings(self, k: int) -> np.ndarray:
-        """Angles (rad) where circle ``k`` crosses another shape's boundary or a bound line."""
+        """Angles (rad) where tangent circle ``k`` crosses another shape's boundary or a bound.
+
+        A grown polygon's boundary is among its pieces: the circles of radius ``pad`` about
+        its vertices and its sides moved out by ``pad`` (with ``m = 0``, its ring's sides).
+        A polygon corner's own circle leaves out itself and the two sides at its corner: it
+        touches them where its cone of outward normals ends (the arcs are held to the cone).
+        """
         c, r = self.centers[k], self.radii[k]
+        nc = self.n_circles
         angles: list[np.ndarray] = []
         # Other circles.
-        others = np.arange(len(self.radii)) != k
-        rel = self.centers[others] - c
-        d = np.linalg.norm(rel, axis=1)
-        rj = self.radii[others]
-        hit = (d > np.abs(r - rj)) & (d < r + rj)
-        if hit.any():
-            phi = np.arctan2(rel[hit, 1], rel[hit, 0])
-            gamma = np.arccos(
-                np.clip((d[hit] ** 2 + r**2 - rj[hit] ** 2) / (2 * d[hit] * r), -1.0, 1.0)
-            )
-            angles += [phi + gamma, phi - gamma]
-        # Rectangle edges: solve |a + t (b - a) - c| = r for t in [0, 1].
+        others = np.arange(nc) != k
+        angles += _circle_crossings(c, r, self.centers[:nc][others], self.radii[:nc][others])
+        # Rectangle edges.
         if len(self.rect_half):
             corners = self.rect_corners
             a = corners.reshape(-1, 2)
             b = np.roll(corners, -1, axis=1).reshape(-1, 2)
-            e = b - a
-            f = a - c
-            qa = np.einsum("ni,ni->n", e, e)
-            qb = 2 * np.einsum("ni,ni->n", e, f)
-            qc = np.einsum("ni,ni->n", f, f) - r**2
-            disc = qb**2 - 4 * qa * qc
-            ok = disc > 0
-            sq = np.sqrt(np.where(ok, disc, 0.0))
-            for sign in (-1.0, 1.0):
-                t = (-qb + sign * sq) / (2 * qa)
-                sel = ok & (t >= 0) & (t <= 1)
-                p = a[sel] + t[sel, None] * e[sel] - c
-                angles.append(np.arctan2(p[:, 1], p[:, 0]))
+            angles += _segment_crossings(c, r, a, b)
+        if len(self.ring_start) > 1:
+            circles = np.ones(len(self.piece_centers), dtype=bool)
+            sides = np.ones(len(self.piece_a), dtype=bool)
+            if k >= nc:
+                vertex = self.corner_vertex[k - nc]
+                circles[vertex] = False
+                sides[[vertex, self.piece_prev[vertex]]] = False
+            radii = np.full(int(circles.sum()), self.pad)
+            angles += _circle_crossings(c, r, self.piece_centers[circles], radii)
+            angles += _segment_crossings(c, r, self.piece_a[sides], self.piece_b[sides])
         # Bound lines x = const and y = const.
         xmin, ymin, xmax, ymax = self.bounds
         for x in (xmin, xmax):
@@ -246,9 +325,119 @@ class _Grown:
         return np.concatenate(angles) if angles else np.empty(0)
 
 
+def _circle_crossings(
+    c: np.ndarray, r: float, centers: np.ndarray, radii: np.ndarray
+) -> list[np.ndarray]:
+    """Angles (rad) where the circle ``(c, r)`` crosses circles ``centers`` (n, 2), ``radii``."""
+    rel = centers - c
+    d = np.linalg.norm(rel, axis=1)
+    hit = (d > np.abs(r - radii)) & (d < r + radii)
+    if not hit.any():
+        return []
+    phi = np.arctan2(rel[hit, 1], rel[hit, 0])
+    gamma = np.arccos(np.clip((d[hit] ** 2 + r**2 - radii[hit] ** 2) / (2 * d[hit] * r), -1.0, 1.0))
+    return [phi + gamma, phi - gamma]
+
+
+def _segment_crossings(c: np.ndarray, r: float, a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
+    """Angles (rad) where the circle ``(c, r)`` crosses segments ``a``-``b`` (n, 2) each.
+
+    The roots of ``|a + t (b - a) - c| = r`` in t in [0, 1].
+    """
+    e = b - a
+    f = a - c
+    qa = np.einsum("ni,ni->n", e, e)
+    qb = 2 * np.einsum("ni,ni->n", e, f)
+    qc = np.einsum("ni,ni->n", f, f) - r**2
+    disc = qb**2 - 4 * qa * qc
+    ok = disc > 0
+    sq = np.sqrt(np.where(ok, disc, 0.0))
+    angles = []
+    for sign in (-1.0, 1.0):
+        t = (-qb + sign * sq) / (2 * qa)
+        sel = ok & (t >= 0) & (t <= 1)
+        p = a[sel] + t[sel, None] * e[sel] - c
+        angles.append(np.arctan2(p[:, 1], p[:, 0]))
+    return angles
+
+
+def _shrunk_ring(points: np.ndarray, tol: float) -> np.ndarray:
+    """A counter-clockwise ring ``points`` (n, 2) with every side moved in by ``tol``.
+
+    Mitred at the convex corners (there exactly the points ``tol`` deep), bevelled at the
+    reflex ones (two points, so nothing deeper than ``tol`` is left out). Returns (n', 2);
+    a ring whose features are finer than ``tol`` does not shrink to a simple one, which is
+    a ParameterError.
+    """
+    e_in = points - np.roll(points, 1, axis=0)  # side into each vertex
+    e_out = np.roll(e_in, -1, axis=0)
+    n_in = np.stack([-e_in[:, 1], e_in[:, 0]], axis=1) / np.hypot(*e_in.T)[:, None]  # inward
+    n_out = np.stack([-e_out[:, 1], e_out[:, 0]], axis=1) / np.hypot(*e_out.T)[:, None]
+    cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+    mitre = points + tol * (n_in + n_out) / (1 + np.einsum("ni,ni->n", n_in, n_out))[:, None]
+    reflex = cross < 0
+    ring = np.where(reflex[:, None, None], np.stack([points + tol * n_in, points + tol * n_out], 1),
+                    np.stack([mitre, mitre], 1))  # fmt: skip
+    keep = np.stack([np.ones(len(points), dtype=bool), reflex], axis=1)
+    ring = ring[keep]
+    shape = shapely.Polygon(ring)
+    if not (shape.exterior.is_simple and shape.exterior.is_ccw and shape.area > 0):
+        raise ParameterError(
+            f"optimal: a polygon has features finer than the touch tolerance {tol:.3g} of "
+            "margin 0; give a margin > 0"
+        )
+    return ring
+
+
+def _grow_polygons(polygons: list[Polygon], margin: float, tol: float) -> dict[str, np.ndarray]:
+    """The polygons' fields of :class:`_Grown` (see there) and their grown boxes, (P, 4)."""
+    xs, ys, start = polygon_rings(polygons)
+    points = np.column_stack([xs, ys])
+    count = np.diff(start)
+    index = np.arange(len(xs))
+    first, last = np.repeat(start[:-1], count), np.repeat(start[1:] - 1, count)
+    prev = np.where(index == first, last, index - 1)
+    following = np.where(index == last, first, index + 1)
+    e_in, e_out = points - points[prev], points[following] - points
+    cross = e_in[:, 0] * e_out[:, 1] - e_in[:, 1] * e_out[:, 0]
+    convex = cross > 0  # strictly: a straight corner is no bend
+    boxes = np.array([o.bounds for o in polygons], dtype=float).reshape(-1, 4)
+    empty, no_index = np.empty((0, 2)), np.empty(0, dtype=np.int64)
+    if margin == 0:
+        rings = [_shrunk_ring(o.points, tol) for o in polygons]
+        ring_start = np.cumsum([0] + [len(r) for r in rings])
+        ring = np.concatenate(rings) if rings else empty
+        ends = np.concatenate([np.roll(r, -1, axis=0) for r in rings]) if rings else empty
+        return {
+            "ring_xs": ring[:, 0].copy(), "ring_ys": ring[:, 1].copy(), "ring_start": ring_start,
+            "pad": 0.0, "poly_corners": points[convex], "cone": empty, "corner_vertex": no_index,
+            "piece_centers": empty, "piece_prev": no_index, "piece_a": ring, "piece_b": ends,
+            "boxes": boxes,
+        }  # fmt: skip
+    # Outward normals of the sides (counter-clockwise rings: to the right).
+    normal = np.stack([e_out[:, 1], -e_out[:, 0]], axis=1) / np.hypot(*e_out.T)[:, None]
+    angle_out = np.arctan2(normal[:, 1], normal[:, 0])
+    dot = np.einsum("ni,ni->n", e_in, e_out)
+    pad = margin - tol
+    return {
+        "ring_xs": xs, "ring_ys": ys, "ring_start": start, "pad": pad, "poly_corners": empty,
+        "cone": np.column_stack([angle_out[prev], np.arctan2(cross, dot)])[convex],
+        "corner_vertex": index[convex], "piece_centers": points, "piece_prev": prev,
+        "piece_a": points + pad * normal, "piece_b": points[following] + pad * normal,
+        "boxes": boxes + np.array([-margin, -margin, margin, margin]),
+    }  # fmt: skip
+
+
 def _grow(world: World, margin: float) -> _Grown:
     circles = [o for o in world.obstacles if isinstance(o, Circle)]
     rects = [o for o in world.obstacles if isinstance(o, Rectangle)]
+    polygons = [o for o in world.obstacles if isinstance(o, Polygon)]
+    # With margin 0, tangents touch and sides are walked along: the tolerance is that of the
+    # smallest margin accepted.
+    tol = margin * TOUCH_FRACTION if margin > 0 else (
+        TOUCH_FRACTION * MIN_TOLERANCE_FRACTION * world_size(world.bounds))  # fmt: skip
+    grown = _grow_polygons(polygons, margin, tol)
+    poly_boxes = grown.pop("boxes")
     centers = np.array([o.center for o in circles], dtype=float).reshape(-1, 2)
     radii = np.array([o.radius + margin for o in circles], dtype=float)
     rect_centers = np.array([o.center for o in rects], dtype=float).reshape(-1, 2)
@@ -261,41 +450,52 @@ def _grow(world: World, margin: float) -> _Grown:
         [
             np.hstack([centers - radii[:, None], centers + radii[:, None]]),
             np.hstack([corners.min(axis=1), corners.max(axis=1)]),
+            poly_boxes,
         ]
     )
     slack = box_slack(*world.bounds, *boxes.ravel().tolist())
     # The exact tests round within a few ulps of the true shapes: pad the boxes well above.
     grid = BoxGrid(boxes + np.array([-slack, -slack, slack, slack]), world.bounds)
+    corner_centers = grown["piece_centers"][grown["corner_vertex"]]
     return _Grown(
-        centers=centers,
-        radii=radii,
+        centers=np.vstack([centers, corner_centers]) if len(corner_centers) else centers,
+        radii=np.concatenate([radii, np.full(len(corner_centers), margin)]),
+        n_circles=len(circles),
         rect_centers=rect_centers,
         rect_axes=rect_axes,
         rect_half=rect_half,
         bounds=world.bounds,
-        tol=margin * TOUCH_FRACTION,
+        tol=tol,
         rect_corners=corners,
         grid=grid,
         slack=slack,
+        **grown,
     )
 
 
 def _clearance(world: World, point: tuple[float, float]) -> float:
     """Exact distance from ``point`` to the nearest obstacle (inf without obstacles)."""
-    if not world.obstacles:
-        return math.inf
-    circle = np.array([isinstance(o, Circle) for o in world.obstacles])
-    axes = np.array([(1.0, 0.0) if isinstance(o, Circle) else o.axes[0] for o in world.obstacles])
-    gaps = point_gaps(
-        np.asarray(point, dtype=float),
-        np.array([o.center for o in world.obstacles], dtype=float),
-        circle,
-        np.array([o.radius if isinstance(o, Circle) else 0.0 for o in world.obstacles]),
-        np.array([(0.0, 0.0) if isinstance(o, Circle) else o.size for o in world.obstacles]) / 2,
-        axes[:, 0],
-        axes[:, 1],
-    )
-    return float(gaps.min())
+    shapes = [o for o in world.obstacles if not isinstance(o, Polygon)]
+    polygons = [o for o in world.obstacles if isinstance(o, Polygon)]
+    gap = math.inf
+    if shapes:
+        circle = np.array([isinstance(o, Circle) for o in shapes])
+        axes = np.array([(1.0, 0.0) if isinstance(o, Circle) else o.axes[0] for o in shapes])
+        gaps = point_gaps(
+            np.asarray(point, dtype=float),
+            np.array([o.center for o in shapes], dtype=float),
+            circle,
+            np.array([o.radius if isinstance(o, Circle) else 0.0 for o in shapes]),
+            np.array([(0.0, 0.0) if isinstance(o, Circle) else o.size for o in shapes]) / 2,
+            axes[:, 0],
+            axes[:, 1],
+        )
+        gap = float(gaps.min())
+    x, y = float(point[0]), float(point[1])
+    for o in polygons:
+        xs, ys = o.points.T.tolist()
+        gap = min(gap, polygon_gap_at(x, y, 0.0, 0.0, xs, ys, 0, len(xs))[0])
+    return gap
 
 
 def _unit(theta: np.ndarray) -> np.ndarray:
@@ -333,8 +533,13 @@ class _Graph:
 
 
 def _free_points(g: _Grown, world: World) -> np.ndarray:
-    """Point nodes, (p, 2) float: 0 the start, 1 the goal, then the free grown corners."""
+    """Point nodes, (p, 2) float: 0 the start, 1 the goal, then the free grown corners.
+
+    The rectangles' corners, then (with margin 0) the polygons' convex corners.
+    """
     corners = g.rect_corners.reshape(-1, 2)
+    if len(g.poly_corners):
+        corners = np.vstack([corners, g.poly_corners])
     corners = corners[~g.points_blocked(corners)]
     return np.vstack([np.asarray(world.start, dtype=float), np.asarray(world.goal, float), corners])
 
@@ -346,7 +551,8 @@ def candidate_segments(world: World, margin: float | None = None) -> int:
 
     Start, goal and the free grown corners pairwise (``p (p - 1) / 2``), each of them to each
     grown circle's two tangent points (``2 p c``), and the four bitangents of every circle
-    pair (``2 c (c - 1)``; fewer where circles overlap). Cheap: no candidate is built.
+    pair (``2 c (c - 1)``; fewer where circles overlap). A polygon's convex corners count as
+    circles (with margin 0, as corners). Cheap: no candidate is built.
     """
     margin, _ = _resolve(world, margin, None)
     return _candidate_count(world, _grow(world, margin))
@@ -506,6 +712,10 @@ def _build_graph(world: World, g: _Grown) -> _Graph:
         crossed = ((rel > _ANGLE_TOL) & (rel < delta[:, None] - _ANGLE_TOL)).any(axis=1)
         mid = g.centers[k] + g.radii[k] * _unit(theta + delta / 2)
         ok = ~crossed & ~g.points_blocked(mid)
+        if k >= g.n_circles:  # a polygon's corner: the arc within its outward normals
+            first, width = g.cone[k - g.n_circles]
+            offset = np.mod(theta - first + _CONE_SLACK, two_pi) - _CONE_SLACK
+            ok &= offset + delta <= width + _CONE_SLACK
         edge_u.append(ids[ok])
         edge_v.append(np.roll(ids, -1)[ok])
         edge_length.append(g.radii[k] * delta[ok])
@@ -620,10 +830,11 @@ def _resolve(
         arc_tolerance = ARC_TOLERANCE_FRACTION * size
     checked: dict[str, float] = {}
     for name, value in (("margin", margin), ("arc_tolerance", arc_tolerance)):
-        value = check_positive(name, value)
-        # Below rounding nothing is gained, and an arc tolerance of 5e-324 asked for 1e162
-        # polyline pieces.
-        if value < MIN_TOLERANCE_FRACTION * size:
+        # Margin 0 is the infimum itself (a path touching obstacles); between 0 and the
+        # smallest margin, nothing is gained below rounding, and an arc tolerance of 5e-324
+        # asked for 1e162 polyline pieces.
+        value = check_nonnegative(name, value) if name == "margin" else check_positive(name, value)
+        if 0 < value < MIN_TOLERANCE_FRACTION * size:
             raise ParameterError(
                 f"{name}: must be >= {MIN_TOLERANCE_FRACTION:g} world sizes "
                 f"({MIN_TOLERANCE_FRACTION * size:.3g} here), got {value!r}"
@@ -662,9 +873,11 @@ def _check_size(world: World, g: _Grown) -> None:
     if count > MAX_CANDIDATE_SEGMENTS:
         name = f"world {world.name!r}" if world.name else "world"
         points, circles = len(_free_points(g, world)), len(g.radii)
+        corners = circles - g.n_circles
+        grown = f", of them {corners:,} polygon corners grown by the margin" if corners else ""
         raise GraphTooLarge(
             f"optimal: {name} needs {count:,} candidate segments ({points:,} endpoints and "
-            f"free corners, {circles:,} circles); the limit is MAX_CANDIDATE_SEGMENTS = "
+            f"free corners, {circles:,} circles{grown}); the limit is MAX_CANDIDATE_SEGMENTS = "
             f"{MAX_CANDIDATE_SEGMENTS:,} (refused before building the graph)"
         )
 
@@ -678,9 +891,11 @@ def shortest_path(
     ----------
     world : World
     margin : float, optional
-        Growth of every obstacle (circle radius, rectangle half extents); reduced to half the
-        start's or goal's clearance when either is closer than that. Default
-        :data:`MARGIN_FRACTION` times the world's size (the longer side of the bounds).
+        Growth of every obstacle (circle radius, rectangle half extents, a disk about a
+        polygon); reduced to half the start's or goal's clearance when either is closer than
+        that. Default :data:`MARGIN_FRACTION` times the world's size (the longer side of the
+        bounds). 0 for the infimum (paths touching obstacles; module notes), else at least
+        :data:`MIN_TOLERANCE_FRACTION` world sizes.
     arc_tolerance : float, optional
         Largest excess length of the polyline over each arc it replaces. Default
         :data:`ARC_TOLERANCE_FRACTION` times the world's size.
