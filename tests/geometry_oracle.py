@@ -4,7 +4,8 @@ Independent of the code under test (no kernel of pgpp_geo.baselines.optimum or
 pgpp_geo.geometry.collision):
 shapely's overlay and predicates, a visibility graph over the free space's vertices (a
 segment between two vertices is an edge when the closed free space covers it) and a small
-Dijkstra. tests/test_oracle_optimum.py says how they bracket the optimum.
+Dijkstra. tests/test_oracle_optimum.py says how they bracket the optimum. Rectangles and
+polygons are exact polygons here; circles are regular polygons inside or around them.
 """
 
 from __future__ import annotations
@@ -18,10 +19,14 @@ from shapely.geometry import Point, Polygon, box
 
 from pgpp_geo.baselines.optimum import MARGIN_FRACTION
 from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.shapes import Polygon as Ring
 from pgpp_geo.geometry.world import World
 from pgpp_geo.limits import world_size
 
 SIDES = 48
+# Quarter-circle pieces of a polygon's grown corners in circumscribed(): few, so that the
+# visibility graph stays small (the buffer is widened to hold the true arcs).
+CORNER_QUAD_SEGS = 2
 # Covering tests on the free space allow this much rounding (shapely's overlay output and
 # the segment's own arithmetic), in world sizes.
 EPS_FRACTION = 1e-9
@@ -32,16 +37,26 @@ def margin_of(world: World) -> float:
     return MARGIN_FRACTION * world_size(world.bounds)
 
 
-def inscribed(o: Circle | Rectangle) -> Polygon:
+def inscribed(o: Circle | Rectangle | Ring) -> Polygon:
+    """A polygon inside ``o``: ``o`` itself for a rectangle or a polygon (exact)."""
     if isinstance(o, Rectangle):
         return Polygon(o.corners)
+    if isinstance(o, Ring):
+        return Polygon(o.vertices)
     t = 2 * math.pi * np.arange(SIDES) / SIDES
     return Polygon(np.column_stack([o.center[0] + o.radius * np.cos(t),
                                     o.center[1] + o.radius * np.sin(t)]))  # fmt: skip
 
 
-def circumscribed(o: Circle | Rectangle, grow: float) -> Polygon:
-    """A polygon holding ``o`` grown by ``grow`` (a rectangle: its sides pushed out by it)."""
+def circumscribed(o: Circle | Rectangle | Ring, grow: float) -> Polygon:
+    """A polygon holding ``o`` grown by ``grow`` (a rectangle: its sides pushed out by it).
+
+    A polygon grown by a disk: shapely's buffer, widened so that its arcs' chords (inscribed)
+    lie at ``grow`` at least.
+    """
+    if isinstance(o, Ring):
+        widen = 1 / math.cos(math.pi / (4 * CORNER_QUAD_SEGS))
+        return Polygon(o.vertices).buffer(grow * widen, quad_segs=CORNER_QUAD_SEGS)
     if isinstance(o, Rectangle):
         return Polygon(Rectangle(o.center, (o.size[0] + 2 * grow, o.size[1] + 2 * grow),
                                  o.angle).corners)  # fmt: skip

@@ -1,4 +1,4 @@
-"""Seeded random worlds of circles and rotated rectangles, each with a proved free path.
+"""Seeded random worlds of circles, rotated rectangles and polygons, each with a proved free path.
 
 A world is drawn from one ``numpy.random.Generator``: obstacle kinds, sizes, aspect ratios,
 angles and centres (uniform over the bounds, so obstacles may overlap each other and be cut
@@ -11,6 +11,10 @@ Sizes follow from the requested coverage: with ``n`` obstacles placed independen
 uniformly, the expected covered fraction of the area ``A`` is ``1 - exp(-T / A)`` for a
 total obstacle area ``T`` (the Boolean model, ignoring the border), so the drawn linear
 sizes ``sqrt(area)`` are scaled to give ``T = -ln(1 - coverage) * A`` exactly.
+
+:func:`random_polygon_world` draws simple polygons the same way (convex ones, star-shaped
+non-convex ones, axis-aligned L and U shapes), optionally among circles and rectangles, and
+proves its path on the exact free space (:func:`free_space_connects`), not on a raster.
 
 Examples
 --------
@@ -28,23 +32,27 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import shapely
 
 from pgpp_geo.errors import ParameterError
-from pgpp_geo.geometry.exact import point_gaps
+from pgpp_geo.geometry.exact import point_gaps, polygon_gap_at
 from pgpp_geo.geometry.raster import Raster, connects
-from pgpp_geo.geometry.shapes import Circle, Obstacle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Polygon, Rectangle
 from pgpp_geo.geometry.world import World
 from pgpp_geo.io.worldfile import save_world
-from pgpp_geo.limits import check_above, check_int, to_float
+from pgpp_geo.limits import check_above, check_int, to_float, world_size
 from pgpp_geo.text import shown
 
 __all__ = [
     "DEFAULT_COVERAGE",
+    "POLYGON_KINDS",
     "PROOF_CELL_LIMIT",
     "SCALE_WORLDS",
     "WorldGenerationError",
     "free_path_proved",
+    "free_space_connects",
     "proof_cell_size",
+    "random_polygon_world",
     "random_world",
     "scale_world",
     "write_random_world",
@@ -86,6 +94,28 @@ MAX_RATIO = 1e6
 _KEEP_OUT_ROUNDS = 200
 
 _KINDS = ("circle", "rectangle")
+
+# Polygon kinds of random_polygon_world: convex (corners on an ellipse), star-shaped and
+# non-convex (sorted random angles and radii about a centre), and axis-aligned L and U shapes
+# on a lattice (every lattice point of a side a vertex: straight corners on purpose).
+POLYGON_KINDS = ("convex", "star", "ell", "you")
+# Corners of a convex or star-shaped polygon: uniform in this range (at least 5, so that no
+# gap between consecutive angles reaches half a turn).
+_POLYGON_CORNERS = (5, 12)
+# Star-shaped radii, relative to the largest: uniform in [this, 1].
+_STAR_INNER = 0.3
+# The L and U shapes on the unit lattice, counter-clockwise, and their areas in cells.
+_LATTICE_RINGS = {
+    "ell": (((0, 0), (1, 0), (2, 0), (3, 0), (3, 1), (2, 1), (1, 1), (1, 2), (1, 3), (0, 3),
+             (0, 2), (0, 1)), 5),
+    "you": (((0, 0), (1, 0), (2, 0), (3, 0), (3, 1), (3, 2), (3, 3), (2, 3), (2, 2), (2, 1),
+             (1, 1), (1, 2), (1, 3), (0, 3), (0, 2), (0, 1)), 7),
+}  # fmt: skip
+# Growth of the obstacles in the exact path proof, in world sizes: a gap narrower than twice
+# this is closed (ten times the optimum's default margin, so that one sees the gap too).
+PROOF_GROWTH_FRACTION = 1e-5
+# Sides of the polygon that stands for a circle in the exact proof (circumscribed, so larger).
+_PROOF_CIRCLE_SIDES = 64
 
 # name -> (bounds, n_obstacles): the world family of the scale benchmark (issue 8).
 SCALE_WORLDS: dict[str, tuple[tuple[float, float, float, float], int]] = {
@@ -168,6 +198,24 @@ def free_path_proved(
     size = proof_cell_size(world.bounds, max_cells) if cell_size is None else cell_size
     raster = Raster(world, size, "conservative", tile_size=_PROOF_TILE)
     return connects(raster, world.start, world.goal)
+
+
+def _ends(
+    b: tuple[float, float, float, float], margin: float | None, clearance: float | None
+) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """Start, goal and clearance from the ``margin`` and ``clearance`` options, checked."""
+    width, height = b[2] - b[0], b[3] - b[1]
+    if margin is None:
+        margin = DEFAULT_MARGIN_FRACTION * min(width, height)
+        margin = float(math.floor(margin + 0.5)) if margin >= 1 else margin
+    margin = check_above("margin", margin, 0.0, strict=False)
+    if 2 * margin >= min(width, height):
+        raise ParameterError(
+            f"margin: must be < half the shorter side {min(width, height) / 2:g}, got {margin!r}"
+        )
+    clearance = margin * DEFAULT_CLEARANCE_FRACTION if clearance is None else clearance
+    clearance = check_above("clearance", clearance, 0.0, strict=False)
+    return (b[0] + margin, b[1] + margin), (b[2] - margin, b[3] - margin), clearance
 
 
 def _draw(
@@ -303,21 +351,10 @@ def random_world(
     size_spread = check_above("size_spread", size_spread, 1.0, strict=False, high=MAX_RATIO)
     max_aspect = check_above("max_aspect", max_aspect, 1.0, strict=False, high=MAX_RATIO)
     width, height = b[2] - b[0], b[3] - b[1]
-    if margin is None:
-        margin = DEFAULT_MARGIN_FRACTION * min(width, height)
-        margin = float(math.floor(margin + 0.5)) if margin >= 1 else margin
-    margin = check_above("margin", margin, 0.0, strict=False)
-    if 2 * margin >= min(width, height):
-        raise ParameterError(
-            f"margin: must be < half the shorter side {min(width, height) / 2:g}, got {margin!r}"
-        )
-    clearance = margin * DEFAULT_CLEARANCE_FRACTION if clearance is None else clearance
-    clearance = check_above("clearance", clearance, 0.0, strict=False)
+    start, goal, clearance = _ends(b, margin, clearance)
     proof_cells = check_int("proof_cells", proof_cells, 4)
     max_attempts = check_int("max_attempts", max_attempts, 1)
     fixed = tuple(fixed_obstacles)
-    start = (b[0] + margin, b[1] + margin)
-    goal = (b[2] - margin, b[3] - margin)
     ends = np.array([start, goal])
     probe = World(b, start, goal, fixed)
     free = probe.points_free(ends)
@@ -348,6 +385,268 @@ def random_world(
         f"{len(fixed)} fixed obstacle(s), proof cell size {cell:.4g}; {crowded} attempt(s) "
         f"could not keep obstacles {clearance:g} clear of the start and goal): lower the "
         "coverage, raise max_attempts or proof_cells, or open the fixed obstacles"
+    )
+
+
+def free_space_connects(world: World, growth: float) -> bool:
+    """Whether start and goal lie in one part of the free space around the grown obstacles.
+
+    The free space is the bounds less the union of the obstacles, each grown by ``growth``
+    (> 0): rectangles and polygons exactly (shapely's buffer, its arcs circumscribed so that
+    the buffer holds the true grown shape), circles as circumscribed polygons of
+    ``_PROOF_CIRCLE_SIDES`` sides. A part of that polygonal space is connected (shapely's
+    validity), so start and goal in one part is a free path, at least ``growth`` from every
+    obstacle less the overlay's rounding (far below ``growth``). One-sided, as
+    :func:`free_path_proved`: gaps narrower than ``2 growth`` are closed.
+
+    Parameters
+    ----------
+    world : World
+    growth : float
+
+    Returns
+    -------
+    bool
+    """
+    growth = check_above("growth", growth, 0.0)
+    quad = _PROOF_CIRCLE_SIDES // 4
+    cover = 1 / math.cos(math.pi / (4 * quad))  # buffer arcs' chords lie at growth, not inside
+    grown = []
+    for o in world.obstacles:
+        if isinstance(o, Circle):
+            grown.append(shapely.Point(o.center).buffer((o.radius + growth) * cover, quad))
+        else:
+            grown.append(o.to_shapely().buffer(growth * cover, quad))
+    space = shapely.box(*world.bounds).difference(shapely.union_all(grown))
+    ends = shapely.points([world.start, world.goal])
+    return any(shapely.covers(part, ends).all() for part in getattr(space, "geoms", [space]))
+
+
+def _lattice_polygon(
+    rng: np.random.Generator, kind: str, area: float, center: np.ndarray, ident: str
+) -> Polygon:
+    """An L or U shape of about ``area``, turned by a multiple of 90 degrees about ``center``.
+
+    On whole units (cell and corner rounded) when the cell is at least one unit.
+    """
+    ring, cells = _LATTICE_RINGS[kind]
+    cell = math.sqrt(area / cells)
+    unit = cell >= 1
+    if unit:
+        cell = float(math.floor(cell + 0.5))
+    # About the shape's middle (1.5 cells in), by a whole number of units when on them.
+    middle = math.floor(1.5 * cell + 0.5) if unit else 1.5 * cell
+    local = np.array(ring, dtype=float) * cell - middle
+    for _ in range(int(rng.integers(4))):
+        local = np.column_stack([-local[:, 1], local[:, 0]])
+    origin = np.floor(center + 0.5) if unit else center
+    return Polygon([tuple(v) for v in (local + origin).tolist()], id=ident)
+
+
+def _radial_polygon(
+    rng: np.random.Generator, kind: str, area: float, center: np.ndarray, max_aspect: float,
+    ident: str,
+) -> Polygon:  # fmt: skip
+    """A convex polygon (corners on an ellipse) or a star-shaped one, of exactly ``area``."""
+    corners = int(rng.integers(_POLYGON_CORNERS[0], _POLYGON_CORNERS[1] + 1))
+    # One angle in each of ``corners`` equal sectors, away from the sectors' edges: no two
+    # corners nearly together, and no gap of half a turn (a star-shaped ring is then simple).
+    theta = 2 * math.pi / corners * (np.arange(corners) + rng.uniform(0.1, 0.9, corners))
+    if kind == "convex":
+        aspect = math.exp(rng.uniform(0.0, math.log(max_aspect)))
+        turn = rng.uniform(0.0, math.pi)
+        ax, ay = math.sqrt(aspect) * np.cos(theta), np.sin(theta) / math.sqrt(aspect)
+        x = ax * math.cos(turn) - ay * math.sin(turn)
+        y = ax * math.sin(turn) + ay * math.cos(turn)
+    else:
+        radius = rng.uniform(_STAR_INNER, 1.0, corners)
+        x, y = radius * np.cos(theta), radius * np.sin(theta)
+    # Shoelace area of the unit shape, then scaled to the area asked for.
+    unit_area = 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+    scale = math.sqrt(area / unit_area)
+    return Polygon(list(zip((center[0] + scale * x).tolist(), (center[1] + scale * y).tolist(),
+                            strict=True)), id=ident)  # fmt: skip
+
+
+def _moved(o: Obstacle, to: np.ndarray) -> Obstacle:
+    """``o`` translated so that its centre is at ``to``; a lattice shape to whole units."""
+    if isinstance(o, Circle):
+        return Circle((float(to[0]), float(to[1])), o.radius, id=o.id)
+    if isinstance(o, Rectangle):
+        return Rectangle((float(to[0]), float(to[1])), o.size, o.angle, id=o.id)
+    shift = to - np.asarray(o.center)
+    if all(float(v).is_integer() for v in o.points.ravel()):
+        shift = np.floor(shift + 0.5)
+    return Polygon([tuple(v) for v in (o.points + shift).tolist()], id=o.id)
+
+
+def _gap(o: Obstacle, p: np.ndarray) -> float:
+    """Exact distance from the point ``p`` (2,) to the closed obstacle ``o`` (0 inside)."""
+    if isinstance(o, Polygon):
+        xs, ys = o.points.T.tolist()
+        return polygon_gap_at(float(p[0]), float(p[1]), 0.0, 0.0, xs, ys, 0, len(xs))[0]
+    circle = isinstance(o, Circle)
+    cos, sin = (1.0, 0.0) if circle else tuple(o.axes[0])
+    gap = point_gaps(
+        p, np.array([o.center], dtype=float), np.array([circle]),
+        np.array([o.radius if circle else 0.0]),
+        np.array([(0.0, 0.0) if circle else o.size], dtype=float) / 2, np.array([cos]),
+        np.array([sin]),
+    )  # fmt: skip
+    return max(float(gap[0]), 0.0)
+
+
+def _draw_polygons(
+    rng: np.random.Generator,
+    bounds: tuple[float, float, float, float],
+    n: int,
+    kinds: tuple[str, ...],
+    total_area: float,
+    size_spread: float,
+    max_aspect: float,
+    ends: np.ndarray,
+    clearance: float,
+) -> list[Obstacle] | None:
+    """One draw of ``n`` obstacles of ``kinds`` clear of ``ends`` (2, 2), or None (crowded)."""
+    if n == 0:
+        return []
+    kind = np.array(kinds)[rng.integers(len(kinds), size=n)]
+    linear = rng.uniform(1.0, size_spread, n)
+    linear *= math.sqrt(total_area / float(np.sum(linear * linear)))
+    low, high = np.array(bounds[:2]), np.array(bounds[2:])
+    centers = rng.uniform(low, high, (n, 2))
+    obstacles: list[Obstacle] = []
+    for k in range(n):
+        area = float(linear[k] ** 2)
+        if kind[k] == "circle":
+            c = centers[k]
+            obstacles.append(Circle((float(c[0]), float(c[1])), linear[k] / math.sqrt(math.pi),
+                                    id=f"c{k}"))  # fmt: skip
+        elif kind[k] == "rectangle":
+            aspect = math.exp(rng.uniform(0.0, math.log(max_aspect)))
+            size = (linear[k] * math.sqrt(aspect), linear[k] / math.sqrt(aspect))
+            obstacles.append(Rectangle(tuple(centers[k].tolist()), size,
+                                       float(rng.uniform(0.0, 180.0)), id=f"r{k}"))  # fmt: skip
+        elif kind[k] in _LATTICE_RINGS:
+            obstacles.append(_lattice_polygon(rng, str(kind[k]), area, centers[k], f"p{k}"))
+        else:
+            obstacles.append(
+                _radial_polygon(rng, str(kind[k]), area, centers[k], max_aspect, f"p{k}")
+            )
+    for _ in range(_KEEP_OUT_ROUNDS):
+        crowd = [k for k, o in enumerate(obstacles) if min(_gap(o, p) for p in ends) < clearance]
+        if not crowd:
+            return obstacles
+        for k in crowd:
+            obstacles[k] = _moved(obstacles[k], rng.uniform(low, high))
+    return None
+
+
+def random_polygon_world(
+    bounds: Sequence[float],
+    n_obstacles: int,
+    seed: int,
+    *,
+    coverage: float = DEFAULT_COVERAGE,
+    kinds: Sequence[str] = POLYGON_KINDS,
+    size_spread: float = DEFAULT_SIZE_SPREAD,
+    max_aspect: float = DEFAULT_MAX_ASPECT,
+    margin: float | None = None,
+    clearance: float | None = None,
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS,
+    name: str | None = None,
+) -> World:
+    """A seeded random world of simple polygons (circles, rectangles if asked), path proved.
+
+    Drawn as :func:`random_world` draws (kinds, sizes from the coverage, centres uniform over
+    the bounds, overlaps and the border allowed, obstacles crowding the start or goal moved,
+    one seed stream an attempt), and proved by :func:`free_space_connects` with the
+    obstacles grown by :data:`PROOF_GROWTH_FRACTION` world sizes: exact for polygons and
+    rectangles.
+
+    Parameters
+    ----------
+    bounds : (4,) float or (2,) float
+        ``(xmin, ymin, xmax, ymax)``, or ``(width, height)`` from the origin.
+    n_obstacles : int
+        Random obstacles, >= 0; ids ``p<k>`` (polygons), ``c<k>``, ``r<k>``, ``k`` the index
+        among them.
+    seed : int
+        >= 0; attempt ``a`` draws from ``SeedSequence(seed, spawn_key=(a,))``.
+    coverage : float
+        Expected covered fraction of the bounds, in [0, 1) (the module notes); each convex
+        or star-shaped polygon has exactly its drawn area, an L or U shape on whole units
+        about it.
+    kinds : sequence of {"convex", "star", "ell", "you", "circle", "rectangle"}
+        Each obstacle's kind, drawn uniformly from these. ``"convex"``: 5-12 corners on an
+        ellipse of aspect ratio up to ``max_aspect``, turned at random. ``"star"``: 5-12
+        corners at sorted random angles and radii in [0.3, 1] about a centre (star-shaped,
+        mostly not convex). ``"ell"``, ``"you"``: axis-aligned L (five cells) and U (seven
+        cells) shapes, every lattice point of a side a vertex (collinear corners), turned
+        by a multiple of 90 degrees; on whole units when a cell is at least one.
+    size_spread : float
+        >= 1: linear sizes ``sqrt(area)`` uniform in ``[m, size_spread * m]``.
+    max_aspect : float
+        >= 1: ellipses' and rectangles' side ratios, log-uniform in ``[1, max_aspect]``.
+    margin, clearance : float, optional
+        As :func:`random_world`: the start and goal ``margin`` in from their corners, every
+        obstacle at least ``clearance`` from them (distances exact).
+    max_attempts : int
+        Seed streams tried, >= 1.
+    name : str, optional
+        Default ``polygons-<W>x<H>-n<n>-s<seed>``, with ``-a<attempt>`` after a redraw.
+
+    Returns
+    -------
+    World
+
+    Raises
+    ------
+    ParameterError
+        For a value outside the ranges above.
+    WorldGenerationError
+        When no attempt gave a proved path.
+
+    Examples
+    --------
+    >>> w = random_polygon_world((130, 90), 12, seed=2)
+    >>> w.name, w.start, w.goal, {o.kind for o in w.obstacles}
+    ('polygons-130x90-n12-s2', (5.0, 5.0), (125.0, 85.0), {'polygon'})
+    """
+    b = _bounds4(bounds)
+    n = check_int("n_obstacles", n_obstacles, 0, MAX_OBSTACLES)
+    seed = check_int("seed", seed, 0, 2**64 - 1)
+    coverage = check_above("coverage", coverage, 0.0, strict=False)
+    if coverage >= 1:
+        raise ParameterError(f"coverage: must be in [0, 1), got {coverage!r}")
+    known = POLYGON_KINDS + _KINDS
+    kinds = tuple(kinds)
+    if not kinds or any(k not in known for k in kinds):
+        raise ParameterError(f"kinds: must be a non-empty subset of {known}, got {kinds!r}")
+    size_spread = check_above("size_spread", size_spread, 1.0, strict=False, high=MAX_RATIO)
+    max_aspect = check_above("max_aspect", max_aspect, 1.0, strict=False, high=MAX_RATIO)
+    max_attempts = check_int("max_attempts", max_attempts, 1)
+    start, goal, clearance = _ends(b, margin, clearance)
+    width, height = b[2] - b[0], b[3] - b[1]
+    total_area = -math.log1p(-coverage) * width * height
+    base = name if name is not None else f"polygons-{width:g}x{height:g}-n{n}-s{seed}"
+    growth = PROOF_GROWTH_FRACTION * world_size(b)
+    ends = np.array([start, goal])
+    for attempt in range(max_attempts):
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(attempt,)))
+        drawn = _draw_polygons(
+            rng, b, n, kinds, total_area, size_spread, max_aspect, ends, clearance
+        )
+        if drawn is None:
+            continue
+        label = base if attempt == 0 or name is not None else f"{base}-a{attempt}"
+        world = World(b, start, goal, tuple(drawn), name=label)
+        if free_space_connects(world, growth):
+            return world
+    raise WorldGenerationError(
+        f"random_polygon_world: no free path proved from start {start} to goal {goal} in "
+        f"{max_attempts} attempt(s) (seed {seed}, n_obstacles {n}, coverage {coverage:g}, "
+        f"kinds {kinds}): lower the coverage or raise max_attempts"
     )
 
 
