@@ -19,10 +19,10 @@ edges, so a diagonal between two of its corners is blocked) is at most ``margin 
 ``margin = 0`` (asked for explicitly) is the infimum itself: the nodes are the true corners
 and tangent points, and every shape is shrunk by the touch tolerance of the smallest margin
 (``1e-13`` world sizes; a polygon's sides moved in, bevelled at reflex corners), so a path
-may run along a side and through a corner but not through an interior. Its path touches
-obstacles, which validation calls a collision. Each obstacle is tested alone: a side two
-obstacles share, or one lying on the bounds, is a passage of width 0 that margin 0 may
-follow and any margin > 0 closes.
+may run along a side and through a corner but not through an interior, nor along a passage
+of width 0 (a side that another obstacle's side or a bound line touches back to back:
+closed for any margin > 0 too). Its path touches obstacles, which validation calls a
+collision.
 
 Nodes: start, goal, the grown rectangle corners (with margin 0, the polygons' convex corners
 too) and the tangent points on each grown circle
@@ -157,6 +157,9 @@ class _Grown:
     piece_prev: np.ndarray  # (W,) the vertex before each, in its polygon
     piece_a: np.ndarray  # (E, 2) ... and segments (with m > 0 edge k starts at vertex k)
     piece_b: np.ndarray  # (E, 2)
+    side_a: np.ndarray  # (S, 2) with m = 0, the true sides of rectangles and polygons,
+    side_b: np.ndarray  # (S, 2) counter-clockwise (for the passages of width 0)
+    side_start: np.ndarray  # (items + 1,) int64: grid item k's sides side_start[k]:[k + 1]
     grid: BoxGrid  # over the grown boxes
     slack: float  # rounding pad of the grid's boxes and of the pieces of a segment
 
@@ -227,7 +230,63 @@ class _Grown:
                 blocked[seg[sl][hit]] = True
             step += 1
             live = live[~blocked[live] & (pieces[live] > step)]
+        if len(self.side_a):
+            free = np.flatnonzero(~blocked)
+            blocked[free[self._slits(a[free], b[free])]] = True
         return blocked
+
+    def _slits(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """(n,) bool: with margin 0, segment ``a[k] b[k]`` runs along a passage of width 0.
+
+        That is, along a stretch (longer than ``tol``) where it lies within ``tol`` of one
+        obstacle's side with that obstacle on its left and of another's (or a bound line's
+        outside) on its right: the shapes shrunk by ``tol`` leave it open, the free space
+        does not. ``a, b`` : (n, 2) float.
+        """
+        out = np.zeros(len(a), dtype=bool)
+        d = b - a
+        length = np.hypot(d[:, 0], d[:, 1])
+        boxes = np.hstack([np.minimum(a, b) - self.slack, np.maximum(a, b) + self.slack])
+        which, item = self.grid.box_pairs(boxes)
+        count = self.side_start[item + 1] - self.side_start[item]
+        seg = np.repeat(which, count)
+        before = np.cumsum(count) - count
+        side = np.repeat(self.side_start[item] - before, count) + np.arange(len(seg))
+        q0, q1 = self.side_a[side], self.side_b[side]
+        ds, ls, s_a = d[seg], length[seg], a[seg]
+
+        def offset(q: np.ndarray) -> np.ndarray:  # signed distance from the segment's line
+            return (ds[:, 0] * (q[:, 1] - s_a[:, 1]) - ds[:, 1] * (q[:, 0] - s_a[:, 0])) / ls
+
+        def along(q: np.ndarray) -> np.ndarray:  # parameter of the projection on the segment
+            return np.einsum("ni,ni->n", q - s_a, ds) / (ls * ls)
+
+        with np.errstate(divide="ignore", invalid="ignore"):
+            near = (np.abs(offset(q0)) <= self.tol) & (np.abs(offset(q1)) <= self.tol)
+            t0, t1 = along(q0), along(q1)
+        lo, hi = np.maximum(np.minimum(t0, t1), 0.0), np.minimum(np.maximum(t0, t1), 1.0)
+        rows = np.flatnonzero(near & ((hi - lo) * ls > self.tol))
+        left = np.einsum("ni,ni->n", q1 - q0, ds) > 0  # the obstacle's interior on the left
+        stretches: dict[int, list[tuple[bool, float, float]]] = {}
+        for r in rows.tolist():
+            stretches.setdefault(int(seg[r]), []).append((bool(left[r]), lo[r], hi[r]))
+        xmin, ymin, xmax, ymax = self.bounds
+        for k, found in stretches.items():
+            (ax, ay), (bx, by), (dx, dy) = a[k], b[k], d[k]
+            for value, u, v, outside_left in (
+                (xmin, ax, bx, dy > 0), (xmax, ax, bx, dy < 0),
+                (ymin, ay, by, dx < 0), (ymax, ay, by, dx > 0),
+            ):  # fmt: skip
+                if abs(u - value) <= self.tol and abs(v - value) <= self.tol:
+                    found.append((bool(outside_left), 0.0, 1.0))
+            tol = self.tol / length[k]
+            out[k] = any(
+                min(h1, h2) - max(l1, l2) > tol
+                for s1, l1, h1 in found
+                for s2, l2, h2 in found
+                if s1 and not s2
+            )
+        return out
 
     def _pairs_blocked(
         self, seg: np.ndarray, item: np.ndarray, a: np.ndarray, b: np.ndarray
@@ -457,6 +516,16 @@ def _grow(world: World, margin: float) -> _Grown:
     # The exact tests round within a few ulps of the true shapes: pad the boxes well above.
     grid = BoxGrid(boxes + np.array([-slack, -slack, slack, slack]), world.bounds)
     corner_centers = grown["piece_centers"][grown["corner_vertex"]]
+    # With margin 0, every side of a rectangle or polygon, by grid item (circles have none).
+    side_a = np.empty((0, 2))
+    side_start = np.zeros(1, dtype=np.int64)
+    if margin == 0 and (rects or polygons):
+        side_a = np.vstack([corners.reshape(-1, 2), *(o.points for o in polygons)])
+        counts = [0] * len(circles) + [4] * len(rects) + [len(o.vertices) for o in polygons]
+        side_start = np.cumsum([0, *counts])
+    ends = [np.roll(corners, -1, axis=1).reshape(-1, 2)]
+    ends += [np.roll(o.points, -1, axis=0) for o in polygons]
+    side_b = np.vstack(ends) if len(side_a) else side_a
     return _Grown(
         centers=np.vstack([centers, corner_centers]) if len(corner_centers) else centers,
         radii=np.concatenate([radii, np.full(len(corner_centers), margin)]),
@@ -469,6 +538,9 @@ def _grow(world: World, margin: float) -> _Grown:
         rect_corners=corners,
         grid=grid,
         slack=slack,
+        side_a=side_a,
+        side_b=side_b,
+        side_start=side_start,
         **grown,
     )
 
