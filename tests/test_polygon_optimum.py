@@ -259,10 +259,10 @@ def test_sides_touching_back_to_back_are_no_passage_at_margin_0(turn: int) -> No
 def test_blocks_of_any_size_build_the_same_graph(monkeypatch) -> None:
     import pgpp_geo.baselines.optimum as optimum
 
-    worlds = [generated(3), generated(7)]
+    worlds = [random_polygon_world((0.5, 0.5, 30.5, 30.5), 4, seed=1, kinds=("star", "you"))]
     expected = [[shortest_path(w, margin=m) for m in (0.0, None)] for w in worlds]
     monkeypatch.setattr(optimum, "_SEGMENT_BLOCK", 7)
-    monkeypatch.setattr(optimum, "_PAIR_BLOCK", 3)
+    monkeypatch.setattr(optimum, "_PAIR_BLOCK", 5)  # fewer rows than a polygon's edges
     for w, e in zip(worlds, expected, strict=True):
         for (path, length), m in zip(e, (0.0, None), strict=True):
             again, again_length = shortest_path(w, margin=m)

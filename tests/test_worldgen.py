@@ -16,12 +16,15 @@ from pgpp_geo.experiments.worldgen import (
     SCALE_WORLDS,
     WorldGenerationError,
     free_path_proved,
+    free_space_connects,
     proof_cell_size,
+    random_polygon_world,
     random_world,
     scale_world,
     write_random_world,
 )
 from pgpp_geo.geometry.raster import Raster
+from pgpp_geo.geometry.shapes import Polygon
 
 WORLDS = Path(__file__).resolve().parent.parent / "worlds"
 
@@ -170,3 +173,85 @@ def test_bad_parameters_name_the_value(options: dict[str, object], message: str)
         random_world((130, 90), 10**19, 0)
     with pytest.raises(ParameterError, match="unknown name 'nope'"):
         scale_world("nope")
+
+
+# -- polygon worlds ----------------------------------------------------------------------------
+
+
+def polygon_gap(o: object, p: tuple[float, float]) -> float:
+    """Shapely's exact distance from ``p`` to the obstacle (circles exact)."""
+    if isinstance(o, Circle):
+        return max(math.dist(o.center, p) - o.radius, 0.0)
+    return o.to_shapely().distance(shapely.Point(p))
+
+
+def test_polygon_worlds_are_seeded_and_of_every_kind() -> None:
+    w = random_polygon_world((130, 90), 40, seed=5)
+    assert w == random_polygon_world((130, 90), 40, seed=5)
+    assert w != random_polygon_world((130, 90), 40, seed=6)
+    assert w.name == "polygons-130x90-n40-s5" and len(w.obstacles) == 40
+    assert all(isinstance(o, Polygon) and o.id == f"p{k}" for k, o in enumerate(w.obstacles))
+    convex = [o.convex for o in w.obstacles]
+    assert any(convex) and not all(convex)
+    lattice = [o for o in w.obstacles if len(o.vertices) in (12, 16)
+               and all(float(v).is_integer() for p in o.vertices for v in p)]  # fmt: skip
+    assert lattice  # L and U shapes on whole units, straight corners among their vertices
+    straight = [o for o in lattice if not o.convex and len(o.vertices) > 8]
+    assert straight
+    mixed = random_polygon_world((130, 90), 30, seed=1, kinds=("circle", "rectangle", "star"))
+    assert {o.kind for o in mixed.obstacles} == {"circle", "rectangle", "polygon"}
+    assert {o.id[0] for o in mixed.obstacles} == {"c", "r", "p"}
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_polygon_worlds_keep_clear_of_the_ends_and_have_a_path(seed: int) -> None:
+    w = random_polygon_world((60, 40), 15, seed=seed, coverage=0.3)
+    clearance = 0.5 * 2.0  # half the default margin (5 % of 40)
+    for o in w.obstacles:
+        assert polygon_gap(o, w.start) >= clearance and polygon_gap(o, w.goal) >= clearance
+    assert free_space_connects(w, 1e-3)
+    # The proof is a true free path: the exact optimum around the obstacles finds one.
+    from pgpp_geo.baselines.optimum import shortest_path
+
+    assert shortest_path(w)[0] is not None
+
+
+def test_polygon_coverage_is_near_the_target() -> None:
+    w = random_polygon_world((100, 100), 200, seed=2, kinds=("convex", "star"), coverage=0.2)
+    assert 0.16 < covered_fraction(w) < 0.22
+
+
+def test_free_space_connects_sees_walls_and_gaps() -> None:
+    block = Polygon([(4, 4), (16, 4), (16, 16), (4, 16)])
+    assert free_space_connects(World((0, 0, 20, 20), (1, 1), (19, 19), (block,)), 1e-6)
+    ring = (
+        Polygon([(4, 4), (16, 4), (16, 5), (4, 5)]),
+        Polygon([(15, 4), (16, 4), (16, 16), (15, 16)]),
+        Polygon([(4, 15), (16, 15), (16, 16), (4, 16)]),
+        Polygon([(4, 4), (5, 4), (5, 16), (4, 16)]),
+    )
+    inside = World((0, 0, 20, 20), (1, 1), (10, 10), ring)
+    assert not free_space_connects(inside, 1e-6)
+    opened = (*ring[:3], Polygon([(4, 4), (5, 4), (5, 9.999), (4, 9.999)]),
+              Polygon([(4, 10.001), (5, 10.001), (5, 16), (4, 16)]))  # fmt: skip
+    world = World((0, 0, 20, 20), (1, 1), (10, 10), opened)
+    assert free_space_connects(world, 1e-4) and not free_space_connects(world, 1e-3)
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"kinds": ("hexagon",)}, "kinds"),
+        ({"kinds": ()}, "kinds"),
+        ({"coverage": 1.0}, "coverage"),
+        ({"max_attempts": 0}, "max_attempts"),
+    ],
+)
+def test_polygon_world_bad_parameters(options: dict[str, object], message: str) -> None:
+    with pytest.raises(ParameterError, match=message):
+        random_polygon_world((60, 40), 5, seed=0, **options)
+
+
+def test_no_polygon_world_path_raises_a_clear_error() -> None:
+    with pytest.raises(WorldGenerationError, match="random_polygon_world: no free path"):
+        random_polygon_world((60, 40), 200, seed=0, coverage=0.9, max_attempts=2)
