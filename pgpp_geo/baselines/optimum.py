@@ -173,10 +173,12 @@ class _Grown:
             & (p[:, 1] <= ymax + t)
         )
 
-    def points_blocked(self, p: np.ndarray) -> np.ndarray:
+    def points_blocked(self, p: np.ndarray, polygons: bool = True) -> np.ndarray:
         """(n,) bool: inside the open interior (less ``tol``) of a grown shape, or out of bounds.
 
-        ``p`` : (n, 2) float. Only the shapes whose boxes hold a point are tested.
+        ``p`` : (n, 2) float. Only the shapes whose boxes hold a point are tested; the polygons
+        only with ``polygons`` (their segment test blocks every segment with an end they block,
+        in the same arithmetic, so the ends of candidate segments need not be).
         """
         blocked = ~self.in_bounds(p)
         pt, item = self.grid.point_pairs(p)
@@ -192,7 +194,7 @@ class _Grown:
         local = pair_local(p[rp] - self.rect_centers[rk], self.rect_axes[rk])  # (k, 2)
         inner = self.rect_half[rk] - self.tol
         blocked[rp[in_box(local[:, 0], local[:, 1], inner[:, 0], inner[:, 1], strict=True)]] = True
-        if len(self.ring_start) > 1:
+        if polygons and len(self.ring_start) > 1:
             on_polygon = item >= first_polygon
             pp = pt[on_polygon]
             hit = self._polygon_pairs_blocked(p[pp], np.zeros((len(pp), 2)), item[on_polygon])
@@ -722,7 +724,7 @@ def _build_graph(world: World, g: _Grown) -> _Graph:
         ends_a = tuple(np.concatenate(x) for x in zip(*(e[0] for e in pending), strict=True))
         ends_b = tuple(np.concatenate(x) for x in zip(*(e[1] for e in pending), strict=True))
         xa, xb = coords(*ends_a), coords(*ends_b)
-        keep = ~(g.points_blocked(xa) | g.points_blocked(xb))
+        keep = ~(g.points_blocked(xa, polygons=False) | g.points_blocked(xb, polygons=False))
         keep[keep] = ~g.segments_blocked(xa[keep], xb[keep])
         kept.append(
             (tuple(x[keep] for x in ends_a), tuple(x[keep] for x in ends_b), xa[keep], xb[keep])
