@@ -317,3 +317,48 @@ def test_polygons_among_circles_are_solved_clear_of_everything(seed: int) -> Non
     assert path is not None and math.isfinite(low)
     assert low <= length <= high + 1e-9 and high <= 1.01 * low
     assert path_clear(world, path) > 0
+
+
+@pytest.mark.parametrize("margin", [0.0, None])
+def test_indexed_polygon_tests_equal_every_polygon_at_once(margin: float | None) -> None:
+    """The grid's pairs give the verdicts of testing every point and segment against every
+    polygon, bit for bit (candidate tangents that graze grown corners included)."""
+    from pgpp_geo.baselines.optimum import MARGIN_FRACTION, _candidate_groups, _free_points
+
+    world = generated(3)  # polygons only
+    m = MARGIN_FRACTION * 60 if margin is None else margin
+    g = _grow(world, m)
+    rng = np.random.default_rng(3)
+    points = _free_points(g, world)
+    extra = rng.uniform(0, 61, (400, 2))
+    a, b = [], []
+    for ends_a, ends_b in _candidate_groups(points, g):
+        for (pid, cir, ang), out in ((ends_a, a), (ends_b, b)):
+            xy = np.empty((len(pid), 2))
+            xy[cir < 0] = points[pid[cir < 0]]
+            on = cir >= 0
+            xy[on] = g.centers[cir[on]] + g.radii[cir[on], None] * np.stack(
+                [np.cos(ang[on]), np.sin(ang[on])], axis=1
+            )
+            out.append(xy)
+    a = np.vstack([*a, extra[:200]])[:20000]
+    b = np.vstack([*b, extra[200:]])[:20000]
+    polygons = len(g.ring_start) - 1
+
+    def dense(p: np.ndarray, d: np.ndarray) -> np.ndarray:
+        n = len(p)
+        q = np.tile(np.arange(polygons), n)
+        k = np.repeat(np.arange(n), polygons)
+        gaps = polygon_gaps(p[k], d[k], g.ring_xs, g.ring_ys, g.ring_start[q], g.ring_start[q + 1])
+        return (gaps <= g.pad).reshape(n, polygons).any(axis=1)
+
+    assert polygons == len(world.obstacles)
+    probe = np.vstack([extra, a[:2000]])
+    expected = dense(probe, np.zeros_like(probe)) | ~g.in_bounds(probe)
+    assert np.array_equal(g.points_blocked(probe), expected)
+    got = g.segments_blocked(a, b)
+    expected = dense(a, b - a)
+    if margin == 0:  # the passages of width 0 besides
+        expected |= g._slits(a, b)
+    assert np.array_equal(got, expected)
+    assert 0 < got.mean() < 1
