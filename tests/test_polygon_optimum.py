@@ -25,6 +25,7 @@ import shapely
 from geometry_oracle import EPS_FRACTION, bracket, margin_of
 
 from pgpp_geo.baselines.optimum import (
+    ARC_TOLERANCE_FRACTION,
     _build_graph,
     _grow,
     candidate_segments,
@@ -34,6 +35,7 @@ from pgpp_geo.experiments.worldgen import random_polygon_world
 from pgpp_geo.geometry.exact import polygon_gap_at, polygon_gaps
 from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle, polygon_rings
 from pgpp_geo.geometry.world import World
+from pgpp_geo.limits import world_size
 
 # Half-unit bounds: the lattice shapes (whole units) never lie on a bound line.
 BOUNDS = ((0.5, 0.5, 40.5, 40.5), (0.5, 0.5, 60.5, 40.5))
@@ -276,7 +278,8 @@ def check_against_oracle(world: World) -> tuple[float, float]:
     """Margin 0 equals the oracle's infimum; the default margin lies in its bracket and its
     path is clear of every obstacle. Returns (L0, (Lm - L0) / m)."""
     low, high = bracket(world)
-    eps = EPS_FRACTION * max(world.bounds[2] - world.bounds[0], world.bounds[3] - world.bounds[1])
+    size = world_size(world.bounds)
+    eps = EPS_FRACTION * size
     exact_path, exact = shortest_path(world, margin=0.0)
     path, length = shortest_path(world)
     if math.isinf(low):
@@ -285,8 +288,9 @@ def check_against_oracle(world: World) -> tuple[float, float]:
     assert exact == pytest.approx(low, rel=1e-9, abs=0)
     assert low - eps <= length <= high + eps, (low, length, high)
     assert path_clear(world, path) > 0
-    # The polyline follows the arcs from outside: a hair longer than the exact length.
-    assert length - eps <= float(np.hypot(*np.diff(path, axis=0).T).sum()) <= length + 1e-5
+    # The polyline follows the arcs from outside: longer by at most the arc tolerance an arc.
+    polyline = float(np.hypot(*np.diff(path, axis=0).T).sum())
+    assert length - eps <= polyline <= length + len(path) * ARC_TOLERANCE_FRACTION * size
     return exact, (length - exact) / margin_of(world)
 
 

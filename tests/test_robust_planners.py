@@ -203,7 +203,7 @@ def test_a_huge_threat_weight_ranks_penetrating_paths_last_without_a_warning(
         ("abc", {"threat_weight": 10**400}, "threat_weight: must be a finite number >= 0"),
         ("de", {"max_offset": 10**400}, "max_offset: must be a finite number > 0"),
         ("de", {"tol": 10**400}, "tol: must be a number in [0.0, 1.0]"),
-        ("optimal", {"margin": 10**400}, "margin: must be a finite number > 0"),
+        ("optimal", {"margin": 10**400}, "margin: must be a finite number >= 0"),
         pytest.param(
             "ompl-rrtconnect",
             {"time_limit": 10**400},

@@ -422,13 +422,13 @@ def _segment_crossings(c: np.ndarray, r: float, a: np.ndarray, b: np.ndarray) ->
     return angles
 
 
-def _shrunk_ring(points: np.ndarray, tol: float) -> np.ndarray:
+def _shrunk_ring(points: np.ndarray, tol: float, name: str) -> np.ndarray:
     """A counter-clockwise ring ``points`` (n, 2) with every side moved in by ``tol``.
 
     Mitred at the convex corners (there exactly the points ``tol`` deep), bevelled at the
     reflex ones (two points, so nothing deeper than ``tol`` is left out). Returns (n', 2);
     a ring whose features are finer than ``tol`` does not shrink to a simple one, which is
-    a ParameterError.
+    a ParameterError naming the polygon ``name``.
     """
     e_in = points - np.roll(points, 1, axis=0)  # side into each vertex
     e_out = np.roll(e_in, -1, axis=0)
@@ -444,8 +444,8 @@ def _shrunk_ring(points: np.ndarray, tol: float) -> np.ndarray:
     shape = shapely.Polygon(ring)
     if not (shape.exterior.is_simple and shape.exterior.is_ccw and shape.area > 0):
         raise ParameterError(
-            f"optimal: a polygon has features finer than the touch tolerance {tol:.3g} of "
-            "margin 0; give a margin > 0"
+            f"optimal: polygon {name} has features finer than the touch tolerance {tol:.3g} "
+            "of margin 0; give a margin > 0"
         )
     return ring
 
@@ -465,7 +465,7 @@ def _grow_polygons(polygons: list[Polygon], margin: float, tol: float) -> dict[s
     boxes = np.array([o.bounds for o in polygons], dtype=float).reshape(-1, 4)
     empty, no_index = np.empty((0, 2)), np.empty(0, dtype=np.int64)
     if margin == 0:
-        rings = [_shrunk_ring(o.points, tol) for o in polygons]
+        rings = [_shrunk_ring(o.points, tol, o.id or str(k)) for k, o in enumerate(polygons)]
         ring_start = np.cumsum([0] + [len(r) for r in rings])
         ring = np.concatenate(rings) if rings else empty
         ends = np.concatenate([np.roll(r, -1, axis=0) for r in rings]) if rings else empty
@@ -990,7 +990,12 @@ def shortest_path(
         candidate segments (10 million: about 2,200 circles alone, or about 4,500 free
         rectangle corners; :func:`candidate_segments` counts them); checked before anything
         large is allocated. Here 1,000 random circles and rectangles (2.6 million candidates)
-        take about 10 s and 220 MB, 2,000 small circles (8 million) 32-42 s and 280 MB.
+        take about 10 s and 220 MB, 2,000 small circles (8 million) 32-42 s and 280 MB;
+        polygons cost more a candidate (an exact test an edge): 50 random polygons in
+        130 x 90 (210,000 candidates) about 7 s.
+    ParameterError
+        With margin 0, a polygon with features finer than the touch tolerance (its sides
+        moved in by it cross).
 
     Examples
     --------

@@ -35,7 +35,8 @@ its pieces, an index and every obstacle at once, before and after a change):
   (:func:`in_polygon`) form; a segment by its crossings of the edges and its passes through
   the vertices (:func:`polygon_span_at`), a vertex within :data:`VERTEX_ULPS` ulps of the
   segment counting as met, because both edges at a vertex can round their crossing out of
-  [0, 1] and a segment through two vertices (a diagonal) would be missed.
+  [0, 1] and a segment through two vertices (a diagonal) would be missed. :func:`polygon_gaps`
+  is :func:`polygon_gap_at`'s distance pair by pair in numpy (the optimum's visibility tests).
 - :func:`segment_gaps` computes every segment against every shape in one go; its products
   take numpy's matrix kernels, whose rounding depends on the shapes of the operands (see
   there).
