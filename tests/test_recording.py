@@ -14,7 +14,7 @@ from rerun.chunk import RrdReader
 from rrd_helpers import blueprint_rows, latest_at, static_rows, temporal_rows
 
 from pgpp_geo.errors import ParameterError, PGPPError, RecordingError
-from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle
 from pgpp_geo.geometry.world import World
 from pgpp_geo.planning.recorder import Layout, MemoryRecorder, NullRecorder, Recorder, Series
 from pgpp_geo.planning.result import PlanStatus, validated_result
@@ -148,6 +148,7 @@ def test_recording_reads_back(world: World, tmp_path: Path) -> None:
     assert static["/world/goal"]["Points2D:positions"] == [[95.0, 55.0]]
     assert static["/world/goal"]["Points2D:labels"] == ["light"]
     assert static["/world/start"]["Points2D:positions"] == [[5.0, 5.0]]
+    assert "/world/obstacles/polygons" not in static, "only a world with polygons has it"
 
 
 def test_solved_path_is_green_without_contacts(world: World, tmp_path: Path) -> None:
@@ -391,3 +392,31 @@ def test_serve_on_a_busy_port_is_a_recording_error(tmp_path: Path) -> None:
         (web_port,) = free_ports(1)
         with pytest.raises(RecordingError, match=f"port {port} is in use"):
             RerunRecorder(tmp_path / "a.rrd", serve=True, grpc_port=port, web_port=web_port)
+
+
+def test_polygons_are_closed_strips_through_their_vertices(tmp_path: Path) -> None:
+    """Outlines, as rectangles are; each id at a point inside its polygon (a U's centre is not)."""
+    u = Polygon([(20, 10), (50, 10), (50, 40), (20, 40), (20, 35), (45, 35), (45, 15), (20, 15)])
+    tri = Polygon([(70, 10), (60, 30), (80, 30)], id="tri")  # given clockwise
+    world = World((0, 0, 100, 60), (5, 5), (95, 55), (Circle((80, 50), 3, id="c"), u, tri))
+    file = tmp_path / "p.rrd"
+    recorder = RerunRecorder(file, recording_id="polygons")
+    recorder.begin(world, "pgpp")
+    recorder.end(
+        validated_result(
+            world, "pgpp", np.zeros((0, 2)), failure=PlanStatus.NO_PATH, iterations=0, time_s=0
+        )
+    )
+    static = static_rows(file)
+    polygons = static["/world/obstacles/polygons"]
+    assert polygons["LineStrips2D:labels"] == ["1", "tri"]
+    for strip, o in zip(polygons["LineStrips2D:strips"], (u, tri), strict=True):
+        np.testing.assert_allclose(strip, np.vstack([o.points, o.points[:1]]))
+    assert tri.vertices == ((80, 30), (60, 30), (70, 10))  # made counter-clockwise
+    assert static["/world/obstacles/rectangles"]["LineStrips2D:strips"] == []
+    ids = static["/world/obstacles/ids"]
+    assert ids["Points2D:labels"] == ["c", "1", "tri"]
+    centre, *inside = ids["Points2D:positions"]
+    assert centre == [80, 50]
+    for p, o in zip(inside, (u, tri), strict=True):
+        assert o.contains_points(np.array([p]))[0], (p, o.id)

@@ -14,7 +14,7 @@ import shapely
 from pgpp_geo.cli.world_import import register_import
 from pgpp_geo.cli.world_random import register_random
 from pgpp_geo.errors import WorldFileError
-from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.shapes import Circle, Polygon
 from pgpp_geo.geometry.world import World
 from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.text import printable, shown
@@ -113,6 +113,8 @@ def _show(args: argparse.Namespace) -> int:
             oid = shown(oid)
             if isinstance(o, Circle):
                 rows.append((oid, o.kind, _pair(o.center), f"r {_num(o.radius)}", ""))
+            elif isinstance(o, Polygon):  # its centre is its bounding box's
+                rows.append((oid, o.kind, _pair(o.center), f"{len(o.vertices)} vertices", ""))
             else:
                 size = f"{_num(o.size[0])} x {_num(o.size[1])}"
                 rows.append((oid, o.kind, _pair(o.center), size, f"{_num(o.angle)} deg"))

@@ -8,13 +8,13 @@ from pathlib import Path
 import numpy as np
 
 from pgpp_geo.errors import PlotError
-from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Polygon
 from pgpp_geo.geometry.world import World
 from pgpp_geo.planning.registry import style
 from pgpp_geo.planning.result import PlanResult
 from pgpp_geo.text import shown
 
-__all__ = ["load_matplotlib", "plot_results"]
+__all__ = ["label_point", "load_matplotlib", "plot_results"]
 
 # Obstacle ids drawn at most (the rest are drawn without a label), and characters of each.
 MAX_LABELS = 200
@@ -37,6 +37,21 @@ def _figure_size(world: World) -> tuple[float, float]:
     if height > MAX_INCHES:
         width, height = max(MIN_INCHES, MAX_INCHES / aspect), MAX_INCHES
     return width, max(MIN_INCHES, height) + 0.6
+
+
+def label_point(o: Obstacle) -> tuple[float, float]:
+    """Where an obstacle's id is drawn: its centre; a polygon's centroid, if inside it.
+
+    Else a point inside the polygon: its centre (its bounding box's) and its centroid can
+    both be outside it, in the cup of a U.
+    """
+    if isinstance(o, Polygon):
+        shape = o.to_shapely()
+        p = shape.centroid
+        if not shape.contains(p):
+            p = shape.representative_point()
+        return p.x, p.y
+    return o.center
 
 
 def _meets_view(box: tuple[float, float, float, float], world: World) -> bool:
@@ -137,12 +152,14 @@ def _draw(
         if isinstance(o, Circle):
             patches.append(CirclePatch(o.center, o.radius))
         else:
-            patches.append(PolygonPatch(o.corners, closed=True))
-        cx, cy = o.center
-        if labels < MAX_LABELS and xmin <= cx <= xmax and ymin <= cy <= ymax:
-            labels += 1
-            ax.annotate(shown(oid, LABEL_CHARS), o.center, color="white", ha="center",
-                        va="center", fontsize=8, parse_math=False)  # fmt: skip
+            ring = o.points if isinstance(o, Polygon) else o.corners
+            patches.append(PolygonPatch(ring, closed=True))
+        if labels < MAX_LABELS:
+            cx, cy = label_point(o)
+            if xmin <= cx <= xmax and ymin <= cy <= ymax:
+                labels += 1
+                ax.annotate(shown(oid, LABEL_CHARS), (cx, cy), color="white", ha="center",
+                            va="center", fontsize=8, parse_math=False)  # fmt: skip
     if patches:
         ax.add_collection(PatchCollection(patches, facecolor="0.35", edgecolor="black", alpha=0.85))
     if show_explored and results and results[0].explored:

@@ -22,7 +22,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from pgpp_geo.errors import ParameterError, RecordingError
-from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle
 from pgpp_geo.planning.recorder import (
     DEFAULT_OVERLAY_LIMIT,
     IDS_SHOWN_UP_TO,
@@ -31,6 +31,7 @@ from pgpp_geo.planning.recorder import (
     LineStyle,
     PointStyle,
 )
+from pgpp_geo.recording.plot import label_point
 from pgpp_geo.recording.viewer import ViewerProcess
 
 if TYPE_CHECKING:
@@ -324,7 +325,8 @@ class RerunRecorder:
         """Log the static world under ``world/``.
 
         Bounds as a closed strip, circles as exact ellipses, rotated rectangles as closed
-        strips through their corners, every obstacle's id as a label (circles at their
+        strips through their corners, polygons as closed strips through their vertices (all
+        outlines: nothing is filled), every obstacle's id as a label (circles at their
         centre: rerun 0.41 does not draw ellipse labels), the start and the goal (the
         light source).
         """
@@ -344,14 +346,20 @@ class RerunRecorder:
         rects = [
             (o, i)
             for o, i in zip(world.obstacles, world.obstacle_ids, strict=True)
-            if not isinstance(o, Circle)
+            if isinstance(o, Rectangle)
+        ]
+        polygons = [
+            (o, i)
+            for o, i in zip(world.obstacles, world.obstacle_ids, strict=True)
+            if isinstance(o, Polygon)
         ]
         centers = np.array([o.center for o, _ in circles], dtype=float).reshape(-1, 2)
         radii = np.array([o.radius for o, _ in circles], dtype=float)
-        # Every obstacle's id, at its centre, as one entity of its own so that the
+        # Every obstacle's id, at its centre (inside a polygon), as one entity of its own so the
         # blueprint can hide them (the outlines keep their ids for hovering, not drawn).
         self._n_obstacles = len(world.obstacles)
-        id_points = np.array([o.center for o in world.obstacles], dtype=float).reshape(-1, 2)
+        id_points = np.array([label_point(o) for o in world.obstacles], dtype=float)
+        id_points = id_points.reshape(-1, 2)
         hidden = {"show_labels": False}
         order = DRAW_ORDER["obstacles"]
         entities = {
@@ -396,6 +404,15 @@ class RerunRecorder:
                 )
             },
         }
+        if polygons:  # only then: a world without any records the file it did before
+            entities["obstacles/polygons"] = rr.LineStrips2D(
+                [np.vstack([o.points, o.points[:1]]) for o, _ in polygons],
+                colors=OBSTACLE_COLOR,
+                radii=LINE_WIDTH,
+                labels=[i for _, i in polygons],
+                **hidden,
+                draw_order=order,
+            )
         for name, archetype in entities.items():
             rec.log(f"world/{name}", archetype, static=True)
         # On the iteration timeline, or the viewer would not list it beside later events.
