@@ -1,10 +1,12 @@
-"""The extra worlds of worlds/more/: a walled-in goal, a narrow gap, rotated obstacles."""
+"""The extra worlds of worlds/more/: a walled-in goal, a narrow gap, rotated obstacles, polygons."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
+import shapely
 
 from pgpp_geo.cli import main
 from pgpp_geo.io.worldfile import load_world
@@ -17,8 +19,20 @@ MORE = Path(__file__).resolve().parents[1] / "worlds" / "more"
 
 def test_all_load(capsys: pytest.CaptureFixture[str]) -> None:
     files = sorted(str(p) for p in MORE.glob("*.toml"))
-    assert len(files) == 3
+    assert len(files) == 4
     assert main(["world", "check", *files]) == 0
+
+
+def test_the_polygon_world_has_its_trap_on_the_way_and_a_free_path() -> None:
+    world = load_world(MORE / "polygons.toml")
+    assert {o.kind for o in world.obstacles} == {"polygon"}
+    assert not all(o.convex for o in world.obstacles)
+    union = world.obstacle_union
+    assert union.intersects(shapely.LineString([world.start, world.goal]))
+    # The inside of the U, open toward the start, is free: a plant can grow into it.
+    assert world.point_free((40.0, 30.0))
+    over = np.array([world.start, (28, 46), (52, 46), (86, 47), world.goal], dtype=float)
+    assert union.distance(shapely.LineString(over)) > 1
 
 
 @pytest.mark.slow  # searches all the free space

@@ -23,7 +23,7 @@ __all__ = ["FAMILIES", "PAPER_WORLDS", "world_file", "world_files", "worlds_fold
 # The packaged families: folder name -> what it holds.
 FAMILIES = {
     "paper": "the five maps of the paper's Section 4",
-    "more": "a walled-in goal, a narrow gap, rotated obstacles",
+    "more": "a walled-in goal, a narrow gap, rotated obstacles, polygons",
 }
 
 # The paper's five maps, in the order of its Tables 2-6.
