@@ -52,6 +52,7 @@ __all__ = [
     "GIS_FORMATS",
     "PAD",
     "GisPolygons",
+    "Located",
     "gis_world",
     "parse_geojson",
     "parse_wkt",
@@ -79,8 +80,17 @@ class _Bad(Exception):
 
 
 @dataclass(frozen=True)
-class _Found:
-    """A polygon read, the key path of its ring (vertex ``k`` is ``ring[k]``) and its feature."""
+class Located:
+    """A polygon read, the key path of its ring in the file and the feature it is of.
+
+    Attributes
+    ----------
+    polygon : Polygon
+    ring : str
+        Its exterior ring's key path; the ring's vertex ``k`` is at ``ring[k]``.
+    feature : str or None
+        The GeoJSON feature's name (its id or ``properties.name``).
+    """
 
     polygon: Polygon
     ring: str
@@ -102,7 +112,7 @@ class GisPolygons:
     """
 
     source: str
-    found: tuple[_Found, ...]
+    found: tuple[Located, ...]
     area: tuple[float, float, float, float] | None = None
 
     @property
@@ -142,7 +152,9 @@ def _kind(value: Any) -> str:
     return "null" if value is None else type(value).__name__
 
 
-def _polygon(ring: list[Sequence[float]], key: str, feature: str | None, oid: str | None) -> _Found:
+def _polygon(
+    ring: list[Sequence[float]], key: str, feature: str | None, oid: str | None
+) -> Located:
     """The obstacle of an exterior ring whose vertex ``k`` is at key path ``key[k]``."""
     try:
         polygon = Polygon([tuple(p[:2]) for p in ring], id=oid)
@@ -151,7 +163,7 @@ def _polygon(ring: list[Sequence[float]], key: str, feature: str | None, oid: st
         field, _, message = str(exc).partition(": ")
         where = key + field.removeprefix("vertices") if field.startswith("vertices") else key
         raise _Bad(where, message + _of(feature)) from None
-    return _Found(polygon, key, feature)
+    return Located(polygon, key, feature)
 
 
 def _holes(shape: shapely.Polygon, key: str, feature: str | None) -> None:
@@ -193,7 +205,7 @@ def _from_shapely(geom: Any, key: str, out: list[tuple[shapely.Polygon, str]]) -
 
 def _shapely_found(
     geoms: Iterable[Any], keys: Iterable[str], ids: Iterable[str | None]
-) -> list[_Found]:
+) -> list[Located]:
     found = []
     for geom, key, oid in zip(geoms, keys, ids, strict=True):
         shapes: list[tuple[shapely.Polygon, str]] = []
@@ -425,7 +437,7 @@ def parse_geojson(
         if bounds_feature is not None:
             area = _area([f for f in features if f[2] == bounds_feature], bounds_feature)
             features = [f for f in features if f[2] != bounds_feature]
-        found: list[_Found] = []
+        found: list[Located] = []
         for geom, key, name in features:
             rings: list[tuple[list, str]] = []
             _geojson_geometry(geom, key, name, rings)
@@ -469,7 +481,7 @@ def read_gis(path: str | Path, bounds_feature: str | None = None) -> GisPolygons
 # -- the world ------------------------------------------------------------------------------
 
 
-def _unique_ids(found: Sequence[_Found]) -> None:
+def _unique_ids(found: Sequence[Located]) -> None:
     """Ids unique, index names included (as a world file requires)."""
     seen: dict[str, str] = {}
     for k, f in enumerate(found):
@@ -493,7 +505,7 @@ def _numbers(value: Any, n: int, key: str) -> tuple[float, ...]:
 
 
 def _bounds(
-    found: Sequence[_Found], area: tuple[float, ...] | None, ends: list[tuple[float, ...]]
+    found: Sequence[Located], area: tuple[float, ...] | None, ends: list[tuple[float, ...]]
 ) -> tuple[float, float, float, float]:
     """The given bounds, else the bounding box of the polygons and given ends, padded."""
     if area is not None:
@@ -516,7 +528,7 @@ def _bounds(
 
 
 def _world(
-    found: Sequence[_Found],
+    found: Sequence[Located],
     area: tuple[float, ...] | None,
     start: tuple[float, float] | None,
     goal: tuple[float, float] | None,
@@ -533,29 +545,33 @@ def _world(
         problem = obstacle_range_problem(f.polygon, size)
         if problem:
             field, message = problem
-            where = f.ring
             if field.startswith("vertices["):  # the vertex by its value: the ring was normalised
                 k = int(field[len("vertices[") :].split("]")[0])
                 message = f"the vertex {_pair(f.polygon.vertices[k])}: {message}"
-            raise _Bad(where, message + _of(f.feature))
+            raise _Bad(f.ring, message + _of(f.feature))
     xmin, ymin, xmax, ymax = bounds
-    corners = {"start": (xmin, ymin), "goal": (xmax, ymax)}
-    points = {}
-    for key, p in ends.items():
-        default = p is None
-        p = corners[key] if p is None else p
-        what = f"the default, the bounds' corner {_pair(p)}," if default else _pair(p)
+    points = {"start": ends["start"] or (xmin, ymin), "goal": ends["goal"] or (xmax, ymax)}
+    said = {
+        key: _pair(p) if ends[key] else f"the default, the bounds' corner {_pair(p)},"
+        for key, p in points.items()
+    }
+    for key, p in points.items():
         if not (xmin <= p[0] <= xmax and ymin <= p[1] <= ymax):
-            raise _Bad(key, f"{what} is outside the bounds {_pair(bounds)}", option=True)
-        for f in found:
-            if f.polygon.contains_points(p)[0]:
-                oid = f.polygon.id if f.polygon.id is not None else str(found.index(f))
-                raise _Bad(key, f"{what} lies inside or on the edge of the polygon {_quoted(oid)} "
-                           f"(at {f.ring}): give another {key}", option=True)  # fmt: skip
-        points[key] = p
-    return World(
+            raise _Bad(key, f"{said[key]} is outside the bounds {_pair(bounds)}", option=True)
+    world = World(
         bounds, points["start"], points["goal"], tuple(f.polygon for f in found), name=name
     )
+    for key, p in points.items():
+        inside = world.obstacles_containing(p)
+        if inside:
+            where = found[world.obstacle_ids.index(inside[0])].ring
+            raise _Bad(
+                key,
+                f"{said[key]} lies inside or on the edge of the polygon {_quoted(inside[0])} "
+                f"(at {where}): give another {key}",
+                option=True,
+            )
+    return world
 
 
 def gis_world(
