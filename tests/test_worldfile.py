@@ -11,8 +11,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pgpp_geo.cli import main
-from pgpp_geo.errors import WorldFileError
-from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.errors import GeometryError, WorldFileError
+from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle
 from pgpp_geo.geometry.world import World, obstacle_range_problem
 from pgpp_geo.io.worldfile import dumps_world, load_world, loads_world, save_world
 
@@ -55,7 +55,10 @@ BROKEN_EXPECTED = {
     "json_syntax_error.json": ("", "JSON syntax: Expecting property name"),
     "missing_goal.toml": ("goal", "missing (required)"),
     "missing_radius.toml": ("obstacles[0].radius", "missing (required for a circle)"),
-    "missing_type.toml": ("obstacles[0].type", 'missing (expected "circle", "rectangle" or "polygon")'),
+    "missing_type.toml": (
+        "obstacles[0].type",
+        'missing (expected "circle", "rectangle" or "polygon")',
+    ),
     "nan_radius.json": ("obstacles[0].radius", "must be a finite number, got nan"),
     "negative_radius.toml": ("obstacles[1].radius", "must be > 0, got -3"),
     "not_utf8.toml": ("", "not UTF-8 text (byte 0xe9 at offset 11)"),
@@ -214,6 +217,37 @@ def test_inline_problems(text: str, fmt: str, message: str) -> None:
     assert message in str(info.value)
 
 
+POLYGON_HEAD = (
+    "bounds = [0, 0, 10, 10]\nstart = [1, 1]\ngoal = [9, 9]\n[[obstacles]]\ntype = 'polygon'\n"
+)
+
+
+@pytest.mark.parametrize(
+    ("vertices", "key", "message"),
+    [
+        ("[[2, 2], [4, 4], [4, 2], [2, 4]]", "vertices", "the ring crosses or touches itself"),
+        ("[[2, 2], [4, 2]]", "vertices", "must be an array of at least 3 [x, y] vertices, got 2"),
+        ("[[2, 2], [4, 2], [4, 2], [2, 2]]", "vertices", "a polygon needs at least 3 distinct"),
+        ("[[2, 2], [3, 2], [4, 2]]", "vertices", "the ring encloses no area (its vertices are"),
+        ("[[2, 2], [4, 2], ['a', 3]]", "vertices[2][0]", 'must be a number, got "a" (a string)'),
+        ("[[2, 2], [4, 2], [3, nan]]", "vertices[2][1]", "must be a finite number, got nan"),
+        ("[[2, 2], [2, 2.000000000001], [2.000000000001, 2]]", "vertices", "the polygon's extent"),
+        # The file's index of the vertex, though the shape dropped a repeat and reversed the
+        # ring (clockwise in the file): a shape's index named a vertex that was not out.
+        ("[[3, 1e160], [4, 2], [2, 2]]", "vertices[0][1]", "1e+160 is outside the supported range"),
+        ("[[2, 2], [2, 2], [4, 2], [3, 1e160]]", "vertices[3][1]", "1e+160 is outside"),
+        ("[[2, 2], [2, 2], [3, 1e160], [4, 2]]", "vertices[2][1]", "1e+160 is outside"),
+    ],
+)  # fmt: skip
+def test_polygon_problems_name_the_vertex_of_the_file(
+    vertices: str, key: str, message: str
+) -> None:
+    with pytest.raises(WorldFileError) as info:
+        loads_world(POLYGON_HEAD + f"vertices = {vertices}\n", source="p.toml")
+    assert info.value.key == f"obstacles[0].{key}"
+    assert info.value.message.startswith(message), info.value.message
+
+
 def test_unknown_format_is_a_programming_error() -> None:
     with pytest.raises(ValueError, match="fmt: expected 'toml' or 'json', got 'yaml'"):
         loads_world(HEAD, fmt="yaml")
@@ -271,6 +305,10 @@ def test_show_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     rows = [line.split() for line in out.splitlines() if line.startswith("  ")]
     assert rows[1] == ["0", "circle", "(40,", "40)", "r", "15"]
     assert rows[2] == ["1", "rectangle", "(36,", "48)", "12", "x", "25", "30", "deg"]
+    polygons = Path(__file__).resolve().parents[1] / "worlds" / "more" / "polygons.toml"
+    assert main(["world", "show", str(polygons)]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines() if line.startswith("  ")]
+    assert rows[1] == ["u-trap", "polygon", "(40,", "30)", "8", "vertices"]
 
 
 def test_show_command_broken_file_is_an_error_not_a_traceback(
@@ -312,8 +350,23 @@ def worlds(draw: st.DrawFn) -> World:
         if name in used:
             continue
         used.add(name)
-        if draw(st.booleans()):
+        kind = draw(st.sampled_from(["circle", "rectangle", "polygon"]))
+        if kind == "circle":
             o = Circle((draw(finite), draw(finite)), draw(positive), id=oid)
+        elif kind == "polygon":
+            # A star about a centre (simple); rounding far from the origin may fold it.
+            (cx, cy), r = (draw(finite), draw(finite)), draw(positive)
+            n = draw(st.integers(3, 9))
+            turns = [2 * math.pi * j / n for j in range(n)]
+            radii = [r * draw(st.floats(0.3, 1)) for _ in turns]
+            ring = [
+                (cx + q * math.cos(t), cy + q * math.sin(t))
+                for q, t in zip(radii, turns, strict=True)
+            ]
+            try:
+                o = Polygon(ring[:: draw(st.sampled_from([1, -1]))], id=oid)
+            except GeometryError:
+                continue
         else:
             angle = draw(st.floats(-720, 720))
             size = (draw(positive), draw(positive))

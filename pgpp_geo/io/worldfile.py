@@ -273,7 +273,8 @@ class _Reader:
         for k, o in enumerate(obstacles):
             found = obstacle_range_problem(o, size)
             if found:
-                raise self.fail(f"obstacles[{k}].{found[0]}", found[1])
+                field = _file_vertex(found[0], o, raw[k])
+                raise self.fail(f"obstacles[{k}].{field}", found[1])
         seen: dict[str, int] = {}
         for k, o in enumerate(obstacles):
             oid = o.id if o.id is not None else str(k)
@@ -307,6 +308,19 @@ class _Reader:
                         f"{_quoted(inside[0])} (obstacles[{k}], a {world.obstacles[k].kind})",
                     )
         return world
+
+
+def _file_vertex(field: str, o: Obstacle, table: dict[str, Any]) -> str:
+    """``field`` with a polygon's vertex index as the file counts it.
+
+    The shape's index counts its normalised ring (repeats dropped, maybe reversed).
+    """
+    m = re.fullmatch(r"vertices\[(\d+)\](.*)", field)
+    if not isinstance(o, Polygon) or m is None:
+        return field
+    vertex = o.vertices[int(m.group(1))]
+    k = next(k for k, v in enumerate(table["vertices"]) if (float(v[0]), float(v[1])) == vertex)
+    return f"vertices[{k}]{m.group(2)}"
 
 
 def no_duplicate_keys(
