@@ -11,7 +11,13 @@ in this process. Every case must end with exit code 0, 1 or 2 (argparse's usage 
 no input file changed, and within a work bound (collision checks counted, each plan's
 iterations within its budget).
 
-CI (``CI=true``, the derandomised "ci" profile of tests/conftest.py) runs 1,200
+Polygons (issue 19): world files of hostile polygons (crossing, collinear, repeated, tiny and
+out-of-range vertices) through ``world check`` and ``world show``, each failure a FAIL line
+naming the file; hostile GeoJSON and WKT files (the same rings, holes, wrong geometry types,
+mutated documents, torn text) and options through ``world import``, each ending with a world
+of polygons that loads or an error naming the file or the option, nothing written on error.
+
+CI (``CI=true``, the derandomised "ci" profile of tests/conftest.py) runs 1,800
 generated cases here; ``FUZZ_SCALE=10`` runs ten times as many.
 """
 
@@ -37,6 +43,7 @@ from hypothesis import strategies as st
 
 from pgpp_geo.cli import main
 from pgpp_geo.geometry.collision import CollisionChecker
+from pgpp_geo.io.worldfile import load_world
 from pgpp_geo.planning.registry import PlannerSpec
 
 pytestmark = pytest.mark.slow  # 1,200 commands: `make test` runs them, `make test-fast` not
@@ -203,31 +210,39 @@ def _scaled(v: Any, s: float) -> Any:
     return v
 
 
+def _mutate(draw: st.DrawFn, doc: Any, op: str) -> None:
+    """One edit of ``doc`` in place: a number, any value, a deletion, a new key, nesting."""
+    slots = _slots(doc)
+    if op == "number":
+        numeric = [(c, k) for c, k in slots if isinstance(c[k], int | float)]
+        if numeric:
+            c, k = draw(st.sampled_from(numeric))
+            c[k] = draw(numbers)
+    elif op == "value" and slots:
+        c, k = draw(st.sampled_from(slots))
+        c[k] = draw(values)
+    elif op == "delete" and slots:
+        c, k = draw(st.sampled_from(slots))
+        del c[k]
+    elif op == "add":
+        tables = [doc] + [c[k] for c, k in slots if isinstance(c[k], dict)]
+        table = draw(st.sampled_from(tables))
+        table[draw(keys)] = draw(values)
+    elif op == "nest" and slots:
+        c, k = draw(st.sampled_from(slots))
+        c[k] = Nested(draw(st.sampled_from([1, 2, 50, 3000])), c[k])
+
+
+MUTATIONS = ["number", "value", "delete", "add", "nest"]
+
+
 @st.composite
 def world_docs(draw: st.DrawFn) -> Any:
     doc = copy.deepcopy(draw(st.sampled_from(BASES)))
     for _ in range(draw(st.integers(0, 3))):
-        op = draw(st.sampled_from(["number", "value", "delete", "add", "nest", "obstacles",
-                                   "scale", "name"]))  # fmt: skip
-        slots = _slots(doc)
-        if op == "number":
-            numeric = [(c, k) for c, k in slots if isinstance(c[k], int | float)]
-            if numeric:
-                c, k = draw(st.sampled_from(numeric))
-                c[k] = draw(numbers)
-        elif op == "value" and slots:
-            c, k = draw(st.sampled_from(slots))
-            c[k] = draw(values)
-        elif op == "delete" and slots:
-            c, k = draw(st.sampled_from(slots))
-            del c[k]
-        elif op == "add":
-            tables = [doc] + [c[k] for c, k in slots if isinstance(c[k], dict)]
-            table = draw(st.sampled_from(tables))
-            table[draw(keys)] = draw(values)
-        elif op == "nest" and slots:
-            c, k = draw(st.sampled_from(slots))
-            c[k] = Nested(draw(st.sampled_from([1, 2, 50, 3000])), c[k])
+        op = draw(st.sampled_from([*MUTATIONS, "obstacles", "scale", "name"]))
+        if op in MUTATIONS:
+            _mutate(draw, doc, op)
         elif op == "obstacles" and isinstance(doc, dict):
             doc["obstacles"] = [draw(obstacles(k)) for k in range(draw(st.integers(0, 40)))]
         elif op == "scale" and isinstance(doc, dict):
@@ -237,17 +252,8 @@ def world_docs(draw: st.DrawFn) -> Any:
     return doc
 
 
-@st.composite
-def world_files(draw: st.DrawFn) -> tuple[str, bytes | str]:
-    """``(file name, content)``; content "FIFO", "DIR", "MISSING" or "DEVNULL" for odd files."""
-    odd = draw(st.sampled_from(["", "", "", "", "", "", "", "", "FIFO", "DIR", "MISSING",
-                                "DEVNULL", "EMPTY"]))  # fmt: skip
-    if odd and odd != "EMPTY":
-        return "w.toml", odd
-    doc = draw(world_docs())
-    fmt = draw(st.sampled_from(["toml", "json"]))
-    text = "" if odd == "EMPTY" else to_toml(doc) if fmt == "toml" else _json(doc)
-    raw = text.encode("utf-8")
+def _torn(draw: st.DrawFn, raw: bytes) -> bytes:
+    """``raw`` as it is, or cut short, with bytes inserted, a BOM, CRLF lines or Latin-1."""
     tear = draw(st.sampled_from(["", "", "", "", "truncate", "garbage", "bom", "crlf", "latin1"]))
     if tear == "truncate" and raw:
         raw = raw[: draw(st.integers(0, len(raw) - 1))]
@@ -260,6 +266,20 @@ def world_files(draw: st.DrawFn) -> tuple[str, bytes | str]:
         raw = raw.replace(b"\n", b"\r\n")
     elif tear == "latin1":
         raw = raw + b"\n# caf\xe9\n"
+    return raw
+
+
+@st.composite
+def world_files(draw: st.DrawFn) -> tuple[str, bytes | str]:
+    """``(file name, content)``; content "FIFO", "DIR", "MISSING" or "DEVNULL" for odd files."""
+    odd = draw(st.sampled_from(["", "", "", "", "", "", "", "", "FIFO", "DIR", "MISSING",
+                                "DEVNULL", "EMPTY"]))  # fmt: skip
+    if odd and odd != "EMPTY":
+        return "w.toml", odd
+    doc = draw(world_docs())
+    fmt = draw(st.sampled_from(["toml", "json"]))
+    text = "" if odd == "EMPTY" else to_toml(doc) if fmt == "toml" else _json(doc)
+    raw = _torn(draw, text.encode("utf-8"))
     suffix = draw(st.sampled_from([f".{fmt}", f".{fmt}", f".{fmt}", ".txt", ".TOML"]))
     return f"w{suffix}", raw
 
@@ -511,3 +531,207 @@ def test_fuzz_validate_arguments(path, data) -> None:
         event(f"validate exit {code}")
         if code in (0, 1):
             assert json.loads(out)["valid"] == (code == 0)
+
+
+# -- polygons (issue 19): bad rings in world files, bad GeoJSON and WKT imported -------------
+
+POLYGON_WORLD = tomllib.loads((ROOT / "worlds" / "more" / "polygons.toml").read_text())
+U_RING = POLYGON_WORLD["obstacles"][0]["vertices"]
+L_RING = POLYGON_WORLD["obstacles"][1]["vertices"]
+
+
+@st.composite
+def rings(draw: st.DrawFn) -> list[Any]:
+    """A ring, often not a simple polygon's: random (crossing), few, collinear, repeated,
+    tiny or out-of-range vertices, a shipped ring with two vertices swapped; either way round."""
+    kind = draw(st.sampled_from(["random", "swap", "collinear", "repeat", "tiny", "number"]))
+    if kind == "random":
+        n = draw(st.integers(0, 12))
+        return [[draw(st.floats(0, 100)), draw(st.floats(0, 60))] for _ in range(n)]
+    if kind == "collinear":
+        return [[k, 2 * k] for k in range(draw(st.integers(1, 6)))]
+    ring = copy.deepcopy(draw(st.sampled_from([U_RING, L_RING])))
+    i, j = (draw(st.integers(0, len(ring) - 1)) for _ in range(2))
+    if kind == "swap":
+        ring[i], ring[j] = ring[j], ring[i]
+    elif kind == "repeat":  # repeats and a closing vertex: valid once normalised
+        ring = [v for v in ring for _ in range(draw(st.integers(1, 2)))] + [ring[0]]
+    elif kind == "tiny":
+        ring = [[30 + x * 1e-13, 18 + y * 1e-13] for x, y in ring]
+    else:
+        ring[i][draw(st.integers(0, 1))] = draw(numbers)
+    return ring[::-1] if draw(st.booleans()) else ring
+
+
+@st.composite
+def polygon_world_docs(draw: st.DrawFn) -> Any:
+    doc = copy.deepcopy(POLYGON_WORLD)
+    for _ in range(draw(st.integers(1, 3))):
+        op = draw(st.sampled_from([*MUTATIONS, "ring", "ring", "ring", "key"]))
+        table = draw(st.sampled_from(doc["obstacles"])) if doc.get("obstacles") else None
+        if op in MUTATIONS:
+            _mutate(draw, doc, op)
+        elif op == "ring" and isinstance(table, dict):
+            table["vertices"] = draw(rings())
+        elif op == "key" and isinstance(table, dict):
+            key = draw(st.sampled_from(["center", "radius", "vertex", "size"]))
+            table[key] = draw(values)
+    return doc
+
+
+@settings(max_examples=300 * SCALE, **SETTINGS)
+@given(doc=polygon_world_docs(), data=st.data())
+def test_fuzz_polygon_world_files(doc, data) -> None:
+    """world check and world show on world files of hostile polygons: OK or a precise FAIL."""
+    fmt = data.draw(st.sampled_from(["toml", "json"]))
+    raw = _torn(data.draw, (to_toml(doc) if fmt == "toml" else _json(doc)).encode())
+    with Sandbox() as box:
+        w = _place(box.inputs, f"w.{fmt}", raw)
+        box.seal()
+        code, out, _ = run(["world", "check", w])
+        event(f"polygon world check exit {code}")
+        assert code in (0, 1)
+        # Every failure is one the loader names: never the batch's internal-error line.
+        assert out.startswith(("OK  " if code == 0 else "FAIL  ") + w), out[:2000]
+        assert "internal error" not in out
+        run(["world", "show", w], allowed=(0, 2))
+
+
+def _closed(ring: list) -> list:
+    return [*ring, ring[0]] if ring else ring
+
+
+GIS_BASES: list[dict[str, Any]] = [
+    {
+        "type": "FeatureCollection",
+        "features": [
+            {"type": "Feature", "id": "u-trap", "properties": {},
+             "geometry": {"type": "Polygon", "coordinates": [_closed(U_RING)]}},
+            {"type": "Feature", "properties": {"name": "walls"},
+             "geometry": {"type": "MultiPolygon", "coordinates": [[_closed(L_RING)]]}},
+            {"type": "Feature", "properties": {"name": "area"},
+             "geometry": {"type": "Polygon",
+                          "coordinates": [[[0, 0], [100, 0], [100, 60], [0, 60], [0, 0]]]}},
+            {"type": "Feature", "geometry": {"type": "GeometryCollection", "geometries": [
+                {"type": "Polygon", "coordinates": [[[90, 2], [95, 2], [92, 6], [90, 2]]]}]}},
+        ],
+    },
+    {"type": "Feature", "id": 7, "geometry": {"type": "Polygon", "coordinates": [_closed(U_RING)]}},
+    {"type": "Polygon", "coordinates": [_closed(L_RING)]},
+]  # fmt: skip
+GEOJSON_TYPES = ["Point", "LineString", "MultiLineString", "Polygon", "MultiPolygon",
+                 "GeometryCollection", "Feature", "FeatureCollection", "polygon", ""]  # fmt: skip
+
+
+def _wkt_number(draw: st.DrawFn) -> str:
+    v = draw(st.one_of(st.floats(-10, 110), numbers))
+    return repr(float(v)) if isinstance(v, float) else str(v)
+
+
+@st.composite
+def wkt_texts(draw: st.DrawFn) -> str:
+    """POLYGON, MULTIPOLYGON, GEOMETRYCOLLECTION (with points and lines) of hostile rings."""
+
+    def ring() -> str:
+        r = draw(rings())
+        if draw(st.integers(0, 9)) == 0 and r:
+            r[0] = [_wkt_number(draw), _wkt_number(draw)]
+        points = _closed(r) if draw(st.integers(0, 5)) else r
+        return "(" + ", ".join(" ".join(str(c) for c in p) for p in points) + ")"
+
+    def polygon() -> str:
+        return "(" + ", ".join(ring() for _ in range(draw(st.integers(1, 2)))) + ")"
+
+    def geometry(depth: int) -> str:
+        kind = draw(st.sampled_from(["POLYGON", "POLYGON", "MULTIPOLYGON", "GEOMETRYCOLLECTION",
+                                     "POINT", "LINESTRING", "EMPTY"]))  # fmt: skip
+        if kind == "POLYGON":
+            return "POLYGON " + polygon()
+        if kind == "MULTIPOLYGON":
+            return (
+                "MULTIPOLYGON ("
+                + ", ".join(polygon() for _ in range(draw(st.integers(1, 3))))
+                + ")"
+            )
+        if kind == "GEOMETRYCOLLECTION" and depth < 3:
+            members = [geometry(depth + 1) for _ in range(draw(st.integers(0, 3)))]
+            return "GEOMETRYCOLLECTION (" + ", ".join(members) + ")" if members else kind + " EMPTY"
+        if kind == "POINT":
+            return "POINT (1 2)"
+        if kind == "LINESTRING":
+            return "LINESTRING (0 0, 5 5)"
+        return "POLYGON EMPTY"
+
+    return geometry(0)
+
+
+@st.composite
+def gis_files(draw: st.DrawFn) -> tuple[str, bytes | str]:
+    """``(file name, content)`` of a GeoJSON or WKT file, hostile; or an odd file."""
+    odd = draw(st.sampled_from(["", "", "", "", "", "", "", "", "FIFO", "DIR", "MISSING"]))
+    fmt = draw(st.sampled_from(["geojson", "json", "wkt"]))
+    if odd:
+        return f"g.{fmt}", odd
+    if fmt == "wkt":
+        text = draw(wkt_texts())
+    else:
+        doc = copy.deepcopy(draw(st.sampled_from(GIS_BASES)))
+        for _ in range(draw(st.integers(0, 3))):
+            op = draw(st.sampled_from([*MUTATIONS, "ring", "ring", "type", "hole"]))
+            slots = _slots(doc)
+            polygons = [c[k] for c, k in slots if isinstance(c[k], dict)
+                        and c[k].get("type") == "Polygon"]  # fmt: skip
+            if op in MUTATIONS:
+                _mutate(draw, doc, op)
+            elif op == "ring" and polygons:
+                ring = draw(rings())
+                draw(st.sampled_from(polygons))["coordinates"] = [
+                    _closed(ring) if draw(st.integers(0, 5)) else ring
+                ]
+            elif op == "hole" and polygons:
+                target = draw(st.sampled_from(polygons))
+                if isinstance(target.get("coordinates"), list):
+                    target["coordinates"].append([[40, 25], [44, 25], [44, 30], [40, 25]])
+            elif op == "type":
+                typed = [c[k] for c, k in slots if isinstance(c[k], dict) and "type" in c[k]]
+                if typed:
+                    draw(st.sampled_from(typed))["type"] = draw(st.sampled_from(GEOJSON_TYPES))
+        text = _json(doc)
+    suffix = draw(st.sampled_from([fmt, fmt, fmt, fmt.upper(), "wkt" if fmt != "wkt" else "json"]))
+    return f"g.{suffix}", _torn(draw, text.encode())
+
+
+GIS_OPTIONS = {
+    "--start": ["8,30", "48,30", "40,30", "0,0", "1e400,0", "nan,1", "x", "", "1,2,3", "-5,-5"],
+    "--goal": ["92,30", "66,20", "200,200", "0,60"],
+    "--bounds": ["0,0,100,60", "0,0,10,10", "5,0,1,1", "0,0,1e9,1e-9", "nan,0,1,1",
+                 "0,0,1e200,1e200", "1,2,3", "-1e6,-1e6,1e6,1e6"],
+    "--bounds-feature": ["area", "u-trap", "walls", "7", "nope", ""],
+    "--name": WEIRD_TEXT,
+    "--scen": ["x.scen"],
+    "--problem": ["1"],
+}  # fmt: skip
+
+
+@settings(max_examples=300 * SCALE, **SETTINGS)
+@given(gis=gis_files(), data=st.data())
+def test_fuzz_gis_import(gis, data) -> None:
+    """world import of hostile GeoJSON and WKT: a world of polygons, or a precise error."""
+    with Sandbox() as box:
+        source = _place(box.inputs, *gis)
+        box.seal()
+        out = data.draw(st.sampled_from(["out/w.toml", "out/w.json", "out/a/w.toml", "out/w"]))
+        argv = ["world", "import", source, "--out", out]
+        for flag in data.draw(st.lists(st.sampled_from(sorted(GIS_OPTIONS)), max_size=4)):
+            argv += [flag, data.draw(st.sampled_from(GIS_OPTIONS[flag]))]
+        code, said, err = run(argv, allowed=(0, 2))
+        event(f"world import exit {code}")
+        if code == 0:
+            world = load_world(out)
+            assert {o.kind for o in world.obstacles} <= {"polygon"}
+            assert f": {len(world.obstacles)} polygon" in said
+        else:
+            assert err.startswith(("pgpp: error: ", "usage: ")), err[:2000]
+            # A problem of the file names it; one of an option names the option.
+            assert source in err or "--" in err, err[:2000]
+            assert not Path(out).exists()
