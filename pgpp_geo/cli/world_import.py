@@ -37,7 +37,7 @@ def register_import(sub: argparse._SubParsersAction) -> None:
             "MultiPolygon) an obstacle, ids from a feature's id or properties.name; --start "
             "and --goal are points X,Y (default: the bounds' lower left and upper right "
             "corners), the bounds --bounds, or a feature's bounding box (--bounds-feature), "
-            "or that of all the polygons grown by 5 %% of its longer side."
+            "or that of all the polygons grown by 5 % of its longer side."
         ),
     )
     p.add_argument("file", type=Path, metavar="FILE", help="a .map, .geojson, .json or .wkt file")
