@@ -308,5 +308,7 @@ def test_pgpp_params_from_python_check_their_types(name: str, value: object, say
 
 def test_a_world_names_an_obstacle_that_is_not_a_shape() -> None:
     """A dict or a tuple among the obstacles was an AttributeError ('no attribute center')."""
-    with pytest.raises(GeometryError, match=r"obstacles\[1\]: must be a Circle or a Rectangle"):
+    with pytest.raises(
+        GeometryError, match=r"obstacles\[1\]: must be a Circle, a Rectangle or a Polygon"
+    ):
         World((0, 0, 10, 10), (1, 1), (9, 9), (Circle((5, 5), 1), {"center": (2, 2)}))  # type: ignore[arg-type]
