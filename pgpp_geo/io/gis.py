@@ -157,7 +157,7 @@ def _polygon(
 ) -> Located:
     """The obstacle of an exterior ring whose vertex ``k`` is at key path ``key[k]``."""
     try:
-        polygon = Polygon([tuple(p[:2]) for p in ring], id=oid)
+        polygon = Polygon(tuple((p[0], p[1]) for p in ring), id=oid)
     except GeometryError as exc:
         # The shape's message leads with its field: ``vertices[k]`` is the ring's vertex k.
         field, _, message = str(exc).partition(": ")
@@ -505,7 +505,7 @@ def _numbers(value: Any, n: int, key: str) -> tuple[float, ...]:
 
 
 def _bounds(
-    found: Sequence[Located], area: tuple[float, ...] | None, ends: list[tuple[float, ...]]
+    found: Sequence[Located], area: Sequence[float] | None, ends: list[tuple[float, ...]]
 ) -> tuple[float, float, float, float]:
     """The given bounds, else the bounding box of the polygons and given ends, padded."""
     if area is not None:
@@ -529,9 +529,9 @@ def _bounds(
 
 def _world(
     found: Sequence[Located],
-    area: tuple[float, ...] | None,
-    start: tuple[float, float] | None,
-    goal: tuple[float, float] | None,
+    area: Sequence[float] | None,
+    start: Sequence[float] | None,
+    goal: Sequence[float] | None,
     name: str,
 ) -> World:
     _unique_ids(found)
@@ -550,7 +550,10 @@ def _world(
                 message = f"the vertex {_pair(f.polygon.vertices[k])}: {message}"
             raise _Bad(f.ring, message + _of(f.feature))
     xmin, ymin, xmax, ymax = bounds
-    points = {"start": ends["start"] or (xmin, ymin), "goal": ends["goal"] or (xmax, ymax)}
+    points: dict[str, tuple[float, float]] = {"start": (xmin, ymin), "goal": (xmax, ymax)}
+    for key, p in ends.items():
+        if p is not None:
+            points[key] = (p[0], p[1])
     said = {
         key: _pair(p) if ends[key] else f"the default, the bounds' corner {_pair(p)},"
         for key, p in points.items()

@@ -218,7 +218,8 @@ class _Reader:
                 raise self.fail(f"{key}.id", "must be a non-empty string")
         try:
             if kind == "polygon":
-                return Polygon(self.vertices(value["vertices"], f"{key}.vertices"), id=oid)
+                vertices = self.vertices(value["vertices"], f"{key}.vertices")
+                return Polygon(vertices, id=oid)  # type: ignore[arg-type]
             center = self.numbers(value["center"], f"{key}.center", ("x", "y"))
             if kind == "circle":
                 radius = self.positive(value["radius"], f"{key}.radius")
