@@ -568,7 +568,8 @@ def polygon_world_docs(draw: st.DrawFn) -> Any:
     doc = copy.deepcopy(POLYGON_WORLD)
     for _ in range(draw(st.integers(1, 3))):
         op = draw(st.sampled_from([*MUTATIONS, "ring", "ring", "ring", "key"]))
-        table = draw(st.sampled_from(doc["obstacles"])) if doc.get("obstacles") else None
+        tables = doc.get("obstacles")  # an edit may have made it anything
+        table = draw(st.sampled_from(tables)) if isinstance(tables, list) and tables else None
         if op in MUTATIONS:
             _mutate(draw, doc, op)
         elif op == "ring" and isinstance(table, dict):

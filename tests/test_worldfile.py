@@ -237,6 +237,9 @@ POLYGON_HEAD = (
         ("[[3, 1e160], [4, 2], [2, 2]]", "vertices[0][1]", "1e+160 is outside the supported range"),
         ("[[2, 2], [2, 2], [4, 2], [3, 1e160]]", "vertices[3][1]", "1e+160 is outside"),
         ("[[2, 2], [2, 2], [3, 1e160], [4, 2]]", "vertices[2][1]", "1e+160 is outside"),
+        # Found by test_fuzz: the orientation's products overflowed ("internal error").
+        ("[[-1e308, 2], [5, 2], [5, 4], [3, 4]]", "vertices[0][0]", "-1e+308 is outside"),
+        ("[[0, 0], [0, 1.7e308], [1.7e308, 0]]", "vertices[2][0]", "1.7e+308 is outside"),
     ],
 )  # fmt: skip
 def test_polygon_problems_name_the_vertex_of_the_file(

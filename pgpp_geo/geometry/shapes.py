@@ -195,8 +195,12 @@ class Polygon:
         if all((x1 - x0) * (y - y0) == (y1 - y0) * (x - x0) for x, y in ring[2:]):
             raise GeometryError("vertices: the ring encloses no area (its vertices are collinear)")
         shape = ShapelyPolygon(ring)
-        if not shape.exterior.is_simple:
-            reason = shapely.is_valid_reason(shape)
+        # GEOS's arithmetic overflows on coordinates near the float range (a warning each);
+        # such a ring is outside every world's range, which the world's check says.
+        with np.errstate(over="ignore", invalid="ignore"):
+            simple = shape.exterior.is_simple
+            reason = "" if simple else shapely.is_valid_reason(shape)
+        if not simple:
             where = reason[reason.find("[") :] if "[" in reason else ""
             raise GeometryError(
                 f"vertices: the ring crosses or touches itself{' near ' + where if where else ''}"
@@ -265,11 +269,21 @@ def polygon_rings(polygons: Sequence[Polygon]) -> tuple[np.ndarray, np.ndarray, 
     return points[:, 0].copy(), points[:, 1].copy(), start
 
 
+# Coordinates beyond this are scaled before the shoelace sum, whose products overflowed.
+_SHOELACE_LIMIT = 1e150
+
+
 def _signed_area(ring: list[tuple[float, float]]) -> float:
-    """Twice the signed area of ``ring`` (> 0 counter-clockwise), by the shoelace sum."""
-    return math.fsum(
-        ring[k - 1][0] * ring[k][1] - ring[k][0] * ring[k - 1][1] for k in range(len(ring))
-    )
+    """Twice the signed area of ``ring`` (> 0 counter-clockwise), by the shoelace sum.
+
+    A ring with coordinates beyond ``_SHOELACE_LIMIT`` is summed scaled by a power of two
+    (exact, the sign kept): unscaled, a vertex at 1e308 made the products infinite and fsum
+    raise ValueError, where the caller's range check has a precise message to give.
+    """
+    m = max(max(abs(x), abs(y)) for x, y in ring)
+    scale = 2.0 ** -math.frexp(m)[1] if m > _SHOELACE_LIMIT else 1.0
+    r = [(x * scale, y * scale) for x, y in ring] if scale != 1.0 else ring
+    return math.fsum(r[k - 1][0] * r[k][1] - r[k][0] * r[k - 1][1] for k in range(len(r)))
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
