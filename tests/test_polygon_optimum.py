@@ -132,7 +132,7 @@ def test_polygon_gaps_equal_the_scalar_kernel_and_shapely() -> None:
         bx.append(b)
         which.append(np.full(len(a), q))
     a, b, q = np.vstack(ax), np.vstack(bx), np.concatenate(which)
-    got = polygon_gaps(a, b - a, xs, ys, start[q], start[q + 1])
+    got, _ = polygon_gaps(a, b - a, xs, ys, start[q], start[q + 1])
     xl, yl = xs.tolist(), ys.tolist()
     scalar = np.array([
         polygon_gap_at(*a[m], *(b[m] - a[m]), xl, yl, int(start[q[m]]), int(start[q[m] + 1]))[0]
@@ -353,7 +353,9 @@ def test_indexed_polygon_tests_equal_every_polygon_at_once(margin: float | None)
         n = len(p)
         q = np.tile(np.arange(polygons), n)
         k = np.repeat(np.arange(n), polygons)
-        gaps = polygon_gaps(p[k], d[k], g.ring_xs, g.ring_ys, g.ring_start[q], g.ring_start[q + 1])
+        gaps, _ = polygon_gaps(
+            p[k], d[k], g.ring_xs, g.ring_ys, g.ring_start[q], g.ring_start[q + 1]
+        )
         return (gaps <= g.pad).reshape(n, polygons).any(axis=1)
 
     assert polygons == len(world.obstacles)

@@ -341,7 +341,12 @@ def test_polygon_gaps_equal_polygon_gap_at() -> None:
     d[::10] = 0.0  # points
     d[5::10] = 0.5 * rng.uniform(-1, 1, (20, 2)) * 1e-300  # subnormal-length segments
     a[::20] = [o.points.mean(axis=0) for o in polygons[:10]]  # points inside (convex ones)
-    gaps, ts = polygon_gaps(a, d, xs, ys, start)
+    n, m = len(a), len(polygons)
+    pair_gaps, pair_ts = polygon_gaps(
+        np.repeat(a, m, axis=0), np.repeat(d, m, axis=0), xs, ys,
+        np.tile(start[:-1], n), np.tile(start[1:], n),
+    )  # fmt: skip
+    gaps, ts = pair_gaps.reshape(n, m), pair_ts.reshape(n, m)
     met = compared = 0
     for k, o in enumerate(polygons):
         ring_xs, ring_ys = o.points.T.tolist()

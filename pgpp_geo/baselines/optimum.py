@@ -338,7 +338,7 @@ class _Grown:
         while lo < len(q):
             hi = int(np.searchsorted(rows_before, rows_before[lo] + _PAIR_BLOCK))
             sl = slice(lo, max(hi, lo + 1))
-            gaps = polygon_gaps(a[sl], d[sl], self.ring_xs, self.ring_ys, start[sl], stop[sl])
+            gaps, _ = polygon_gaps(a[sl], d[sl], self.ring_xs, self.ring_ys, start[sl], stop[sl])
             out[sl] = gaps <= self.pad
             lo = sl.stop
         return out

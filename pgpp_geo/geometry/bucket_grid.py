@@ -320,7 +320,8 @@ class BucketChecks:
                             continue
                         for cx, cy, hx, hy, xs, ys, n in poly_cells[c]:
                             if box_meets_at(ax - cx, ay - cy, dx, dy, hx, hy) and (
-                                polygon_entry((ax, ay), (dx, dy), xs, ys, 0, n) is not None
+                                polygon_entry((ax, ay), (dx, dy), xs, ys, 0, n, (bx, by))
+                                is not None
                             ):
                                 return False
                 return True

@@ -213,12 +213,15 @@ VERTEX_ULPS, _EPS = exact.VERTEX_ULPS, exact._EPS
 
 
 @_kernel()
-def _polygon_meets(ax, ay, dx, dy, vx, vy, start, stop):
-    """Whether ``a + t d`` meets the polygon: exact.polygon_entry's two spans, its operands."""
+def _polygon_meets(ax, ay, bx, by, dx, dy, vx, vy, start, stop):
+    """Whether ``a + t d`` meets the polygon: exact.polygon_entry's two spans, its operands.
+
+    From ``a``, and back from the end ``b`` as the caller has it (not ``a + d``).
+    """
     t0, t1 = polygon_span_at(ax, ay, dx, dy, vx, vy, start, stop)
     if t0 <= t1:
         return True
-    s0, s1 = polygon_span_at(ax + dx, ay + dy, -dx, -dy, vx, vy, start, stop)
+    s0, s1 = polygon_span_at(bx, by, -dx, -dy, vx, vy, start, stop)
     return s0 <= s1
 
 
@@ -343,7 +346,7 @@ def segment_check(ax, ay, bx, by, address):
                 px = ax - poly[k, 0]
                 py = ay - poly[k, 1]
                 if box_meets_at(px, py, dx, dy, poly[k, 2], poly[k, 3]) and _polygon_meets(
-                    ax, ay, dx, dy, vx, vy, vst[k], vst[k + 1]
+                    ax, ay, bx, by, dx, dy, vx, vy, vst[k], vst[k + 1]
                 ):
                     return BLOCKED
     return verdict

@@ -536,14 +536,17 @@ class CollisionChecker:
             )
         if poly_col.size:
             # Only the listed polygons' rings, end to end: their vertices' indices in order.
+            # Every (segment, listed polygon) pair, segment-major: the (n, m) blocks.
             pos = self._kind_pos[obs[poly_col]]
-            first, stop = self._ring_start[pos], self._ring_start[pos + 1]
-            counts = stop - first
-            vertex = np.repeat(first - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
-            start = np.concatenate([[0], np.cumsum(counts)])
-            gaps[:, poly_col], ts[:, poly_col] = polygon_gaps(
-                starts, steps, self._ring_xs[vertex], self._ring_ys[vertex], start
-            )
+            n, m = len(starts), len(pos)
+            first = np.tile(self._ring_start[pos], n)
+            stop = np.tile(self._ring_start[pos + 1], n)
+            pair_gaps, pair_ts = polygon_gaps(
+                np.repeat(starts, m, axis=0), np.repeat(steps, m, axis=0),
+                self._ring_xs, self._ring_ys, first, stop,
+            )  # fmt: skip
+            gaps[:, poly_col] = pair_gaps.reshape(n, m)
+            ts[:, poly_col] = pair_ts.reshape(n, m)
         return gaps, ts
 
     def _circle_rectangle_gaps(

@@ -490,19 +490,34 @@ def polygon_gaps(
     ys: np.ndarray,
     start: np.ndarray,
     stop: np.ndarray,
-) -> np.ndarray:
-    """:func:`polygon_gap_at`'s distance pair by pair: segment ``a[j] + t d[j]``, polygon ``j``.
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`polygon_gap_at` pair by pair: segment ``a[j] + t d[j]`` against polygon ``j``.
 
-    ``a``, ``d`` (k, 2) float; polygon ``j``'s vertices are ``xs[start[j]:stop[j]]``,
-    ``ys[...]`` (``xs``, ``ys`` (V,) float; ``start``, ``stop`` (k,) int, at least three
-    vertices each). Every (pair, edge) is one row of the scalar kernels' products, in their
-    order, reduced per pair: 0 where :func:`polygon_span_at` finds the segment meeting the
-    polygon (an end inside by :func:`polygon_contains_at`, an edge crossed, a vertex passed),
-    else the least vertex-segment and end-edge distance. Returns (k,) float, equal to the
-    scalar's but for numpy's ``hypot``, which rounds differently in the last bit.
+    Parameters
+    ----------
+    a, d : (k, 2) float
+        Segment starts and direction vectors (zero for a point).
+    xs, ys : (V,) float
+        Vertices; polygon ``j``'s are ``xs[start[j]:stop[j]]``, ``ys[...]``.
+    start, stop : (k,) int
+        At least three vertices each.
+
+    Returns
+    -------
+    gaps : (k,) float
+        0 where :func:`polygon_span_at` finds the segment meeting the polygon (an end
+        inside by :func:`polygon_contains_at`, an edge crossed, a vertex passed), else the
+        least vertex-segment and end-edge distance. Every (pair, edge) is one row of the
+        scalar kernels' products, in their order, so a pair's value is the same in any
+        batch, and the scalar's but for numpy's ``hypot`` (the last bit).
+    ts : (k,) float
+        The parameter of the segment point at that distance, as the scalar picks it: where
+        the segment meets the polygon, its entry; else the first smallest candidate in the
+        scalar's order (the vertex, then the segment's start and end against the edge from
+        it).
     """
     if not len(a):
-        return np.empty(0)
+        return np.empty(0), np.empty(0)
     counts = stop - start
     first = np.zeros(len(counts), dtype=np.int64)
     np.cumsum(counts[:-1], out=first[1:])
@@ -543,15 +558,28 @@ def polygon_gaps(
     reach = VERTEX_ULPS * _EPS * (np.abs(px) + np.abs(py) + np.abs(dx) + np.abs(dy))
     tol = reach + VERTEX_ULPS * _EPS * (np.abs(x0) + np.abs(y0))
     passes = gx * gx + gy * gy <= tol * tol
-    # (x0 - px) is wx: the vertex-segment distance of polygon_gap_at, from the same s.
-    gap = np.hypot(px + s * dx - x0, py + s * dy - y0)
+    # Three candidates a row, in the scalar's order: the vertex (x0 - px is wx: the same s),
+    # then the segment's start and its end against the edge from it.
     ee = ex * ex + ey * ey
+    candidates = [np.hypot(px + s * dx - x0, py + s * dy - y0)]
     for qx, qy in ((px, py), (px + dx, py + dy)):
         v = np.clip(((qx - x0) * ex + (qy - y0) * ey) / ee, 0.0, 1.0)
-        gap = np.minimum(gap, np.hypot(x0 + v * ex - qx, y0 + v * ey - qy))
-    meets = np.logical_or.reduceat(crosses | passes, first)
-    meets |= contains(a[:, 0][pair], a[:, 1][pair]) | contains(*(a + d)[pair].T)
-    return np.where(meets, 0.0, np.minimum.reduceat(gap, first))
+        candidates.append(np.hypot(x0 + v * ex - qx, y0 + v * ey - qy))
+    gap = np.stack(candidates, axis=1).ravel()
+    at = np.stack([s, np.zeros_like(s), np.ones_like(s)], axis=1).ravel()
+    gaps = np.minimum.reduceat(gap, 3 * first)
+    index = np.where(gap == np.repeat(gaps, 3 * counts), np.arange(len(gap)), len(gap))
+    ts = at[np.minimum.reduceat(index, 3 * first)]
+    start_in = contains(a[pair, 0], a[pair, 1])
+    end_in = contains(px + dx, py + dy)
+    entry = np.minimum(
+        np.minimum.reduceat(np.where(crosses, t, np.inf), first),
+        np.minimum.reduceat(np.where(passes, s, np.inf), first),
+    )
+    # As polygon_span_at: an end inside with no crossing found is the end alone.
+    entry = np.where(start_in, 0.0, np.where(np.isinf(entry) & end_in, 1.0, entry))
+    meets = np.isfinite(entry)
+    return np.where(meets, 0.0, gaps), np.where(meets, entry, ts)
 
 
 def rectangle_entries(
@@ -701,64 +729,4 @@ def segment_gaps(
         use_end = best_end <= best_corner
         gaps[:, n_circles:] = np.where(use_end, best_end, best_corner)
         ts[:, n_circles:] = np.where(use_end, (gap_b < gap_a).astype(float), corner_t)
-    return gaps, ts
-
-
-def polygon_gaps(
-    starts: np.ndarray, steps: np.ndarray, xs: np.ndarray, ys: np.ndarray, start: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`polygon_gap_at`'s distances from every segment to every polygon, in numpy.
-
-    Parameters
-    ----------
-    starts, steps : (n, 2) float
-        Segment starts ``a`` and direction vectors ``d = b - a`` (zero for a point).
-    xs, ys : (V,) float
-        The polygons' vertices end to end (:func:`pgpp_geo.geometry.shapes.polygon_rings`).
-    start : (P + 1,) int
-        Polygon ``k``'s vertices are ``xs[start[k]:start[k + 1]]``.
-
-    Returns
-    -------
-    gaps : (n, P) float
-        Distance to each polygon: :func:`polygon_gap_at`'s, elementwise by the same formulas
-        in the same order (each vertex against the segment, then the segment's start and
-        end against the edge from it; the first smallest wins), hence the same value for any
-        batch (no matrix product) and the same as the scalar form up to the last bit of
-        ``hypot``. Exact for a polygon the segment does not meet and for a point (0 inside);
-        may be > 0 for a polygon a segment crosses, so the caller takes the colliding ones
-        from its own test (:func:`polygon_entry`), as with :func:`segment_gaps`.
-    ts : (n, P) float
-        Parameter in [0, 1] of the segment point at that distance.
-    """
-    n, counts = len(starts), np.diff(start)
-    nxt = np.arange(len(xs)) + 1
-    nxt[start[1:] - 1] = start[:-1]  # each polygon's last vertex closes its ring
-    x0, y0 = xs[None], ys[None]  # (1, V)
-    ex, ey = xs[nxt][None] - x0, ys[nxt][None] - y0
-    px, py = starts[:, :1], starts[:, 1:]  # (n, 1)
-    dx, dy = steps[:, :1], steps[:, 1:]
-    dd = dx * dx + dy * dy
-    proj = (x0 - px) * dx + (y0 - py) * dy
-    s = np.divide(proj, dd, out=np.zeros_like(proj), where=dd > 0.0).clip(0.0, 1.0)
-    candidates = [np.hypot(px + s * dx - x0, py + s * dy - y0)]
-    ee = ex * ex + ey * ey
-    for qx, qy in ((px, py), (px + dx, py + dy)):
-        u = (((qx - x0) * ex + (qy - y0) * ey) / ee).clip(0.0, 1.0)
-        candidates.append(np.hypot(x0 + u * ex - qx, y0 + u * ey - qy))
-    # (n, 3 V): vertex k, start on edge k, end on edge k, vertex k + 1, ...: the scalar order.
-    gap = np.stack(candidates, axis=2).reshape(n, -1)
-    t = np.stack([s, np.zeros_like(s), np.ones_like(s)], axis=2).reshape(n, -1)
-    offsets = 3 * start[:-1]
-    gaps = np.minimum.reduceat(gap, offsets, axis=1)
-    column = np.broadcast_to(np.arange(gap.shape[1]), gap.shape)
-    first = np.where(gap == np.repeat(gaps, 3 * counts, axis=1), column, gap.shape[1])
-    best = np.minimum.reduceat(first, offsets, axis=1)
-    ts = np.take_along_axis(t, best, axis=1)
-    point = np.flatnonzero(dd[:, 0] == 0.0)
-    if point.size:
-        for k in range(len(counts)):
-            ring = np.column_stack([xs[start[k] : start[k + 1]], ys[start[k] : start[k + 1]]])
-            inside = in_polygon(starts[point, 0], starts[point, 1], ring)
-            gaps[point[inside], k] = ts[point[inside], k] = 0.0
     return gaps, ts
