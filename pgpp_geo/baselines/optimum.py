@@ -61,6 +61,7 @@ import math
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import shapely
@@ -450,7 +451,7 @@ def _shrunk_ring(points: np.ndarray, tol: float, name: str) -> np.ndarray:
     return ring
 
 
-def _grow_polygons(polygons: list[Polygon], margin: float, tol: float) -> dict[str, np.ndarray]:
+def _grow_polygons(polygons: list[Polygon], margin: float, tol: float) -> dict[str, Any]:
     """The polygons' fields of :class:`_Grown` (see there) and their grown boxes, (P, 4)."""
     xs, ys, start = polygon_rings(polygons)
     points = np.column_stack([xs, ys])

@@ -485,13 +485,13 @@ def _gap(o: Obstacle, p: np.ndarray) -> float:
     if isinstance(o, Polygon):
         xs, ys = o.points.T.tolist()
         return polygon_gap_at(float(p[0]), float(p[1]), 0.0, 0.0, xs, ys, 0, len(xs))[0]
-    circle = isinstance(o, Circle)
-    cos, sin = (1.0, 0.0) if circle else tuple(o.axes[0])
+    if isinstance(o, Circle):
+        cos, sin, radius, half = 1.0, 0.0, o.radius, (0.0, 0.0)
+    else:
+        (cos, sin), radius, half = o.axes[0].tolist(), 0.0, (o.size[0] / 2, o.size[1] / 2)
     gap = point_gaps(
-        p, np.array([o.center], dtype=float), np.array([circle]),
-        np.array([o.radius if circle else 0.0]),
-        np.array([(0.0, 0.0) if circle else o.size], dtype=float) / 2, np.array([cos]),
-        np.array([sin]),
+        p, np.array([o.center], dtype=float), np.array([isinstance(o, Circle)]),
+        np.array([radius]), np.array([half], dtype=float), np.array([cos]), np.array([sin]),
     )  # fmt: skip
     return max(float(gap[0]), 0.0)
 

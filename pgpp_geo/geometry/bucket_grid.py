@@ -61,7 +61,7 @@ from pgpp_geo.geometry.exact import (
     polygon_entry,
     rectangle_entry,
 )
-from pgpp_geo.geometry.shapes import Circle, Obstacle, Polygon
+from pgpp_geo.geometry.shapes import Circle, Obstacle, Polygon, Rectangle
 from pgpp_geo.geometry.world import BoxGrid, World
 
 __all__ = ["BucketChecks", "bucket_checks_for"]
@@ -211,6 +211,7 @@ class BucketChecks:
                 a, d = np.array((ax, ay)), np.array((dx, dy))
                 if isinstance(o, Circle):
                     return circle_entry(a, d, o.center, o.radius) is not None
+                assert isinstance(o, Rectangle), "polygons are tested on their own cells"
                 half = (o.size[0] / 2, o.size[1] / 2)
                 return rectangle_entry(a, d, o.center, o.axes, half) is not None
 

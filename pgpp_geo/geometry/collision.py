@@ -347,11 +347,12 @@ class CollisionChecker:
         # Polygons: each one's vertices as lists for the scalar entry test, all of them end to
         # end for the numpy distances; an obstacle costs its sites (a polygon its vertices) in
         # the distance blocks.
-        polys = [k for k, o in enumerate(self._obstacles) if isinstance(o, Polygon)]
+        polygons = {k: o for k, o in enumerate(self._obstacles) if isinstance(o, Polygon)}
+        polys = list(polygons)
         self._is_polygon = np.zeros(len(self._obstacles), dtype=bool)
         self._is_polygon[polys] = True
-        self._rings = {k: tuple(self._obstacles[k].points.T.tolist()) for k in polys}
-        rings = polygon_rings([self._obstacles[k] for k in polys])
+        self._rings = {k: tuple(o.points.T.tolist()) for k, o in polygons.items()}
+        rings = polygon_rings(list(polygons.values()))
         self._ring_xs, self._ring_ys, self._ring_start = rings
         self._kind_pos[polys] = np.arange(len(polys))
         self._obstacle_sites = np.where(self._is_circle, 1, 4)

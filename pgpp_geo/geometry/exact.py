@@ -429,13 +429,13 @@ def rectangle_entry(
 
 
 def polygon_entry(
-    a: np.ndarray,
-    d: np.ndarray,
+    a: Any,
+    d: Any,
     xs: Any,
     ys: Any,
     start: int = 0,
     stop: int | None = None,
-    b: np.ndarray | None = None,
+    b: Any = None,
 ) -> float | None:
     """Smallest t in [0, 1] with ``a + t d`` in the closed polygon ``xs[start:stop]``, or None.
 

@@ -23,7 +23,7 @@ __all__ = ["Circle", "Obstacle", "Polygon", "Rectangle", "polygon_rings"]
 CIRCLE_QUAD_SEGS = 64
 
 
-def _finite_pair(name: str, value: tuple[float, float]) -> tuple[float, float]:
+def _finite_pair(name: str, value: Sequence[float]) -> tuple[float, float]:
     pair = tuple(to_float(v) for v in value)
     if len(pair) != 2 or not all(math.isfinite(v) for v in pair):
         raise GeometryError(f"{name}: must be two finite numbers, got {shown(repr(value))}")
@@ -173,7 +173,7 @@ class Polygon:
         that crosses or touches itself (with where), or one of zero area.
     """
 
-    vertices: tuple[tuple[float, float], ...]
+    vertices: Sequence[Sequence[float]]  # normalised to a tuple of (x, y) tuples
     id: str | None = None
 
     def __post_init__(self) -> None:

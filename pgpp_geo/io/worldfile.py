@@ -31,7 +31,7 @@ import json
 import math
 import re
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -219,7 +219,7 @@ class _Reader:
         try:
             if kind == "polygon":
                 vertices = self.vertices(value["vertices"], f"{key}.vertices")
-                return Polygon(vertices, id=oid)  # type: ignore[arg-type]
+                return Polygon(vertices, id=oid)
             center = self.numbers(value["center"], f"{key}.center", ("x", "y"))
             if kind == "circle":
                 radius = self.positive(value["radius"], f"{key}.radius")
@@ -505,7 +505,7 @@ def _number_out(x: float) -> int | float:
 
 
 def _to_document(world: World) -> dict[str, Any]:
-    def pair(p: tuple[float, ...]) -> list[int | float]:
+    def pair(p: Sequence[float]) -> list[int | float]:
         return [_number_out(v) for v in p]
 
     obstacles: list[dict[str, Any]] = []
