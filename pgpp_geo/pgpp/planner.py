@@ -24,8 +24,8 @@ from pgpp_geo.pgpp.light import (
     disk_offsets,
 )
 from pgpp_geo.pgpp.params import PGPPParams
-from pgpp_geo.pgpp.plant import Plant
-from pgpp_geo.pgpp.record import IterationRecorder, branch_lines
+from pgpp_geo.pgpp.plant import BranchLines, Plant
+from pgpp_geo.pgpp.record import IterationRecorder
 from pgpp_geo.planning.lifecycle import Outcome, run_plan
 from pgpp_geo.planning.recorder import Recorder
 from pgpp_geo.planning.result import PlanResult, PlanStatus, seeded_rng
@@ -277,9 +277,13 @@ class _Growth:
         assert self.light is not None, "no reference light model for exact shadows"
         return self.light
 
-    def _branches(self) -> tuple[np.ndarray, ...]:
-        """Each bud's cells from its germination cell, as world polylines."""
-        return branch_lines(self.grown, self.raster)
+    def _branches(self) -> BranchLines:
+        """Each bud's cells from its germination cell, as world polylines, made when read."""
+        plant = self.grown
+        return BranchLines(
+            plant.cells.copy(), plant.grower.copy(), plant.bud_origin.copy(), self.origin,
+            self.cell_size,
+        )  # fmt: skip
 
     def _seed_cell(self) -> tuple[int, int] | None:
         """Where the seed germinates: the nearest free cell whose centre the start sees.

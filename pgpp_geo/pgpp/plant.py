@@ -10,13 +10,15 @@ plant does, so memory follows the plant's extent, not the world's.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterator, Sequence
+from typing import Any, overload
 
 import numpy as np
 
 from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.pgpp import kernel
 
-__all__ = ["Plant"]
+__all__ = ["BranchLines", "Plant", "branch_pieces"]
 
 Cell = tuple[int, int]
 
@@ -285,15 +287,112 @@ class Plant:
         list of (k, ...) array
             Views into one gathered copy of ``per_cell``.
         """
-        # Rows grouped by bud, ascending within each (a stable sort), each group led by its
-        # bud's germination cell, gathered once and sliced (a concatenation per bud cost
-        # 2.7 ms of a cluttered plan, and np.split or a gather per bud 1-2 ms). Row 0, the
-        # seed, is bud 0's germination cell.
-        rows = np.argsort(self.grower[1:], kind="stable") + 1
-        grew, first = np.unique(self.grower[rows], return_index=True)
-        if not len(grew):
-            return []  # only the seed: no bud grew
-        items = np.insert(rows, first, self._bud_origin[grew])
-        gathered = per_cell[items]
-        cuts = [*(first + np.arange(len(grew))).tolist(), len(items)]
-        return [gathered[a:b] for a, b in itertools.pairwise(cuts)]
+        return branch_pieces(self.grower, self.bud_origin, per_cell)
+
+
+def branch_pieces(
+    grower: np.ndarray, bud_origin: np.ndarray, per_cell: np.ndarray
+) -> list[np.ndarray]:
+    """Each bud's entries of ``per_cell``, from its germination cell's, for buds that grew.
+
+    Parameters
+    ----------
+    grower : (n,) int64
+        :attr:`Plant.grower`.
+    bud_origin : (b,) int64
+        :attr:`Plant.bud_origin`.
+    per_cell : (n, ...) array
+        One entry per plant cell, such as the cells' centres.
+
+    Returns
+    -------
+    list of (k, ...) array
+        Views into one gathered copy of ``per_cell``.
+    """
+    # Rows grouped by bud, ascending within each (a stable sort), each group led by its
+    # bud's germination cell, gathered once and sliced (a concatenation per bud cost
+    # 2.7 ms of a cluttered plan, and np.split or a gather per bud 1-2 ms). Row 0, the
+    # seed, is bud 0's germination cell.
+    rows = np.argsort(grower[1:], kind="stable") + 1
+    grew, first = np.unique(grower[rows], return_index=True)
+    if not len(grew):
+        return []  # only the seed: no bud grew
+    items = np.insert(rows, first, bud_origin[grew])
+    gathered = per_cell[items]
+    cuts = [*(first + np.arange(len(grew))).tolist(), len(items)]
+    return [gathered[a:b] for a, b in itertools.pairwise(cuts)]
+
+
+class BranchLines(Sequence[np.ndarray]):
+    """A grown plant's branches as world polylines, (k, 2) float each, made when first read.
+
+    What a PGPP plan's :attr:`~pgpp_geo.planning.result.PlanResult.explored` holds: only
+    pictures read it, and making it on every plan cost a tenth of a small world's plan. It
+    keeps the few plant arrays it needs (not the plant, whose window may be large), pickles
+    as them, and equals the tuple of polylines it stands for.
+
+    Parameters
+    ----------
+    cells : (n, 2) int64
+        :attr:`Plant.cells` (kept, not copied).
+    grower : (n,) int64
+        :attr:`Plant.grower` (kept).
+    bud_origin : (b,) int64
+        :attr:`Plant.bud_origin` (kept).
+    origin : (2,) float
+        World coordinates of cell (0, 0): the raster's ``(xmin, ymin)``.
+    cell_size : float
+    """
+
+    __slots__ = ("_bud_origin", "_cell_size", "_cells", "_grower", "_lines", "_origin")
+
+    def __init__(
+        self,
+        cells: np.ndarray,
+        grower: np.ndarray,
+        bud_origin: np.ndarray,
+        origin: np.ndarray,
+        cell_size: float,
+    ) -> None:
+        self._cells = cells
+        self._grower = grower
+        self._bud_origin = bud_origin
+        self._origin = origin
+        self._cell_size = cell_size
+        self._lines: tuple[np.ndarray, ...] | None = None
+
+    def lines(self) -> tuple[np.ndarray, ...]:
+        """Each bud's cells from its germination cell, as world polylines (k, 2) float."""
+        if self._lines is None:
+            # Raster.cell_centers' arithmetic, for all cells at once (a call per branch cost
+            # 2 ms a plan).
+            centres = np.asarray(self._origin) + self._cells * self._cell_size
+            self._lines = tuple(branch_pieces(self._grower, self._bud_origin, centres))
+        return self._lines
+
+    def __len__(self) -> int:
+        return len(self.lines())
+
+    @overload
+    def __getitem__(self, index: int) -> np.ndarray: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> tuple[np.ndarray, ...]: ...
+
+    def __getitem__(self, index: int | slice) -> np.ndarray | tuple[np.ndarray, ...]:
+        return self.lines()[index]
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        return iter(self.lines())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, BranchLines):
+            other = other.lines()
+        return self.lines() == other if isinstance(other, tuple) else NotImplemented
+
+    def __repr__(self) -> str:
+        return f"BranchLines({len(self)} branches)"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        args = (self._cells, self._grower, self._bud_origin, self._origin, self._cell_size)
+        return BranchLines, args

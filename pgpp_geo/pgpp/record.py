@@ -31,7 +31,7 @@ from pgpp_geo.pgpp.params import SECTOR_WIDTH, PGPPParams
 from pgpp_geo.pgpp.plant import Plant
 from pgpp_geo.planning.recorder import IDS_SHOWN_UP_TO, Layout, Recorder, Series
 
-__all__ = ["LAYOUT", "IterationRecorder", "branch_lines"]
+__all__ = ["LAYOUT", "IterationRecorder"]
 
 # Colours (RGB or RGBA uint8): mid-tones that read on a dark and a light background. The
 # plant is tan so that the final path (green, or red where invalid) stands out from it.
@@ -99,12 +99,6 @@ _LINE_PX = 16.0  # and line height, padding included
 _MIN_FAN_PX = 45.0
 # Buds closer than this fraction of the drawn fan radius form one cluster: one overlay.
 _CLUSTER = 1.5
-
-
-def branch_lines(plant: Plant, raster: Raster) -> tuple[np.ndarray, ...]:
-    """Each bud's cells from its germination cell, as world polylines (k, 2) float."""
-    # The centres once: a call per branch cost 2 ms a plan.
-    return tuple(plant.branch_pieces(raster.cell_centers(plant.cells)))
 
 
 def new_segments(plant: Plant, start: int) -> list[np.ndarray]:

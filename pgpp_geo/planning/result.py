@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from pgpp_geo.geometry.collision import PathValidation
     from pgpp_geo.geometry.world import World
 
@@ -94,9 +96,10 @@ class PlanResult:
         PGPP growth counts (0 for other planners).
     extra : dict
         Planner-specific figures, JSON-serialisable.
-    explored : tuple of (k, 2) float
-        Polylines of what the planner grew or searched (PGPP: the plant's branches), for
-        pictures; not part of :meth:`to_dict`.
+    explored : sequence of (k, 2) float
+        Polylines of what the planner grew or searched, for pictures; not part of
+        :meth:`to_dict`. PGPP's (the plant's branches) are made when first read
+        (:class:`~pgpp_geo.pgpp.plant.BranchLines`).
     provenance : dict
         What produced the plan (world file hash, planner, every setting, seed, package
         version: :func:`pgpp_geo.experiments.provenance.provenance`), set by whoever ran the planner
@@ -114,7 +117,7 @@ class PlanResult:
     buds: int = 0
     branches: int = 0
     extra: dict[str, Any] = field(default_factory=dict)
-    explored: tuple[np.ndarray, ...] = ()
+    explored: Sequence[np.ndarray] = ()
     provenance: dict[str, Any] = field(default_factory=dict)
 
     @property
