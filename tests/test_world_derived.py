@@ -13,7 +13,8 @@ def test_a_plan_keeps_its_derived_data_in_the_worlds_one_cache() -> None:
     names = world.derived.names()
     for name in ("auto_cell_size", "raster", "collision_checker", "bucket_checks"):
         assert name in names, names
-    assert {"kernel_obstacles", "pgpp_seed_cell", "pgpp_reach_cells"} <= set(names)
+    pgpp = {"pgpp_seed_cell", "pgpp_reach_cells", "pgpp_window", "pgpp_setup"}
+    assert {"kernel_obstacles", *pgpp} <= set(names)
     # Nothing else was written into the frozen World's own attributes.
     assert not [k for k in vars(world) if k.startswith("_") and k != "_membership"]
     # A pickled world carries its fields only; the copy plans the same path afresh.

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import itertools
 import math
+import operator
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -13,7 +16,7 @@ import numpy as np
 from pgpp_geo.errors import ParameterError
 from pgpp_geo.geometry import bucket_kernel, raster_kernel
 from pgpp_geo.geometry.bucket_grid import bucket_checks_for
-from pgpp_geo.geometry.raster import auto_cell_size, check_grid_size, raster_for
+from pgpp_geo.geometry.raster import Raster, auto_cell_size, check_grid_size, raster_for
 from pgpp_geo.geometry.world import World
 from pgpp_geo.pgpp import kernel
 from pgpp_geo.pgpp.growth import gravity_vector
@@ -171,6 +174,140 @@ def resolve_cell_size(world: World, params: PGPPParams) -> float:
     return float(params.cell_size)
 
 
+@dataclasses.dataclass(frozen=True)
+class _Setup:
+    """What a plan derives from its world and parameters alone, shared by their plans.
+
+    Made by the first plan of a world with these parameters and kept in ``world.derived``
+    (making it on every plan cost about 0.1 ms of a small world's 1.3 ms). The plans and the
+    kernel only read its arrays.
+    """
+
+    cell_size: float
+    raster: Raster
+    budget: int
+    start: np.ndarray
+    goal: np.ndarray
+    origin: np.ndarray
+    # Where the seed germinates (None: nowhere) and the first window around it and the goal.
+    seed_cell: tuple[int, int] | None
+    box: tuple[int, int, int, int]
+    reach_cells: np.ndarray
+    # Whether the seed's cell reaches the light already.
+    seed_reaches: bool
+    gravity: np.ndarray
+    fparams: np.ndarray
+    iparams: np.ndarray
+    # The plant's first window (window0, occupied), copied by each plan's plant.
+    window: tuple[np.ndarray, np.ndarray] | None
+    # Copied by each plan: the copy's light inputs are its own plant's.
+    light: LightKernel
+
+
+def _make_setup(
+    world: World, params: PGPPParams, segment_free: Callable[[Any, Any], bool]
+) -> _Setup:
+    """The :class:`_Setup` of ``world`` and ``params`` (``segment_free``: the exact test)."""
+    p = params
+    start = np.asarray(world.start, dtype=float)
+    goal = np.asarray(world.goal, dtype=float)
+    cell_size = resolve_cell_size(world, p)
+    raster = raster_for(world, cell_size, p.raster_mode)
+    tolerance = p.reach_tolerance(cell_size)
+    reach = int(np.abs(disk_offsets(p.reference_radius)).max(initial=0))
+    seed_cell = world.derived.get(
+        "pgpp_seed_cell", lambda: _find_seed_cell(raster, start, segment_free),
+        key=(cell_size, p.raster_mode),
+    )  # fmt: skip
+    reach_cells = world.derived.get(
+        "pgpp_reach_cells", lambda: _find_reach_cells(raster, goal, tolerance, segment_free),
+        key=(cell_size, tolerance),
+    )  # fmt: skip
+    box = (0, 0, 0, 0)
+    window = None
+    if seed_cell is not None:
+        # Room for the first iterations' ranges and growths (a default growth moves at
+        # most about 11 cells), so the kernel rarely asks for a bigger window.
+        pad = reach + _FIRST_WINDOW_PAD
+        goal_cell = raster.cell_of(goal)
+        lo = np.minimum(seed_cell, goal_cell) - pad
+        hi = np.maximum(seed_cell, goal_cell) + pad
+        box = (*lo.tolist(), *hi.tolist())
+        window = world.derived.get(
+            "pgpp_window", lambda: _first_window(seed_cell, raster, box),
+            key=(cell_size, p.raster_mode, box),
+        )  # fmt: skip
+    gravity = gravity_vector(start, goal, p.gravity_length, cell_size, p.reference_radius)
+    fparams = fparams_for(p, world, cell_size, gravity, tolerance)
+    iparams = np.array(
+        [
+            p.branch_age_threshold, p.branch_top_sectors, p.raster_mode != "conservative",
+            p.stuck_rule == "slide", reach, *raster.shape, p.exhausted_rule == "resprout",
+            p.path_output in ("growth_points", "taut"), p.shortcut and p.path_output != "taut",
+        ],
+        dtype=np.int64,
+    )  # fmt: skip
+    return _Setup(
+        cell_size, raster, p.iteration_budget(raster.shape), start, goal,
+        np.asarray(world.bounds[:2], dtype=float), seed_cell, box, reach_cells,
+        seed_cell is not None and bool((reach_cells == seed_cell).all(axis=1).any()), gravity,
+        fparams, iparams, window, LightKernel(world, raster, p, fparams),
+    )  # fmt: skip
+
+
+def _first_window(
+    seed_cell: tuple[int, int], raster: Raster, box: tuple[int, int, int, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """A new plant's first window (window0, occupied) over ``box``.
+
+    Kept on the world under the grid and the box alone (not all the parameters): on a large
+    grid it is as large as the grid.
+    """
+    plant = Plant(seed_cell, raster, box)
+    return plant.window0, plant.occupied
+
+
+def _find_seed_cell(
+    raster: Raster, start: np.ndarray, segment_free: Callable[[Any, Any], bool]
+) -> tuple[int, int] | None:
+    """Where the seed germinates: the nearest free cell whose centre the start sees.
+
+    Normally the start's own cell. A start off the cell centres, near an obstacle or near
+    the edge of the grid, may have its nearest cell blocked, off the grid, or behind an
+    obstacle; the 5 x 5 cells around it are tried, nearest first.
+    """
+    base = raster.cell_of(start[None])[0]
+    di, dj = np.meshgrid(np.arange(-2, 3), np.arange(-2, 3), indexing="ij")
+    cells = base + np.column_stack([di.ravel(), dj.ravel()])
+    centres = raster.cell_centers(cells)
+    blocked = raster.blocked(cells)
+    for k in np.argsort(np.hypot(*(centres - start).T), kind="stable"):
+        if not blocked[k] and segment_free(start, centres[k]):
+            return int(cells[k, 0]), int(cells[k, 1])
+    return None
+
+
+def _find_reach_cells(
+    raster: Raster, goal: np.ndarray, tolerance: float, segment_free: Callable[[Any, Any], bool]
+) -> np.ndarray:
+    """Cells whose centre reaches the light: within the tolerance, free segment, (r, 2)."""
+    k = math.ceil(tolerance / raster.cell_size) + 1
+    base = raster.cell_of(goal)
+    di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+    cells = base + np.column_stack([di.ravel(), dj.ravel()])
+    keep = [
+        c
+        for c, centre in zip(cells, raster.cell_centers(cells), strict=True)
+        if math.dist(centre, goal) <= tolerance and segment_free(centre, goal)
+    ]
+    return np.array(keep, dtype=np.int64).reshape(-1, 2)
+
+
+# PGPPParams' fields, in order, for the copy of their values each result holds.
+_PARAM_NAMES = tuple(f.name for f in dataclasses.fields(PGPPParams))
+_param_values = operator.attrgetter(*_PARAM_NAMES)
+
+
 class _Growth:
     """One plan's state: the plant, the light and the counters.
 
@@ -190,16 +327,16 @@ class _Growth:
         self.params = params
         self.rng = rng
         self.recorder = recorder
-        self.goal = np.asarray(world.goal, dtype=float)
-        self.start = np.asarray(world.start, dtype=float)
-        self.origin = np.asarray(world.bounds[:2], dtype=float)
         # The plain-Python exact segment test: fcl's verdicts at a fifth of its cost a query.
+        # Looked up on every plan: the benchmark guard counts its calls by replacing it.
         self.segment_free = bucket_checks_for(world).segment_free
-        self.cell_size = resolve_cell_size(world, params)
-        self.raster = raster_for(world, self.cell_size, params.raster_mode)
-        self.tolerance = params.reach_tolerance(self.cell_size)
-        self.budget = params.iteration_budget(self.raster.shape)
-        self.reach = int(np.abs(disk_offsets(params.reference_radius)).max(initial=0))
+        setup = world.derived.get(
+            "pgpp_setup", lambda: _make_setup(world, params, self.segment_free), key=params
+        )
+        self.setup = setup
+        self.goal, self.start, self.origin = setup.goal, setup.start, setup.origin
+        self.cell_size, self.raster = setup.cell_size, setup.raster
+        self.budget = setup.budget
         self.plant: Plant | None = None  # until the seed germinates
         self.iterations = 0
         self.branches = 0
@@ -218,25 +355,14 @@ class _Growth:
         """Steps 1-6 on a world whose start and goal are free (lifecycle.run_plan checks)."""
         path = None
         status = None
-        seed_cell = self._seed_cell()
-        if seed_cell is None:
+        setup = self.setup
+        if setup.seed_cell is None:
             status = PlanStatus.NO_LIVE_BUDS  # no free cell in sight of the start: no seed
         else:
-            goal_cell = self.raster.cell_of(self.goal)
-            # Room for the first iterations' ranges and growths (a default growth moves at
-            # most about 11 cells), so the kernel rarely asks for a bigger window.
-            pad = self.reach + _FIRST_WINDOW_PAD
-            lo = np.minimum(seed_cell, goal_cell) - pad
-            hi = np.maximum(seed_cell, goal_cell) + pad
-            self.plant = Plant(seed_cell, self.raster, (*lo.tolist(), *hi.tolist()))
-            self.reach_cells = self._reach_cells()
-            p = self.params
-            self.gravity = gravity_vector(
-                self.start, self.goal, p.gravity_length, self.cell_size, p.reference_radius
-            )
+            self.plant = Plant(setup.seed_cell, self.raster, setup.box, window=setup.window)
             if self.recorder is not None:
                 self.recording = IterationRecorder(
-                    self.recorder, self.raster, self.lit, self.params, self.gravity
+                    self.recorder, self.raster, self.lit, self.params, setup.gravity
                 )
             status, reached = self._grow()
             if reached is not None:
@@ -256,10 +382,7 @@ class _Growth:
                     "iteration_budget": self.budget,
                     "preset": self.params.preset_name,
                     # Flat fields: asdict's deep copy of each cost 0.25 ms a plan.
-                    "params": {
-                        f.name: getattr(self.params, f.name)
-                        for f in dataclasses.fields(self.params)
-                    },
+                    "params": dict(zip(_PARAM_NAMES, _param_values(self.params), strict=True)),
                 },
                 "explored": self._branches() if plant is not None else (),
             },
@@ -285,67 +408,14 @@ class _Growth:
             self.cell_size,
         )  # fmt: skip
 
-    def _seed_cell(self) -> tuple[int, int] | None:
-        """Where the seed germinates: the nearest free cell whose centre the start sees.
-
-        Normally the start's own cell. A start off the cell centres, near an obstacle or
-        near the edge of the grid, may have its nearest cell blocked, off the grid, or
-        behind an obstacle; the 5 x 5 cells around it are tried, nearest first. A property
-        of the world's start and grid: cached on the world for later plans.
-        """
-        key = (self.cell_size, self.params.raster_mode)
-        return self.world.derived.get("pgpp_seed_cell", self._find_seed_cell, key=key)
-
-    def _find_seed_cell(self) -> tuple[int, int] | None:
-        base = self.raster.cell_of(self.start[None])[0]
-        di, dj = np.meshgrid(np.arange(-2, 3), np.arange(-2, 3), indexing="ij")
-        cells = base + np.column_stack([di.ravel(), dj.ravel()])
-        centres = self.raster.cell_centers(cells)
-        blocked = self.raster.blocked(cells)
-        for k in np.argsort(np.hypot(*(centres - self.start).T), kind="stable"):
-            if not blocked[k] and self.segment_free(self.start, centres[k]):
-                return int(cells[k, 0]), int(cells[k, 1])
-        return None
-
-    def _reach_cells(self) -> np.ndarray:
-        """Cells whose centre reaches the light: within the tolerance, free segment, (r, 2).
-
-        A property of the world's goal and grid: cached on the world for later plans.
-        """
-        key = (self.cell_size, self.tolerance)
-        return self.world.derived.get("pgpp_reach_cells", self._find_reach_cells, key=key)
-
-    def _find_reach_cells(self) -> np.ndarray:
-        k = math.ceil(self.tolerance / self.cell_size) + 1
-        base = self.raster.cell_of(self.goal)
-        di, dj = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
-        cells = base + np.column_stack([di.ravel(), dj.ravel()])
-        keep = [
-            c
-            for c, centre in zip(cells, self.raster.cell_centers(cells), strict=True)
-            if math.dist(centre, self.goal) <= self.tolerance
-            and self.segment_free(centre, self.goal)
-        ]
-        return np.array(keep, dtype=np.int64).reshape(-1, 2)
-
-    def _reaches(self, cell: tuple[int, int]) -> bool:
-        return bool(((self.reach_cells == cell).all(axis=1)).any())
-
     def _grow(self) -> tuple[PlanStatus | None, int | None]:
-        if self._reaches(self.grown.seed_cell):
+        setup = self.setup
+        if setup.seed_reaches:
             return None, 0
         plant, p = self.grown, self.params
-        fparams = fparams_for(p, self.world, self.cell_size, self.gravity, self.tolerance)
-        light = LightKernel(self.world, self.raster, p, fparams)
-        iparams = np.array(
-            [
-                p.branch_age_threshold, p.branch_top_sectors, p.raster_mode != "conservative",
-                p.stuck_rule == "slide", self.reach, *self.raster.shape,
-                p.exhausted_rule == "resprout", p.path_output in ("growth_points", "taut"),
-                p.shortcut and p.path_output != "taut",
-            ],
-            dtype=np.int64,
-        )  # fmt: skip
+        fparams, iparams = setup.fparams, setup.iparams
+        # A copy: its window's light inputs are this plan's own.
+        light = copy.copy(setup.light)
         scratch = _scratch(64)
         need = np.zeros(kernel.NEED_COUNT, dtype=np.int64)
         path = np.empty((0, 2))
@@ -365,7 +435,7 @@ class _Growth:
             if len(path) < plant.capacity + 2:  # room for step 6's path in the kernel
                 path = np.empty((plant.capacity + 2, 2))
             code, row = kernel.grow(
-                plant.kernel_state(self.reach_cells), light.light_inputs(plant), fparams,
+                plant.kernel_state(setup.reach_cells), light.light_inputs(plant), fparams,
                 iparams, self.rng, 1 if stepwise else left, given is not None, scratch, need,
                 path,
             )  # fmt: skip

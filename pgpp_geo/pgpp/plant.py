@@ -55,6 +55,10 @@ class Plant:
     box : (4,) int
         ``(i0, j0, i1, j1)``: the window to start with (inclusive), e.g. around the start
         and the goal; it grows when the plant needs more.
+    window : (window0, occupied), optional
+        The first window of a plant made with the same raster and box (its
+        :attr:`window0` and :attr:`occupied` before it grew): copied rather than read from
+        the raster again.
 
     Attributes
     ----------
@@ -83,7 +87,13 @@ class Plant:
         (Sect. 3.2), else -1.
     """
 
-    def __init__(self, seed_cell: Cell, raster: Raster, box: tuple[int, int, int, int]) -> None:
+    def __init__(
+        self,
+        seed_cell: Cell,
+        raster: Raster,
+        box: tuple[int, int, int, int],
+        window: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
         self.raster = raster
         # Running totals the kernel updates in place (kernel.C_*): plant cells, buds,
         # iterations, branches, and the live and growing buds of the last iteration.
@@ -104,10 +114,14 @@ class Plant:
         self._bud_origin = np.zeros(_INITIAL_BUDS, dtype=np.int64)
         self._bud_last = np.zeros((_INITIAL_BUDS, 2))
         self._bud_inherited = np.full(_INITIAL_BUDS, -1, dtype=np.int64)
-        self.window0 = np.zeros(2, dtype=np.int64)
-        self.occupied = np.zeros((0, 0), dtype=np.int8)
-        self.index = np.zeros((0, 0), dtype=np.int64)
-        self.ensure_window(*box)
+        if window is None:
+            self.window0 = np.zeros(2, dtype=np.int64)
+            self.occupied = np.zeros((0, 0), dtype=np.int8)
+            self.index = np.zeros((0, 0), dtype=np.int64)
+            self.ensure_window(*box)
+        else:
+            self.window0, self.occupied = window[0].copy(), window[1].copy()
+            self.index = np.full(self.occupied.shape, -1, dtype=np.int64)
         self.index[seed_cell[0] - self.window0[0], seed_cell[1] - self.window0[1]] = 0
 
     @property
