@@ -97,6 +97,27 @@ def test_free_world_is_nearly_straight():
     assert 50.0 <= result.length < 50.0 * 1.05
 
 
+def test_explored_is_the_plants_branches_made_when_read_and_pickles(circles1):
+    import pickle
+
+    from pgpp_geo.geometry.raster import raster_for
+    from pgpp_geo.pgpp.plant import branch_pieces
+
+    result = plan_pgpp(circles1, seed=1)
+    lines = result.explored
+    assert lines._lines is None  # nothing made until read
+    raster = raster_for(circles1, result.extra["cell_size"])
+    # The cells the lines cover, each a plant cell's centre (Raster.cell_centers exactly).
+    cells = lines._cells
+    expected = branch_pieces(lines._grower, lines._bud_origin, raster.cell_centers(cells))
+    assert len(lines) == len(expected) > 1
+    for got, want in zip(lines, expected, strict=True):
+        assert got.tobytes() == want.tobytes()
+    assert lines == tuple(lines) and lines[:2] == tuple(lines)[:2]
+    copy = pickle.loads(pickle.dumps(result))
+    assert [a.tobytes() for a in copy.explored] == [a.tobytes() for a in lines]
+
+
 def test_start_next_to_goal():
     # On the unit grid the seed cell is already within one diagonal step of the light:
     # zero iterations.
