@@ -352,7 +352,9 @@ class Derived:
     - ``"bucket_checks"`` (:func:`pgpp_geo.geometry.bucket_grid.bucket_checks_for`);
     - ``"kernel_obstacles"`` (:func:`pgpp_geo.pgpp.kernel.kernel_obstacles`);
     - ``"pgpp_seed_cell"`` and ``"pgpp_reach_cells"`` (:mod:`pgpp_geo.pgpp.planner`),
-      keyed by the grid.
+      keyed by the grid; ``"pgpp_setup"``, what a plan derives from the world and its
+      parameters alone, keyed by the parameters, and ``"pgpp_window"``, the plant's first
+      window, keyed by the grid and its box.
 
     Examples
     --------
