@@ -1,10 +1,10 @@
 """Compiled PGPP (numba): steps 2-5 of every iteration, all buds at once, in one call.
 
 :func:`grow` runs whole iterations: the light of every live bud (Eqs. 3-10, exact analytic
-shadows of the true circles and rectangles), branching (Eq. 11), growth vectors (Eqs. 12-15)
-and cell division (Eq. 16, Fig. 5); a bud that has not moved, with no plant cell grown in its
-range since, keeps its last light (the same numbers, not computed again). It is compiled
-once per machine (``cache=True`` keeps the machine code beside this file). Its references,
+shadows of the true circles, rectangles and polygons), branching (Eq. 11), growth vectors
+(Eqs. 12-15) and cell division (Eq. 16, Fig. 5); a bud that has not moved, with no plant cell
+grown in its range since, keeps its last light (the same numbers, not computed again). It is
+compiled once per machine (``cache=True`` keeps the machine code beside this file). Its references,
 which the tests hold it to, are the readable per-bud code:
 :meth:`pgpp_geo.pgpp.light.LightModel.field` with ``shadow_model="exact"`` (identical sector
 sums), :func:`pgpp_geo.pgpp.growth.divide`, and the growth-vector functions of
@@ -42,7 +42,7 @@ from pgpp_geo import compiled
 from pgpp_geo.compiled import building_ahead
 from pgpp_geo.geometry import exact
 from pgpp_geo.geometry.exact import box_slack
-from pgpp_geo.geometry.shapes import Circle, Rectangle
+from pgpp_geo.geometry.shapes import Circle, Polygon, Rectangle, polygon_rings
 from pgpp_geo.pgpp.params import BOUNDARY_EPS, SECTOR_WIDTH, SECTORS, TIE_EPS
 
 if TYPE_CHECKING:
@@ -135,31 +135,44 @@ def _sector(theta: float) -> tuple[int, int, float]:
 
 
 # The segment-shape tests are geometry.exact's, compiled here: the same kernel as validation's
-# and the optimum's, and the light's numpy reference (light.segments_meet).
+# and the optimum's, and the light's numpy reference (light.segments_meet). They run with this
+# module's globals: the kernels they call are compiled here too (polygon_contains_at), and
+# the constants they read are bound when numba starts.
+_KERNELS.on_jit.append(lambda: {"VERTEX_ULPS": exact.VERTEX_ULPS, "_EPS": exact._EPS})
 circle_meets_at = _kernel(inline="always")(exact.circle_meets_at)
 rectangle_span_at = _kernel(inline="always")(exact.rectangle_span_at)
 box_span_at = _kernel(inline="always")(exact.box_span_at)
 box_meets_at = _kernel(inline="always")(exact.box_meets_at)
+polygon_contains_at = _kernel()(exact.polygon_contains_at)
+polygon_span_at = _kernel()(exact.polygon_span_at)
 
 
 @_kernel()
 def _bounding_disks(light, fparams):
-    """Each obstacle's bounding disk (centre x, y, radius), circles first.
+    """Each obstacle's bounding disk (centre x, y, radius): circles, rectangles, polygons.
 
     For the rejections in :func:`_bud_light`: the radius is padded far above the rounding of
-    either test.
+    either test. A polygon's disk is centred on its box, through its farthest vertex.
     """
     target, circles, rect_center, rect_half = light[1], light[3], light[4], light[6]
+    bounds, poly_xs, poly_ys, poly_start = light[7], light[13], light[14], light[15]
     n_circles = len(circles)
-    disks = np.empty((n_circles + len(rect_center), 3))
+    n_boxes = n_circles + len(rect_center)
+    disks = np.empty((len(bounds), 3))
     scale = abs(target[0]) + abs(target[1]) + 8.0 * fparams[F_RADIUS]
     for k in range(len(disks)):
         if k < n_circles:
             x, y, rho = circles[k, 0], circles[k, 1], circles[k, 2]
-        else:
+        elif k < n_boxes:
             j = k - n_circles
             x, y = rect_center[j, 0], rect_center[j, 1]
             rho = math.hypot(rect_half[j, 0], rect_half[j, 1])
+        else:
+            j = k - n_boxes
+            x, y = (bounds[k, 0] + bounds[k, 2]) / 2, (bounds[k, 1] + bounds[k, 3]) / 2
+            rho = 0.0
+            for v in range(poly_start[j], poly_start[j + 1]):
+                rho = max(rho, math.hypot(poly_xs[v] - x, poly_ys[v] - y))
         disks[k, 0], disks[k, 1] = x, y
         disks[k, 2] = rho * (1.0 + 1e-6) + 1e-9 * (2.0 * (abs(x) + abs(y)) + scale + rho)
     return disks
@@ -177,9 +190,11 @@ def _bud_light(
     ``tally`` (3, 12): work space.
     """
     origin, target, offsets, circles, rect_center, rect_axes, rect_half, bounds = light[:8]
-    bucket_origin, bucket_shape, bucket_start, bucket_items, angles = light[8:]
+    bucket_origin, bucket_shape, bucket_start, bucket_items, angles = light[8:13]
+    poly_xs, poly_ys, poly_start = light[13:]
     cell_size, radius = fparams[F_CELL], fparams[F_RADIUS]
     n_circles = len(circles)
+    n_boxes = n_circles + len(rect_center)
     bx = origin[0] + bi * cell_size
     by = origin[1] + bj * cell_size
     alpha = math.atan2(target[1] - by, target[0] - bx)
@@ -271,13 +286,19 @@ def _bud_light(
                     hit = circle_meets_at(
                         cx - circles[k, 0], cy - circles[k, 1], dx, dy, circles[k, 2]
                     )
-                else:
+                elif k < n_boxes:
                     j = k - n_circles
                     u, h = rect_axes[j], rect_half[j]
                     t0, t1 = rectangle_span_at(
                         cx - rect_center[j, 0], cy - rect_center[j, 1], dx, dy,
                         u[0, 0], u[0, 1], u[1, 0], u[1, 1], h[0], h[1],
                     )  # fmt: skip
+                    hit = t0 <= t1
+                else:
+                    j = k - n_boxes
+                    t0, t1 = polygon_span_at(
+                        cx, cy, dx, dy, poly_xs, poly_ys, poly_start[j], poly_start[j + 1]
+                    )
                     hit = t0 <= t1
                 if hit:
                     value = value * fparams[F_SHADOW]  # Eq. 8, once per cell
@@ -512,6 +533,52 @@ def _room(state, fparams, iparams, scratch, need, n_live):
 
 
 @_kernel()
+def _polygon_verdict(ax, ay, bx, by, xs, ys, start, stop, m):
+    """FREE, BLOCKED or IN_DOUBT for the segment a -> b against the polygon ``xs[start:stop]``.
+
+    :func:`_segment_verdict`'s filter on the polygon's edges: an edge whose box, grown by
+    ``m``, misses the segment's box, or with one of the two wholly farther than ``m`` from
+    the other's line, is farther than ``m`` from the segment; a segment and an edge whose
+    ends all lie farther than ``m`` on either side of the other's line cross at a point
+    inside both, where the segment enters the polygon (BLOCKED). With every edge farther
+    than ``m``, the segment is wholly inside or outside, as its start is. Anything else is
+    IN_DOUBT. Each side is a cross product against ``m`` times a length, far above its
+    rounding.
+    """
+    dx, dy = bx - ax, by - ay
+    lo_x, hi_x = min(ax, bx) - m, max(ax, bx) + m
+    lo_y, hi_y = min(ay, by) - m, max(ay, by) + m
+    md = m * math.sqrt(dx * dx + dy * dy)
+    verdict = FREE
+    for k in range(start, stop):
+        j = k + 1 if k + 1 < stop else start
+        x0, y0, x1, y1 = xs[k], ys[k], xs[j], ys[j]
+        if max(x0, x1) < lo_x or min(x0, x1) > hi_x or max(y0, y1) < lo_y or min(y0, y1) > hi_y:
+            continue
+        ex, ey = x1 - x0, y1 - y0
+        me = m * math.hypot(ex, ey)
+        sa = ex * (ay - y0) - ey * (ax - x0)  # the segment's ends against the edge's line
+        sb = ex * (by - y0) - ey * (bx - x0)
+        s0 = dx * (y0 - ay) - dy * (x0 - ax)  # the edge's ends against the segment's line
+        s1 = dx * (y1 - ay) - dy * (x1 - ax)
+        if (
+            (sa > me and sb > me)
+            or (sa < -me and sb < -me)
+            or (s0 > md and s1 > md)
+            or (s0 < -md and s1 < -md)
+        ):
+            continue
+        if ((sa > me and sb < -me) or (sa < -me and sb > me)) and (
+            (s0 > md and s1 < -md) or (s0 < -md and s1 > md)
+        ):
+            return BLOCKED
+        verdict = IN_DOUBT
+    if verdict == FREE and polygon_contains_at(ax, ay, xs, ys, start, stop):
+        return BLOCKED
+    return verdict
+
+
+@_kernel()
 def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
     """FREE, BLOCKED or IN_DOUBT for the closed segment a -> b against the exact shapes.
 
@@ -542,8 +609,10 @@ def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
         return IN_DOUBT
     circles, rect_center, rect_axes, rect_half = light[3], light[4], light[5], light[6]
     bucket_origin, shape, start, items = light[8], light[9], light[10], light[11]
+    poly_xs, poly_ys, poly_start = light[13], light[14], light[15]
     size, m = fparams[F_BUCKET], fparams[F_MARGIN]
     n_circles = len(circles)
+    n_boxes = n_circles + len(rect_center)
     verdict = FREE
     # Columns of buckets from the end with the smaller x; in each, the rows its slab of x
     # covers, widened by the margin so that rounding never skips a bucket.
@@ -579,7 +648,7 @@ def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
                     if r > m and g2 < (r - m) * (r - m):
                         return BLOCKED
                     verdict = IN_DOUBT
-                else:
+                elif k < n_boxes:
                     j = k - n_circles
                     fx, fy = ax - rect_center[j, 0], ay - rect_center[j, 1]
                     u, v = rect_axes[j, 0], rect_axes[j, 1]
@@ -591,6 +660,15 @@ def _segment_verdict(ax, ay, bx, by, light, fparams, cover):
                     if hx > m and hy > m and box_meets_at(px, py, qx, qy, hx - m, hy - m):
                         return BLOCKED
                     verdict = IN_DOUBT
+                else:
+                    j = k - n_boxes
+                    found = _polygon_verdict(
+                        ax, ay, bx, by, poly_xs, poly_ys, poly_start[j], poly_start[j + 1], m
+                    )
+                    if found == BLOCKED:
+                        return BLOCKED
+                    if found == IN_DOUBT:
+                        verdict = IN_DOUBT
     return verdict
 
 
@@ -1008,7 +1086,7 @@ def _nth_brightest(sums, n):
 
 @dataclass(frozen=True)
 class KernelObstacles:
-    """A world's obstacles as the arrays :func:`light_fields` reads: circles, then rectangles.
+    """A world's obstacles as the arrays :func:`light_fields` reads: circles, rectangles, polygons.
 
     Attributes
     ----------
@@ -1019,8 +1097,12 @@ class KernelObstacles:
         Rows: the rectangle's own x and y axes.
     rect_half : (r, 2) float
         Half extents.
-    bounds : (c + r, 4) float
-        Bounding boxes, circles first.
+    bounds : (c + r + p, 4) float
+        Bounding boxes: circles, rectangles, then polygons.
+    poly_xs, poly_ys : (v,) float
+        The p polygons' vertices end to end (:func:`pgpp_geo.geometry.shapes.polygon_rings`).
+    poly_start : (p + 1,) int64
+        Polygon ``k``'s vertices are ``poly_xs[poly_start[k]:poly_start[k + 1]]``.
     """
 
     circles: np.ndarray
@@ -1028,6 +1110,9 @@ class KernelObstacles:
     rect_axes: np.ndarray
     rect_half: np.ndarray
     bounds: np.ndarray
+    poly_xs: np.ndarray
+    poly_ys: np.ndarray
+    poly_start: np.ndarray
     # Buckets by (cell size, box, bucket size): plans on one world start from the same few
     # windows (0.1-0.3 ms each, a tenth of a paper-map plan). Cleared when full.
     _buckets: dict[tuple[float, tuple[int, int, int, int], float], tuple] = field(
@@ -1088,12 +1173,18 @@ def kernel_obstacles(world: World) -> KernelObstacles:
     def build() -> KernelObstacles:
         circles = [o for o in world.obstacles if isinstance(o, Circle)]
         rects = [o for o in world.obstacles if isinstance(o, Rectangle)]
+        polygons = [o for o in world.obstacles if isinstance(o, Polygon)]
+        xs, ys, start = polygon_rings(polygons)
+        shapes = circles + rects + polygons
         return KernelObstacles(
             circles=np.array([(*o.center, o.radius) for o in circles], dtype=float).reshape(-1, 3),
             rect_center=np.array([o.center for o in rects], dtype=float).reshape(-1, 2),
             rect_axes=np.array([o.axes for o in rects], dtype=float).reshape(-1, 2, 2),
             rect_half=np.array([o.size for o in rects], dtype=float).reshape(-1, 2) / 2,
-            bounds=np.array([o.bounds for o in circles + rects], dtype=float).reshape(-1, 4),
+            bounds=np.array([o.bounds for o in shapes], dtype=float).reshape(-1, 4),
+            poly_xs=xs,
+            poly_ys=ys,
+            poly_start=start,
         )
 
     return world.derived.get("kernel_obstacles", build)
@@ -1190,6 +1281,7 @@ class LightKernel:
             self._inputs = (
                 self.origin, self.target, self.offsets, o.circles, o.rect_center, o.rect_axes,
                 o.rect_half, o.bounds, bucket_origin, shape, start, items, self.angles,
+                o.poly_xs, o.poly_ys, o.poly_start,
             )  # fmt: skip
             self._box = box
         return self._inputs

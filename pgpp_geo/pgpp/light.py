@@ -12,8 +12,8 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from pgpp_geo.geometry.exact import circle_entries, rectangle_entries
-from pgpp_geo.geometry.shapes import Circle
+from pgpp_geo.geometry.exact import box_slack, circle_entries, polygon_span_at, rectangle_entries
+from pgpp_geo.geometry.shapes import Circle, Rectangle
 from pgpp_geo.pgpp.params import BOUNDARY_EPS, SECTOR_WIDTH, SECTORS, TIE_EPS
 
 if TYPE_CHECKING:
@@ -31,6 +31,7 @@ __all__ = [
     "grid_shadow_cells",
     "in_sorted",
     "initial_intensity",
+    "is_convex",
     "offset_angles",
     "polar_axis_angle",
     "reference_half_disk",
@@ -126,14 +127,22 @@ def reference_half_disk(
 
 
 def shadow_polygon(
-    obstacle: BaseGeometry, half_disk: Polygon, target: np.ndarray, reach: float
+    obstacle: BaseGeometry,
+    half_disk: Polygon,
+    target: np.ndarray,
+    reach: float,
+    convex: bool = True,
 ) -> BaseGeometry | None:
     """The shadow the part of ``obstacle`` inside ``half_disk`` casts, lit from ``target``.
 
-    The part inside the range is convex (a convex obstacle cut by a convex range); its
-    shadow is ``hull(C, C') - C`` with ``C'`` its image under the homothety about the
-    light that pushes it ``reach`` further away (Sect. 3.1 C: only obstacles inside the
-    reference range cast shadows that matter).
+    The points whose segment to the light crosses the part C, less C itself (Sect. 3.1 C:
+    only obstacles inside the reference range cast shadows that matter), out to ``reach``
+    beyond C: the homothety about the light that pushes C that far away takes each point
+    of C to C', and the shadow is swept by the segments between them. A ``convex``
+    obstacle's part is convex (cut by a convex range): its shadow is ``hull(C, C') - C``.
+    Any other part's is the union of the sweeps of its edges (each a convex quadrilateral
+    between the rays through the edge's ends) less C: the region between the rays through
+    its two extreme vertices, as seen from the light, behind the near side of C.
 
     Returns
     -------
@@ -147,8 +156,29 @@ def shadow_polygon(
     if d <= 0:
         return None  # the light inside the obstacle: the planner rejects such goals earlier
     factor = 1.0 + reach / d
-    far = shapely.affinity.scale(part, factor, factor, origin=(target[0], target[1]))
-    return shapely.union(part, far).convex_hull.difference(part)
+    if convex:
+        far = shapely.affinity.scale(part, factor, factor, origin=(target[0], target[1]))
+        return shapely.union(part, far).convex_hull.difference(part)
+    rings = [
+        np.asarray(ring.coords)
+        for piece in getattr(part, "geoms", [part])
+        if isinstance(piece, Polygon)
+        for ring in (piece.exterior, *piece.interiors)
+    ]
+    near = np.concatenate([ring[:-1] for ring in rings])
+    ahead = np.concatenate([ring[1:] for ring in rings])
+    quads = np.stack(
+        [near, ahead, target + factor * (ahead - target), target + factor * (near - target)],
+        axis=1,
+    )  # (edges, 4, 2): each edge, then its image pushed away, backwards
+    sweeps = shapely.polygons(quads)
+    sweeps = sweeps[shapely.area(sweeps) > 0]  # an edge along a ray sweeps nothing
+    return shapely.union_all([part, *sweeps]).difference(part)
+
+
+def is_convex(obstacle: Obstacle) -> bool:
+    """Whether ``obstacle`` is convex (circles and rectangles are; a polygon may not be)."""
+    return isinstance(obstacle, Circle | Rectangle) or obstacle.convex
 
 
 def grid_shadow_cells(
@@ -362,7 +392,10 @@ class LightModel:
         reach = float(np.hypot(*(bud - self.target))) + 2 * radius  # past the whole range
         shadows = []
         for index in self.world.tree.query(half_disk):
-            shadow = shadow_polygon(self.world.shapes[index], half_disk, self.target, reach)
+            shadow = shadow_polygon(
+                self.world.shapes[index], half_disk, self.target, reach,
+                is_convex(self.world.obstacles[index]),
+            )  # fmt: skip
             if shadow is not None and not shadow.is_empty:
                 shadows.append(shadow)
         if not shadows or len(centres) == 0:
@@ -458,17 +491,21 @@ def shadow_segments(
 def segments_meet(obstacle: Obstacle, starts: np.ndarray, steps: np.ndarray) -> np.ndarray:
     """Whether each closed segment ``starts + t steps`` meets the closed ``obstacle``.
 
-    geometry.exact's pairwise entries (the kernel the compiled light test shares).
+    geometry.exact's pairwise entries for a circle or a rectangle, and its
+    :func:`~pgpp_geo.geometry.exact.polygon_span_at` segment by segment for a polygon: the
+    kernels the compiled light test shares.
 
     Parameters
     ----------
-    obstacle : Circle or Rectangle
+    obstacle : Circle, Rectangle or Polygon
     starts, steps : (n, 2) float
 
     Returns
     -------
     (n,) bool
     """
+    if not isinstance(obstacle, Circle | Rectangle):
+        return _segments_meet_polygon(obstacle.points, starts, steps)
     n = len(starts)
     centers = np.broadcast_to(np.asarray(obstacle.center, dtype=float), (n, 2))
     if isinstance(obstacle, Circle):
@@ -478,6 +515,33 @@ def segments_meet(obstacle: Obstacle, starts: np.ndarray, steps: np.ndarray) -> 
         half = np.broadcast_to(np.asarray(obstacle.size, dtype=float) / 2, (n, 2))
         entries = rectangle_entries(starts, steps, centers, axes, half)
     return ~np.isnan(entries)
+
+
+def _segments_meet_polygon(points: np.ndarray, starts: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """:func:`segments_meet` for the polygon of vertices ``points`` (m, 2) float.
+
+    Only segments whose box, padded far above a vertex's pass (``VERTEX_ULPS`` ulps), meets
+    the polygon's are tested: the rest miss it.
+    """
+    ends = starts + steps
+    low, high = np.minimum(starts, ends), np.maximum(starts, ends)
+    x0, y0 = points.min(axis=0)
+    x1, y1 = points.max(axis=0)
+    pad = box_slack(float(np.abs(points).max()), float(np.abs([low, high]).max(initial=0.0)))
+    near = np.flatnonzero(
+        (low[:, 0] <= x1 + pad)
+        & (high[:, 0] >= x0 - pad)
+        & (low[:, 1] <= y1 + pad)
+        & (high[:, 1] >= y0 - pad)
+    )
+    xs, ys = points[:, 0].tolist(), points[:, 1].tolist()
+    meets = np.zeros(len(starts), dtype=bool)
+    for k, (px, py, dx, dy) in zip(
+        near.tolist(), np.column_stack([starts[near], steps[near]]).tolist(), strict=True
+    ):
+        t0, t1 = polygon_span_at(px, py, dx, dy, xs, ys, 0, len(xs))
+        meets[k] = t0 <= t1
+    return meets
 
 
 def best_sector(sums: np.ndarray, rng: np.random.Generator) -> int:

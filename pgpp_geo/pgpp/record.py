@@ -23,6 +23,7 @@ from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.pgpp import kernel
 from pgpp_geo.pgpp.light import (
     LightModel,
+    is_convex,
     reference_half_disk,
     sector_mid_angles,
     shadow_polygon,
@@ -429,7 +430,10 @@ class IterationRecorder:
             half_disk = reference_half_disk(origin, float(axis), radius, arc_points=16)
             reach = float(np.hypot(*(origin - target))) + 2 * radius  # past the whole range
             for index in world.tree.query(half_disk):
-                shadow = shadow_polygon(world.shapes[index], half_disk, target, reach)
+                shadow = shadow_polygon(
+                    world.shapes[index], half_disk, target, reach,
+                    is_convex(world.obstacles[index]),
+                )  # fmt: skip
                 if shadow is not None and not shadow.is_empty:
                     parts[int(index)].append(shadow.intersection(half_disk))
         rings = []
