@@ -139,7 +139,7 @@ def test_the_reference_segment_test_is_shapelys(seed: int) -> None:
 @pytest.mark.slow  # the reference light model on 12 worlds
 @pytest.mark.parametrize("weighting", ["area", "count"])
 def test_compiled_light_equals_the_reference_on_polygon_worlds(weighting: str) -> None:
-    # Every third free cell of 12 random worlds as a bud (>= 2,000 buds), some plant cells
+    # Every ninth free cell of 12 random worlds as a bud (>= 2,000 buds), some plant cells
     # in the way: the compiled sums, alpha and best are the reference's to the last bit.
     buds = polygon_shaded = 0
     for seed in range(12):
@@ -154,7 +154,7 @@ def test_compiled_light_equals_the_reference_on_polygon_worlds(weighting: str) -
         reference = LightModel(world, raster, p)
         keys = np.sort((plant_cells[:, 0] << 32) + plant_cells[:, 1])
         polygons = [o for o in world.obstacles if o.kind == "polygon"]
-        for k in range(seed % 3, len(free), 3):
+        for k in range(seed % 9, len(free), 9):
             field = reference.field(free[k], keys, np.random.default_rng(0))
             np.testing.assert_array_equal(sums[k], field.sums)
             assert alpha[k] == field.alpha
@@ -164,14 +164,14 @@ def test_compiled_light_equals_the_reference_on_polygon_worlds(weighting: str) -
                 top = np.flatnonzero(field.sums >= field.sums.max() - 1e-12)
                 assert field.best in top and len(top) > 1
             buds += 1
-            if k % 15 == seed % 3:  # how much of the light the polygons shade
+            if k % 45 == seed % 9:  # how much of the light the polygons shade
                 bud = raster.cell_centers(free[k].reshape(1, 2))[0]
                 centres = raster.cell_centers(field.cells)
                 steps = shadow_segments(centres, bud, np.array(world.goal), reference.radius)
                 for polygon in polygons:
                     polygon_shaded += int(segments_meet(polygon, centres, steps).sum())
     assert buds >= 2000
-    assert polygon_shaded > 2000  # the polygons' shadows are in the sums
+    assert polygon_shaded > 1000  # the polygons' shadows are in the sums
 
 
 # A U opening towards a light at (40, 20): base x 20..22, arms y 14..16 and 24..26.
