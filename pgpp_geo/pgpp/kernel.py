@@ -178,20 +178,88 @@ def _bounding_disks(light, fparams):
     return disks
 
 
+@_kernel(inline="always")
+def _towards_light(cx, cy, bx, by, ex, ey, qa, radius):
+    """The segment from cell centre (cx, cy) towards the light, ``(ex, ey)`` (``qa`` its square).
+
+    Up to where it leaves the bud's disk (or reaches the light inside it): ``(t, dx, dy)``,
+    the segment is ``c + (dx, dy)``, ``t`` its share of the way to the light.
+    """
+    fx, fy = cx - bx, cy - by
+    qb = 2.0 * (fx * ex + fy * ey)
+    qc = fx * fx + fy * fy - radius * radius
+    t = min((-qb + math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))) / (2.0 * qa), 1.0)
+    return t, t * ex, t * ey
+
+
+@_kernel(error_model="numpy")
+def _polygon_shadows(bi, bj, light, fparams, disks, shaded):
+    """Which cells of the bud on (bi, bj) a polygon shades: ``shaded`` (offsets,) bool.
+
+    :func:`_bud_light`'s shadow test (the cell's segment towards the light meets the
+    polygon), for every offset of the disk, the polygons whose box and bounding disk meet
+    the bud's disk tested. Called before :func:`_bud_light` by its callers, on worlds with
+    polygons: a call of a kernel inside it made it 12 % slower on worlds with none.
+    """
+    origin, target, offsets, bounds = light[0], light[1], light[2], light[7]
+    poly_xs, poly_ys, poly_start = light[13:]
+    n_boxes = len(light[3]) + len(light[4])
+    cell_size, radius = fparams[F_CELL], fparams[F_RADIUS]
+    bx = origin[0] + bi * cell_size
+    by = origin[1] + bj * cell_size
+    around = radius * (1.0 + 1e-6)
+    candidates = np.empty(len(bounds) - n_boxes, dtype=np.int64)
+    n_poly = 0
+    for k in range(n_boxes, len(bounds)):
+        if (
+            bounds[k, 0] <= bx + radius
+            and bounds[k, 2] >= bx - radius
+            and bounds[k, 1] <= by + radius
+            and bounds[k, 3] >= by - radius
+            and (disks[k, 0] - bx) ** 2 + (disks[k, 1] - by) ** 2 <= (disks[k, 2] + around) ** 2
+        ):
+            candidates[n_poly] = k
+            n_poly += 1
+    for m in range(len(offsets)):
+        shaded[m] = False
+        cx = origin[0] + (bi + offsets[m, 0]) * cell_size
+        cy = origin[1] + (bj + offsets[m, 1]) * cell_size
+        ex, ey = target[0] - cx, target[1] - cy
+        qa = ex * ex + ey * ey
+        if qa == 0:
+            continue
+        t, dx, dy = _towards_light(cx, cy, bx, by, ex, ey, qa, radius)
+        length = math.sqrt(qa)
+        for w in range(n_poly):
+            k = candidates[w]
+            gx, gy = disks[k, 0] - cx, disks[k, 1] - cy  # as in _bud_light
+            reach = disks[k, 2] * length
+            along = gx * ex + gy * ey
+            if abs(ex * gy - ey * gx) > reach or along < -reach or along > t * qa + reach:
+                continue
+            j = k - n_boxes
+            t0, t1 = polygon_span_at(
+                cx, cy, dx, dy, poly_xs, poly_ys, poly_start[j], poly_start[j + 1]
+            )
+            if t0 <= t1:
+                shaded[m] = True
+                break
+
+
 @_kernel(error_model="numpy")
 def _bud_light(
     bi, bj, occupied, plant, window0, light, fparams, stamp, candidates, stamp_value, sums, disks,
-    tally,
+    tally, polygons, shaded,
 ):  # fmt: skip
     """Eqs. 3-10 for the bud on cell (bi, bj): fills ``sums`` (12,); returns (alpha, best).
 
     ``best`` is -1 when two sectors equally near the axis tie exactly (the caller breaks
     the tie with the generator, as light.best_sector does). ``disks``: _bounding_disks;
-    ``tally`` (3, 12): work space.
+    ``tally`` (3, 12): work space. With ``polygons``, ``shaded`` (offsets,) bool holds the
+    polygons' shadows (:func:`_polygon_shadows`); the circles and rectangles are tested here.
     """
     origin, target, offsets, circles, rect_center, rect_axes, rect_half, bounds = light[:8]
     bucket_origin, bucket_shape, bucket_start, bucket_items, angles = light[8:13]
-    poly_xs, poly_ys, poly_start = light[13:]
     cell_size, radius = fparams[F_CELL], fparams[F_RADIUS]
     n_circles = len(circles)
     n_boxes = n_circles + len(rect_center)
@@ -205,7 +273,8 @@ def _bud_light(
     behind = 1e-6 * radius
     # Every segment lies in the bud's disk (its ends do): an obstacle must meet the disk.
     around = radius * (1.0 + 1e-6)
-    # Obstacles whose box meets the bud's disk, from the buckets the disk's box touches.
+    # Circles and rectangles whose box meets the bud's disk, from the buckets the disk's box
+    # touches (polygons: _polygon_shadows).
     n_cand = 0
     size = fparams[F_BUCKET]
     q0 = max(math.floor((bx - radius - bucket_origin[0]) / size), 0)
@@ -232,6 +301,7 @@ def _bud_light(
                         + (disks[k, 1] - by) * (target[1] - by)
                         < -(disks[k, 2] + behind) * bud_distance
                     )
+                    and k < n_boxes
                 ):
                     candidates[n_cand] = k
                     n_cand += 1
@@ -263,15 +333,13 @@ def _bud_light(
         value = fparams[F_LIGHT] * bud_d2 / ((cx - target[0]) ** 2 + (cy - target[1]) ** 2)
         ex, ey = target[0] - cx, target[1] - cy
         qa = ex * ex + ey * ey
-        if n_cand and qa > 0:
+        if polygons and qa > 0 and shaded[m]:
+            value = value * fparams[F_SHADOW]  # Eq. 8, in a polygon's shadow
+        elif n_cand and qa > 0:
             # The segment from the cell towards the light, up to where it leaves the disk
             # (or reaches the light inside it): the cell is shaded iff the segment meets an
             # obstacle there, i.e. it lies in the shadow of the obstacle's part in range.
-            fx, fy = cx - bx, cy - by
-            qb = 2.0 * (fx * ex + fy * ey)
-            qc = fx * fx + fy * fy - radius * radius
-            t = min((-qb + math.sqrt(max(qb * qb - 4.0 * qa * qc, 0.0))) / (2.0 * qa), 1.0)
-            dx, dy = t * ex, t * ey
+            t, dx, dy = _towards_light(cx, cy, bx, by, ex, ey, qa, radius)
             length = math.sqrt(qa)
             for w in range(n_cand):
                 k = candidates[w]
@@ -286,19 +354,13 @@ def _bud_light(
                     hit = circle_meets_at(
                         cx - circles[k, 0], cy - circles[k, 1], dx, dy, circles[k, 2]
                     )
-                elif k < n_boxes:
+                else:
                     j = k - n_circles
                     u, h = rect_axes[j], rect_half[j]
                     t0, t1 = rectangle_span_at(
                         cx - rect_center[j, 0], cy - rect_center[j, 1], dx, dy,
                         u[0, 0], u[0, 1], u[1, 0], u[1, 1], h[0], h[1],
                     )  # fmt: skip
-                    hit = t0 <= t1
-                else:
-                    j = k - n_boxes
-                    t0, t1 = polygon_span_at(
-                        cx, cy, dx, dy, poly_xs, poly_ys, poly_start[j], poly_start[j + 1]
-                    )
                     hit = t0 <= t1
                 if hit:
                     value = value * fparams[F_SHADOW]  # Eq. 8, once per cell
@@ -364,10 +426,14 @@ def light_fields(cells, occupied, plant, window0, light, fparams, sums_out, alph
     candidates = np.empty(n_obstacles, dtype=np.int64)
     disks = _bounding_disks(light, fparams)
     tally = np.empty((3, SECTORS))
+    polygons = len(light[15]) > 1
+    shaded = np.empty(len(light[2]), dtype=np.bool_)
     for b in range(len(cells)):
+        if polygons:
+            _polygon_shadows(cells[b, 0], cells[b, 1], light, fparams, disks, shaded)
         alpha_out[b], best_out[b] = _bud_light(
             cells[b, 0], cells[b, 1], occupied, plant, window0, light, fparams, stamp,
-            candidates, b, sums_out[b], disks, tally,
+            candidates, b, sums_out[b], disks, tally, polygons, shaded,
         )  # fmt: skip
 
 
@@ -824,6 +890,8 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need, 
     obstacle_list = np.empty(n_obstacles, dtype=np.int64)
     disks = _bounding_disks(light, fparams)
     tally = np.empty((3, SECTORS))
+    polygons = len(light[15]) > 1
+    shaded = np.empty(len(light[2]), dtype=np.bool_)
     candidates = np.empty((11, 2), dtype=np.int64)
     mids = math.pi / 2 - (np.arange(SECTORS) + 0.5) * SECTOR_WIDTH
     top_count = iparams[I_TOP]
@@ -872,9 +940,11 @@ def grow(state, light, fparams, iparams, rng, iterations, given, scratch, need, 
                     alpha[r], best[r] = lit_alpha[b], lit_best[b]
                 else:
                     stamp_value = counts[C_ITERATIONS] * len(live) + r
+                    if polygons:
+                        _polygon_shadows(i, j, light, fparams, disks, shaded)
                     alpha[r], best[r] = _bud_light(
                         i, j, occupied, index, window0, light, fparams, stamp, obstacle_list,
-                        stamp_value, sums[r], disks, tally,
+                        stamp_value, sums[r], disks, tally, polygons, shaded,
                     )  # fmt: skip
                     lit_cell[b, 0], lit_cell[b, 1] = i, j
                     lit_sums[b] = sums[r]
