@@ -412,7 +412,7 @@ def test_polygons_are_closed_strips_through_their_vertices(tmp_path: Path) -> No
     assert polygons["LineStrips2D:labels"] == ["1", "tri"]
     for strip, o in zip(polygons["LineStrips2D:strips"], (u, tri), strict=True):
         np.testing.assert_allclose(strip, np.vstack([o.points, o.points[:1]]))
-    assert tri.vertices == ((80, 30), (60, 30), (70, 10))  # made counter-clockwise
+    assert tri.vertices == ((70, 10), (80, 30), (60, 30))  # made counter-clockwise
     assert static["/world/obstacles/rectangles"]["LineStrips2D:strips"] == []
     ids = static["/world/obstacles/ids"]
     assert ids["Points2D:labels"] == ["c", "1", "tri"]
