@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from pgpp_geo.experiments.worldgen import random_world
+from pgpp_geo.experiments.worldgen import random_polygon_world, random_world
 from pgpp_geo.geometry.bucket_grid import bucket_checks_for
 from pgpp_geo.geometry.raster import Raster
 from pgpp_geo.geometry.shapes import Circle, Rectangle
@@ -39,6 +39,10 @@ def _worlds() -> list[tuple[str, World]]:
     worlds = [(name, load_world(f"worlds/paper/{name}.toml")) for name in PAPER]
     worlds += [(f"small-{s}", random_world((130, 90), 8, seed=s)) for s in (3, 4, 5)]
     worlds += [("cluttered", random_world((130, 90), 400, seed=6, coverage=0.2))]
+    # Polygons: step 6's chords and shortcut decide them in the kernel's filter or leave them
+    # to the exact test, as the Python step 6 does.
+    worlds += [("polygons", load_world("worlds/more/polygons.toml"))]
+    worlds += [(f"polygons-{s}", random_polygon_world((0, 0, 130, 90), 12, seed=s)) for s in (7, 8)]
     return worlds
 
 
