@@ -279,8 +279,8 @@ def test_the_compiled_segment_verdict_on_polygons_is_the_exact_tests(seed: int) 
             assert close, (ax, ay, bx, by)  # doubt only near a boundary
             assert n >= RANDOM_SEGMENTS  # never on random segments
             continue
-        a, d = np.array([ax, ay]), np.array([bx - ax, by - ay])
-        met = any(exact.polygon_entry(a, d, xs, ys) is not None for xs, ys in rings)
+        a, b = np.array([ax, ay]), np.array([bx, by])
+        met = any(exact.polygon_entry(a, b, b - a, xs, ys) is not None for xs, ys in rings)
         assert (v == kernel.BLOCKED) == met, (ax, ay, bx, by)
         if not close:
             assert (v == kernel.BLOCKED) == expected, (ax, ay, bx, by)

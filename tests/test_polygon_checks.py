@@ -201,7 +201,7 @@ def _point_oracle(world: World, p: tuple) -> bool:
 def _hits(o, a: np.ndarray, d: np.ndarray) -> bool:
     if isinstance(o, Polygon):
         xs, ys = o.points.T.tolist()
-        return polygon_entry(a, d, xs, ys) is not None
+        return polygon_entry(a, a + d, d, xs, ys) is not None
     if isinstance(o, Circle):
         return circle_entry(a, d, o.center, o.radius) is not None
     return rectangle_entry(a, d, o.center, o.axes, (o.size[0] / 2, o.size[1] / 2)) is not None

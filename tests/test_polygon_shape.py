@@ -126,13 +126,13 @@ def test_segments_agree_with_shapely() -> None:
             point = a + at * d
             assert shapely.distance(shapely.Point(point), shape) == pytest.approx(gap, abs=FAR)
             if gap > FAR:
-                assert t0 > t1 and polygon_entry(a, d, xs, ys) is None
+                assert t0 > t1 and polygon_entry(a, b, d, xs, ys) is None
                 continue
             if inside.length > FAR:  # crosses: first and last points agree
                 ts = (shapely.get_coordinates(inside) - a) @ d / (d @ d)
                 assert t0 == pytest.approx(ts.min(), abs=1e-9)
                 assert t1 == pytest.approx(ts.max(), abs=1e-9)
-                assert polygon_entry(a, d, xs, ys) == pytest.approx(ts.min(), abs=1e-9)
+                assert polygon_entry(a, b, d, xs, ys) == pytest.approx(ts.min(), abs=1e-9)
                 checked += 1
     assert checked > 500
 
@@ -157,7 +157,7 @@ def test_segments_through_vertices_and_along_edges_meet() -> None:
         u, v = p.points[k], p.points[(k + 1) % n]
         a, b = u + 0.25 * (v - u), u + 0.75 * (v - u)
         assert (
-            polygon_entry(a, b - a, xs, ys) is not None
+            polygon_entry(a, b, b - a, xs, ys) is not None
             or not (in_polygon(np.array([a[0]]), np.array([a[1]]), p.points)[0])
         )
 

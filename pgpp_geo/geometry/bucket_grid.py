@@ -321,7 +321,7 @@ class BucketChecks:
                             continue
                         for cx, cy, hx, hy, xs, ys, n in poly_cells[c]:
                             if box_meets_at(ax - cx, ay - cy, dx, dy, hx, hy) and (
-                                polygon_entry((ax, ay), (dx, dy), xs, ys, 0, n, (bx, by))
+                                polygon_entry((ax, ay), (bx, by), (dx, dy), xs, ys, 0, n)
                                 is not None
                             ):
                                 return False

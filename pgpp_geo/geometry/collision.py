@@ -456,7 +456,7 @@ class CollisionChecker:
         if isinstance(o, Rectangle):
             return rectangle_entry(a, d, o.center, o.axes, (o.size[0] / 2, o.size[1] / 2))
         xs, ys = self._rings[k]
-        return polygon_entry(a, d, xs, ys, b=b)
+        return polygon_entry(a, b, d, xs, ys)
 
     def _touches(self, k: int, a: np.ndarray, b: np.ndarray, d: np.ndarray) -> bool:
         """The exact verdict: whether the closed segment ``a -> b`` (``d = b - a``) meets ``k``.

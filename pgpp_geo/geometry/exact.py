@@ -429,27 +429,22 @@ def rectangle_entry(
 
 
 def polygon_entry(
-    a: Any,
-    d: Any,
-    xs: Any,
-    ys: Any,
-    start: int = 0,
-    stop: int | None = None,
-    b: Any = None,
+    a: Any, b: Any, d: Any, xs: Any, ys: Any, start: int = 0, stop: int | None = None
 ) -> float | None:
     """Smallest t in [0, 1] with ``a + t d`` in the closed polygon ``xs[start:stop]``, or None.
 
-    ``a``, ``d`` (2,) float: :func:`polygon_span_at` from ``a``, and from the end back: ``b``
-    (2,) float, the segment's end as the caller has it, else ``a + d``. Pass ``b``: ``a + (b
-    - a)`` rounds off ``b`` in about one segment in ten, and an end on an edge (not at a
-    vertex) is then missed from ``a`` (2 % of segments ending on a sloping edge).
+    ``a``, ``b`` (2,) float: the segment's ends as the caller has them, ``d`` their
+    difference ``b - a``: :func:`polygon_span_at` from ``a``, and from ``b`` back. ``b`` is
+    asked for, not rebuilt: ``a + (b - a)`` rounds off ``b`` in about one segment in ten, and
+    an end on an edge (not at a vertex) is then missed from ``a`` (2 % of segments ending on
+    a sloping edge).
     """
     stop = len(xs) if stop is None else stop
     ax, ay, dx, dy = float(a[0]), float(a[1]), float(d[0]), float(d[1])
     t0, t1 = polygon_span_at(ax, ay, dx, dy, xs, ys, start, stop)
     if t0 <= t1:
         return t0
-    bx, by = (ax + dx, ay + dy) if b is None else (float(b[0]), float(b[1]))
+    bx, by = float(b[0]), float(b[1])
     s0, s1 = polygon_span_at(bx, by, -dx, -dy, xs, ys, start, stop)
     return 1.0 - s1 if s0 <= s1 else None
 
